@@ -1,0 +1,37 @@
+# The two everyday commands: `make run` (the main job) and `make test`.
+# Each bootstraps .venv on first use (pinned requirements.txt + this package, editable).
+
+PYTHON ?= python3
+VENV := .venv
+STAMP := $(VENV)/.bootstrap-stamp
+ARGS ?=
+
+.PHONY: venv test run bench clean
+
+venv: $(STAMP)
+
+# Rebuilt when the pins or the packaging change; otherwise a no-op.
+$(STAMP): requirements.txt setup.py setup.cfg package.xml
+	@$(PYTHON) -c 'import sys; sys.exit(sys.version_info[:2] != (3, 11))' || { echo \
+	  "error: $(PYTHON) is not Python 3.11, the only one the ros-jazzy wheels on PyPI support;" \
+	  "set PYTHON=/path/to/python3.11" >&2; exit 1; }
+	test -x $(VENV)/bin/python || $(PYTHON) -m venv $(VENV)
+	$(VENV)/bin/python -m pip install -q -r requirements.txt
+	$(VENV)/bin/python -m pip install -q --no-deps -e .
+	touch $@
+
+# pytest exits 5 when it collected no test: that is a failure, not a pass.
+test: venv
+	$(VENV)/bin/python -m pytest -q test $(ARGS); status=$$?; \
+	  if [ $$status -eq 5 ]; then echo "error: pytest collected no tests" >&2; exit 1; fi; \
+	  exit $$status
+
+run: venv
+	$(VENV)/bin/bringup $(ARGS)
+
+bench: venv
+	mkdir -p out
+	$(VENV)/bin/glider-sim bench --json out/bench.json
+
+clean:
+	rm -rf $(VENV) .venv-colcon .venv-colcon.lock build install log *.egg-info

@@ -1,0 +1,65 @@
+# Default vehicle: a representative Slocum-class shallow glider (MODEL.md sections 6, 6b, 8).
+# ROS 2 parameter-file form, read by the simulator, controller and estimator alike:
+#   ros2 run glider_sim simulator --ros-args --params-file config/glider.yaml
+# NED inertial / FRD body axes, SI units, angles in rad. 3x3 matrices are 9 numbers, row-major.
+/**:
+  ros__parameters:
+    # --- masses and geometry
+    mbar: 52.0              # displaced fluid mass, kg
+    m_rb: 42.0              # hull mass, kg
+    m_p: 9.0                # moving mass (battery pack), kg
+    m_b0: 1.0               # neutral ballast mass, kg
+    r_rb: [0.0, 0.0, 0.004] # hull centre of mass from the centre of buoyancy, m
+    R_p: 0.02               # moving-mass offset from the hull axis, m
+    J_rb: [0.3, 0.0, 0.0, 0.0, 6.0, 0.0, 0.0, 0.0, 6.0]     # hull inertia about the CB, kg m^2
+    # --- added mass (must make [[M_f, C_f^T], [C_f, J_f]] symmetric positive definite)
+    M_f: [2.5, 0.0, 0.0, 0.0, 50.0, 0.0, 0.0, 0.0, 55.0]    # kg
+    J_f: [0.5, 0.0, 0.0, 0.0, 5.0, 0.0, 0.0, 0.0, 5.0]      # kg m^2
+    C_f: [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]      # kg m
+    # --- hydrodynamic coefficients (M11, M12): N/(m/s)^2 and N m/(m/s)^2, per rad or per rad/s
+    K_D0: 7.0
+    K_D: 55.0
+    K_L0: 0.0
+    K_L: 260.0
+    K_beta: -60.0
+    K_M0: 0.0
+    K_M: -100.0
+    K_q: -60.0
+    K_MY: 90.0
+    K_r: -60.0
+    K_MR: -20.0
+    K_p: -10.0
+    d_v: 0.1                # linear translational damping, N s/m
+    d_w: 0.05               # linear rotational damping, N m s
+    rho: 1025.0             # water density, kg/m^3
+    g: 9.81                 # m/s^2
+    # --- actuators (MODEL.md section 6)
+    r_px_min: -0.03         # m
+    r_px_max: 0.03          # m
+    r_px_rate_max: 0.005    # m/s
+    r_px_accel_max: 0.01    # m/s^2
+    mu_min: -1.0471975511965976   # rad (-60 deg)
+    mu_max: 1.0471975511965976    # rad (+60 deg)
+    mu_rate_max: 0.17453292519943295    # rad/s (10 deg/s)
+    mu_accel_max: 0.3490658503988659    # rad/s^2 (20 deg/s^2)
+    m_b_min: -0.25          # kg, relative to m_b0
+    m_b_max: 0.25           # kg, relative to m_b0
+    mdot_b_max: 0.02        # kg/s
+    pump_time_constant: 2.0 # s
+    drive_efficiency: 0.5
+    pump_efficiency: 0.3
+    hotel_power: 1.0        # W
+    # --- sensors (MODEL.md section 6b): 1-sigma white noise, biases, rates
+    attitude_noise: 0.003490658503988659   # rad (0.2 deg) per axis
+    gyro_noise: 0.00017453292519943296     # rad/s (0.01 deg/s)
+    accel_noise: 0.01       # m/s^2
+    depth_noise: 0.05       # m of water
+    gps_noise: 3.0          # m per horizontal axis
+    attitude_bias: [0.0, 0.0, 0.0]         # rad, roll/pitch/yaw
+    gyro_bias: [0.0, 0.0, 0.0]             # rad/s, FRD
+    depth_bias: 0.0         # m of water
+    imu_rate: 10.0          # Hz
+    pressure_rate: 10.0     # Hz
+    gps_rate: 1.0           # Hz
+    gps_max_depth: 0.5      # m
+    p_atm: 101325.0         # Pa

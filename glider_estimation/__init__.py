@@ -1,0 +1,1 @@
+"""glider_estimation: parameter-adaptive flow-gradient filter (core, no ROS)."""

@@ -1,0 +1,85 @@
+"""The actuator servos of MODEL.md section 6: set-points in, accelerations and pump rate out.
+
+Moving mass (``r_px`` and ``mu``): a rate- and acceleration-limited cascade
+servo. The outer loop commands a velocity ``k_p e`` clipped to the rate limit;
+the inner loop an acceleration ``k_v (v_cmd - v)`` clipped to the acceleration
+limit. With ``k_p = a_max / (2 v_max)`` the deceleration needed to stop from
+full rate is half the limit, so the servo stops without overshoot, and
+``k_v = 4 k_p`` makes the small-signal response critically damped
+(double pole at ``-2 k_p``: -2 1/s for both drives with the default limits).
+Ballast: first order with time constant ``pump_time_constant``, rate clipped
+to ``mdot_b_max``. Set-points are clipped to the travel limits, and the
+travel limits are hard stops (``enforce_limits``), applied after every
+integration step. Set-points are ``[r_px (m), mu (rad), m_b (kg, absolute)]``.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from .model import MDOT_B, M_B, MU, MUDDOT, MUDOT, N_INPUT, R_PX, RDDOT_PX, RDOT_PX, njit
+from .params import Actuators, Vehicle
+
+SETPOINT_NAMES = ("r_px", "mu", "m_b")
+
+
+def travel_limits(ap: Actuators, vp: Vehicle) -> tuple[np.ndarray, np.ndarray]:
+    """Lower and upper limits of [r_px, mu, m_b] (m, rad, kg absolute)."""
+    lo = np.array([ap.r_px_min, ap.mu_min, vp.m_b0 + ap.m_b_min])
+    hi = np.array([ap.r_px_max, ap.mu_max, vp.m_b0 + ap.m_b_max])
+    return lo, hi
+
+
+def clamp_setpoint(setpoint: np.ndarray, ap: Actuators, vp: Vehicle) -> np.ndarray:
+    """Set-points [r_px, mu, m_b] clipped to the travel limits."""
+    lo, hi = travel_limits(ap, vp)
+    return np.clip(setpoint, lo, hi)
+
+
+def servo_limits(ap: Actuators, vp: Vehicle) -> np.ndarray:
+    """[lo (3), hi (3), rate max (r_px, mu), accel max (r_px, mu), mdot_b_max, pump time constant]."""
+    lo, hi = travel_limits(ap, vp)
+    return np.concatenate((lo, hi, [ap.r_px_rate_max, ap.mu_rate_max, ap.r_px_accel_max, ap.mu_accel_max,
+                                    ap.mdot_b_max, ap.pump_time_constant]))
+
+
+@njit(cache=True)
+def _drive(e, vel, v_max, a_max):
+    k_p = a_max / (2.0 * v_max)
+    v_cmd = min(v_max, max(-v_max, k_p * e))
+    return min(a_max, max(-a_max, 4.0 * k_p * (v_cmd - vel)))
+
+
+@njit(cache=True)
+def _servo_batch(x, sp, lim, u):
+    for n in range(x.shape[0]):
+        r_px_cmd = min(lim[3], max(lim[0], sp[n, 0]))
+        mu_cmd = min(lim[4], max(lim[1], sp[n, 1]))
+        m_b_cmd = min(lim[5], max(lim[2], sp[n, 2]))
+        u[n, RDDOT_PX] = _drive(r_px_cmd - x[n, R_PX], x[n, RDOT_PX], lim[6], lim[8])
+        u[n, MUDDOT] = _drive(mu_cmd - x[n, MU], x[n, MUDOT], lim[7], lim[9])
+        u[n, MDOT_B] = min(lim[10], max(-lim[10], (m_b_cmd - x[n, M_B]) / lim[11]))
+
+
+def servo_input(x: np.ndarray, setpoint: np.ndarray, limits: np.ndarray) -> np.ndarray:
+    """Input u = [rddot_px, muddot, mdot_b] (N,3) driving state(s) x (19,)/(N,19) to the set-point(s).
+
+    ``limits`` comes from ``servo_limits`` (computed once per parameter set).
+    """
+    x2 = np.atleast_2d(x)
+    sp = np.ascontiguousarray(np.broadcast_to(setpoint, (x2.shape[0], 3)), dtype=float)
+    u = np.empty((x2.shape[0], N_INPUT))
+    _servo_batch(np.ascontiguousarray(x2, dtype=float), sp, limits, u)
+    return u
+
+
+def enforce_limits(x: np.ndarray, ap: Actuators, vp: Vehicle) -> np.ndarray:
+    """Hard stops: clip r_px, mu, m_b to travel and zero a rate pushing past a stop (in place, returns x)."""
+    lo, hi = travel_limits(ap, vp)
+    xs = np.atleast_2d(x)
+    for pos, rate, lo_i, hi_i in ((R_PX, RDOT_PX, lo[0], hi[0]), (MU, MUDOT, lo[1], hi[1])):
+        outside = (xs[:, pos] < lo_i) | (xs[:, pos] > hi_i)
+        if outside.any():
+            xs[outside, rate] = 0.0
+            xs[:, pos] = np.clip(xs[:, pos], lo_i, hi_i)
+    xs[:, M_B] = np.clip(xs[:, M_B], lo[2], hi[2])
+    return x

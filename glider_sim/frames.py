@@ -1,0 +1,233 @@
+"""Rotations and the one place where NED/FRD meets ROS ENU/FLU (MODEL.md section 1, INTERFACES.md).
+
+Quaternions are scalar-first ``[w, x, y, z]`` (Hamilton product) and rotate
+body -> world: ``v_world = R(q) v_body``. Every function takes a leading batch
+axis: ``q`` may be ``(4,)`` or ``(N, 4)``, vectors ``(3,)`` or ``(N, 3)``.
+Euler angles are ZYX: roll ``phi``, pitch ``theta``, yaw ``psi`` (rad),
+``R = Rz(psi) Ry(theta) Rx(phi)``.
+
+The model runs in NED (world) / FRD (body). ROS REP-103 wants ENU (``map``) /
+FLU (``base_link``). Both changes of axes are proper rotations by pi:
+
+- ``T_ENU_NED`` = [[0,1,0],[1,0,0],[0,0,-1]]: swap north/east, flip down to up;
+- ``S_FLU_FRD`` = diag(1,-1,-1): right -> left, down -> up.
+
+Both are their own inverse. Vectors (and pseudo-vectors such as angular
+velocity or half vorticity) change as ``T v`` / ``S v``; 3x3 world tensors
+(gradients, covariances) as ``T G T^T``; the attitude as
+``R_enu_flu = T R_ned_frd S``. With ``frame_convention: ned`` the values pass
+through unchanged and only the frame ids change.
+"""
+from __future__ import annotations
+
+from typing import Literal
+
+import numpy as np
+
+from .params import ConfigError
+
+# ---------------------------------------------------------------- quaternions and rotations
+
+
+def quat_to_rot(q: np.ndarray) -> np.ndarray:
+    """Rotation matrices (..., 3, 3), body -> world, of unit quaternions (..., 4)."""
+    q = np.asarray(q, dtype=float)
+    # Unpacking q.T and transposing back keeps this cheap for a single q and for a batch alike.
+    w, x, y, z = q.T
+    xx, yy, zz = x * x, y * y, z * z
+    xy, xz, yz = x * y, x * z, y * z
+    wx, wy, wz = w * x, w * y, w * z
+    R = np.array([1.0 - 2.0 * (yy + zz), 2.0 * (xy - wz), 2.0 * (xz + wy),
+                  2.0 * (xy + wz), 1.0 - 2.0 * (xx + zz), 2.0 * (yz - wx),
+                  2.0 * (xz - wy), 2.0 * (yz + wx), 1.0 - 2.0 * (xx + yy)])
+    return R.T.reshape(q.shape[:-1] + (3, 3))
+
+
+def rot_to_quat(R: np.ndarray) -> np.ndarray:
+    """Unit quaternions (..., 4) with ``w >= 0`` of rotation matrices (..., 3, 3) (Shepperd's method)."""
+    R = np.asarray(R, dtype=float)
+    r00, r01, r02 = R[..., 0, 0], R[..., 0, 1], R[..., 0, 2]
+    r10, r11, r12 = R[..., 1, 0], R[..., 1, 1], R[..., 1, 2]
+    r20, r21, r22 = R[..., 2, 0], R[..., 2, 1], R[..., 2, 2]
+    # Row k is 4 q_k q (k = w, x, y, z); use the row with the largest 4 q_k^2 (best conditioned).
+    rows = np.stack([
+        np.stack([1.0 + r00 + r11 + r22, r21 - r12, r02 - r20, r10 - r01], axis=-1),
+        np.stack([r21 - r12, 1.0 + r00 - r11 - r22, r01 + r10, r02 + r20], axis=-1),
+        np.stack([r02 - r20, r01 + r10, 1.0 - r00 + r11 - r22, r12 + r21], axis=-1),
+        np.stack([r10 - r01, r02 + r20, r12 + r21, 1.0 - r00 - r11 + r22], axis=-1),
+    ], axis=-2)
+    diag = np.diagonal(rows, axis1=-2, axis2=-1)
+    k = np.argmax(diag, axis=-1)[..., None, None]
+    q = np.take_along_axis(rows, k, axis=-2)[..., 0, :]
+    q = quat_normalize(q)
+    return np.where(q[..., :1] < 0.0, -q, q)
+
+
+def quat_multiply(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Hamilton product ``a (x) b`` (..., 4): rotation ``b`` first, then ``a``."""
+    a = np.asarray(a, dtype=float)
+    b = np.asarray(b, dtype=float)
+    aw, ax, ay, az = a[..., 0], a[..., 1], a[..., 2], a[..., 3]
+    bw, bx, by, bz = b[..., 0], b[..., 1], b[..., 2], b[..., 3]
+    return np.stack([
+        aw * bw - ax * bx - ay * by - az * bz,
+        aw * bx + ax * bw + ay * bz - az * by,
+        aw * by - ax * bz + ay * bw + az * bx,
+        aw * bz + ax * by - ay * bx + az * bw,
+    ], axis=-1)
+
+
+def quat_conjugate(q: np.ndarray) -> np.ndarray:
+    """Conjugate ``[w, -x, -y, -z]``: the inverse rotation of a unit quaternion."""
+    return np.asarray(q, dtype=float) * np.array([1.0, -1.0, -1.0, -1.0])
+
+
+def quat_normalize(q: np.ndarray) -> np.ndarray:
+    """``q / |q|`` along the last axis."""
+    q = np.asarray(q, dtype=float)
+    return q / np.linalg.norm(q, axis=-1, keepdims=True)
+
+
+def euler_to_quat(phi, theta, psi) -> np.ndarray:
+    """Unit quaternions (..., 4) of ZYX Euler angles roll, pitch, yaw (rad; arrays broadcast)."""
+    phi, theta, psi = np.broadcast_arrays(*(0.5 * np.asarray(a, dtype=float) for a in (phi, theta, psi)))
+    cf, sf = np.cos(phi), np.sin(phi)
+    ct, st = np.cos(theta), np.sin(theta)
+    cp, sp = np.cos(psi), np.sin(psi)
+    # q = q_z(psi) (x) q_y(theta) (x) q_x(phi)
+    return np.stack([
+        cf * ct * cp + sf * st * sp,
+        sf * ct * cp - cf * st * sp,
+        cf * st * cp + sf * ct * sp,
+        cf * ct * sp - sf * st * cp,
+    ], axis=-1)
+
+
+def quat_to_euler(q: np.ndarray) -> np.ndarray:
+    """ZYX Euler angles (..., 3) = [roll, pitch, yaw] (rad) of unit quaternions (..., 4).
+
+    Roll and yaw in (-pi, pi], pitch in [-pi/2, pi/2]; ill-conditioned near pitch +-90 deg.
+    """
+    q = np.asarray(q, dtype=float)
+    w, x, y, z = q[..., 0], q[..., 1], q[..., 2], q[..., 3]
+    phi = np.arctan2(2.0 * (w * x + y * z), 1.0 - 2.0 * (x * x + y * y))
+    theta = np.arcsin(np.clip(2.0 * (w * y - z * x), -1.0, 1.0))
+    psi = np.arctan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
+    return np.stack([phi, theta, psi], axis=-1)
+
+
+def hat(a: np.ndarray) -> np.ndarray:
+    """Skew matrices (..., 3, 3) with ``hat(a) b = a x b``."""
+    a = np.asarray(a, dtype=float)
+    A = np.zeros(a.shape + (3,))
+    A[..., 0, 1], A[..., 0, 2] = -a[..., 2], a[..., 1]
+    A[..., 1, 0], A[..., 1, 2] = a[..., 2], -a[..., 0]
+    A[..., 2, 0], A[..., 2, 1] = -a[..., 1], a[..., 0]
+    return A
+
+
+def vee(A: np.ndarray) -> np.ndarray:
+    """Inverse of ``hat``: the vector (..., 3) of skew matrices (..., 3, 3)."""
+    A = np.asarray(A, dtype=float)
+    return np.stack([A[..., 2, 1], A[..., 0, 2], A[..., 1, 0]], axis=-1)
+
+
+# ---------------------------------------------------------------- NED/FRD <-> ENU/FLU (REP-103)
+
+def _constant(values) -> np.ndarray:
+    a = np.array(values, dtype=float)
+    a.setflags(write=False)
+    return a
+
+
+T_ENU_NED = _constant([[0, 1, 0], [1, 0, 0], [0, 0, -1]])       # v_enu = T v_ned (and back)
+S_FLU_FRD = _constant(np.diag([1, -1, -1]))                     # v_flu = S v_frd (and back)
+Q_ENU_NED = _constant([0, np.sqrt(0.5), np.sqrt(0.5), 0])       # quaternion of T: pi about (north + east)/sqrt(2)
+Q_FRD_FLU = _constant([0, 1, 0, 0])                             # quaternion of S: pi about forward
+
+
+def ned_to_enu_vector(v: np.ndarray) -> np.ndarray:
+    """World vectors (..., 3) NED -> ENU: [north, east, down] -> [east, north, up]. Its own inverse."""
+    v = np.asarray(v, dtype=float)
+    return np.stack([v[..., 1], v[..., 0], -v[..., 2]], axis=-1)
+
+
+def frd_to_flu_vector(v: np.ndarray) -> np.ndarray:
+    """Body vectors (..., 3) FRD -> FLU: [fwd, right, down] -> [fwd, left, up]. Its own inverse."""
+    return np.asarray(v, dtype=float) * np.array([1.0, -1.0, -1.0])
+
+
+enu_to_ned_vector = ned_to_enu_vector   # T is an involution
+flu_to_frd_vector = frd_to_flu_vector   # S is an involution
+
+
+def ned_frd_quat_to_enu_flu(q_ned_frd: np.ndarray) -> np.ndarray:
+    """Attitude of FLU body in ENU world: ``q_enu_flu = q_(ENU<-NED) (x) q_ned_frd (x) q_(FRD<-FLU)``."""
+    return quat_multiply(quat_multiply(Q_ENU_NED, q_ned_frd), Q_FRD_FLU)
+
+
+def enu_flu_quat_to_ned_frd(q_enu_flu: np.ndarray) -> np.ndarray:
+    """Inverse of ``ned_frd_quat_to_enu_flu``: ``q_ned_frd = q_(NED<-ENU) (x) q_enu_flu (x) q_(FLU<-FRD)``."""
+    return quat_multiply(quat_multiply(quat_conjugate(Q_ENU_NED), q_enu_flu), quat_conjugate(Q_FRD_FLU))
+
+
+def ned_to_enu_gradient(G: np.ndarray) -> np.ndarray:
+    """World 3x3 tensors (..., 3, 3) NED -> ENU, ``T G T^T``: flow gradient dV/dX, covariances."""
+    return T_ENU_NED @ np.asarray(G, dtype=float) @ T_ENU_NED.T
+
+
+# ---------------------------------------------------------------- the published convention
+
+FrameConvention = Literal["enu", "ned"]
+FRAME_IDS = {"enu": ("map", "base_link"), "ned": ("map_ned", "base_link_frd")}
+
+
+def check_convention(convention: str) -> FrameConvention:
+    """The convention if valid, else ConfigError on ``frame_convention``."""
+    if convention not in FRAME_IDS:
+        raise ConfigError("frame_convention", f"must be one of {sorted(FRAME_IDS)}, got {convention!r}")
+    return convention
+
+
+def frame_ids(convention: FrameConvention = "enu") -> tuple[str, str]:
+    """``(world_frame, body_frame)``: ``("map", "base_link")`` or ``("map_ned", "base_link_frd")``."""
+    return FRAME_IDS[check_convention(convention)]
+
+
+def world_vector_to_ros(v_ned: np.ndarray, convention: FrameConvention = "enu") -> np.ndarray:
+    """Model world vector (NED) -> published world frame."""
+    return ned_to_enu_vector(v_ned) if check_convention(convention) == "enu" else np.asarray(v_ned, dtype=float)
+
+
+def body_vector_to_ros(v_frd: np.ndarray, convention: FrameConvention = "enu") -> np.ndarray:
+    """Model body vector (FRD) -> published body frame (angular rates, specific force, velocities)."""
+    return frd_to_flu_vector(v_frd) if check_convention(convention) == "enu" else np.asarray(v_frd, dtype=float)
+
+
+def quat_to_ros(q_ned_frd: np.ndarray, convention: FrameConvention = "enu") -> np.ndarray:
+    """Model attitude (FRD in NED) -> published body in published world, scalar-first."""
+    if check_convention(convention) == "enu":
+        return ned_frd_quat_to_enu_flu(q_ned_frd)
+    return np.asarray(q_ned_frd, dtype=float)
+
+
+def gradient_to_ros(G_ned: np.ndarray, convention: FrameConvention = "enu") -> np.ndarray:
+    """Model world 3x3 tensor (NED) -> published world frame."""
+    return ned_to_enu_gradient(G_ned) if check_convention(convention) == "enu" else np.asarray(G_ned, dtype=float)
+
+
+def world_vector_from_ros(v: np.ndarray, convention: FrameConvention = "enu") -> np.ndarray:
+    """Received world vector -> model NED."""
+    return enu_to_ned_vector(v) if check_convention(convention) == "enu" else np.asarray(v, dtype=float)
+
+
+def body_vector_from_ros(v: np.ndarray, convention: FrameConvention = "enu") -> np.ndarray:
+    """Received body vector -> model FRD."""
+    return flu_to_frd_vector(v) if check_convention(convention) == "enu" else np.asarray(v, dtype=float)
+
+
+def quat_from_ros(q: np.ndarray, convention: FrameConvention = "enu") -> np.ndarray:
+    """Received attitude (scalar-first) -> model FRD in NED."""
+    if check_convention(convention) == "enu":
+        return enu_flu_quat_to_ned_frd(q)
+    return np.asarray(q, dtype=float)

@@ -1,0 +1,95 @@
+"""Stepping the model: the plant (model + flow + servo), fixed-step RK4 and a solve_ivp reference.
+
+The actuator set-point is held constant over a step (zero-order hold, as a
+digital controller delivers it). After every step the quaternion is
+renormalised (M3) and the actuator travel limits are enforced.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import cached_property
+from typing import Callable
+
+import numpy as np
+from scipy.integrate import solve_ivp
+
+from .actuators import enforce_limits, servo_input, servo_limits
+from .flow import Flow
+from .model import POS, QUAT, Terms, derivative, evaluate
+from .params import GliderParams
+
+
+@dataclass(frozen=True)
+class Plant:
+    """The simulated vehicle: model, flow and actuator servo. States NED/FRD, SI (layout in model.py)."""
+
+    params: GliderParams
+    flow: Flow
+
+    @cached_property
+    def limits(self) -> np.ndarray:
+        """Servo limits of the parameter set (see actuators.servo_limits)."""
+        return servo_limits(self.params.actuators, self.params.vehicle)
+
+    def terms(self, t: float, x: np.ndarray, setpoint: np.ndarray) -> Terms:
+        """Every model term at (t, x) with the servo driving towards ``setpoint`` [r_px, mu, m_b]."""
+        u = servo_input(x, setpoint, self.limits)
+        return evaluate(x, u, self.flow.sample(np.atleast_2d(x)[:, POS], t), self.params)
+
+    def rhs(self, t: float, x: np.ndarray, setpoint: np.ndarray) -> np.ndarray:
+        """State derivative, same shape as x."""
+        u = servo_input(x, setpoint, self.limits)
+        return derivative(x, u, self.flow.sample(np.atleast_2d(x)[:, POS], t), self.params)
+
+    def project(self, x: np.ndarray) -> np.ndarray:
+        """Unit quaternion and actuator hard stops (in place, returns x)."""
+        xs = np.atleast_2d(x)
+        xs[:, QUAT] /= np.linalg.norm(xs[:, QUAT], axis=1, keepdims=True)
+        return enforce_limits(x, self.params.actuators, self.params.vehicle)
+
+    def step(self, t: float, x: np.ndarray, setpoint: np.ndarray, dt: float) -> np.ndarray:
+        """One classical RK4 step of length dt (s)."""
+        k1 = self.rhs(t, x, setpoint)
+        k2 = self.rhs(t + 0.5 * dt, x + 0.5 * dt * k1, setpoint)
+        k3 = self.rhs(t + 0.5 * dt, x + 0.5 * dt * k2, setpoint)
+        k4 = self.rhs(t + dt, x + dt * k3, setpoint)
+        return self.project(x + (dt / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4))
+
+
+Schedule = Callable[[float], np.ndarray]
+
+
+def simulate(plant: Plant, x0: np.ndarray, duration: float, dt: float, setpoint: Schedule,
+             output_every: int = 1) -> tuple[np.ndarray, np.ndarray]:
+    """Fixed-step RK4 from t = 0 over ``duration`` (s); the set-point ``setpoint(t)`` is sampled each step.
+
+    Returns times (M,) and states (M, 19) every ``output_every`` steps, both ends included.
+    """
+    n = int(round(duration / dt))
+    if n < 1 or abs(n * dt - duration) > 1e-9 * max(1.0, duration):
+        raise ValueError(f"duration {duration} s must be a positive multiple of dt {dt} s")
+    x = plant.project(np.array(x0, dtype=float))
+    times, states = [0.0], [x.copy()]
+    for i in range(n):
+        t = i * dt
+        x = plant.step(t, x, setpoint(t), dt)
+        if (i + 1) % output_every == 0 or i + 1 == n:
+            times.append((i + 1) * dt)
+            states.append(x.copy())
+    return np.array(times), np.array(states)
+
+
+def simulate_reference(plant: Plant, x0: np.ndarray, t_eval: np.ndarray, setpoint: np.ndarray,
+                       rtol: float = 1e-10, atol: float = 1e-12) -> np.ndarray:
+    """Adaptive reference solution (scipy DOP853) with a constant set-point; states at t_eval (M, 19).
+
+    The quaternion is not renormalised inside the solver (its norm is conserved
+    by M3 to the solver's tolerance); it is normalised on output.
+    """
+    sol = solve_ivp(lambda t, x: plant.rhs(t, x, setpoint), (0.0, float(t_eval[-1])),
+                    np.array(x0, dtype=float), method="DOP853", t_eval=t_eval, rtol=rtol, atol=atol)
+    if not sol.success:
+        raise RuntimeError(f"reference integration failed: {sol.message}")
+    states = sol.y.T.copy()
+    states[:, QUAT] /= np.linalg.norm(states[:, QUAT], axis=1, keepdims=True)
+    return states

@@ -1,0 +1,333 @@
+"""The 8-DOF glider model in an unsteady, nonuniform flow: equations M1-M12 of MODEL.md.
+
+Inertial frame NED, body frame FRD, origin at the centre of buoyancy, SI units.
+Every function takes one state (19,) or a batch (N,19) and evaluates the same
+per-state kernel. The kernel is compiled with numba when it is installed (a
+right-hand side then costs a few microseconds, which is what lets the
+simulator run thousands of times faster than real time and the filter
+propagate its sigma points cheaply); without numba the same code runs as
+plain Python, correct but about a hundred times slower.
+
+State layout (the one definition; use the names, not numbers):
+
+    x = [X (3), q (4, scalar first), v (3), omega (3),
+         r_px, mu, rdot_px, mudot, m_b, E]                  (19)
+
+``E`` is the energy used so far (J), integrated with the motion so that the
+energy budget is as accurate as the trajectory. Input (from the actuator
+servo): ``u = [rddot_px, muddot, mdot_b]``.
+"""
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import numpy as np
+
+from .flow import FlowSample
+from .params import GliderParams
+
+try:
+    from numba import njit
+except ImportError:  # pragma: no cover - exercised only where numba is absent
+    def njit(*args, **kwargs):
+        return args[0] if args and callable(args[0]) else (lambda f: f)
+
+# ---------------------------------------------------------------- state layout
+POS = slice(0, 3)
+QUAT = slice(3, 7)
+VEL = slice(7, 10)
+OMEGA = slice(10, 13)
+NU = slice(7, 13)          # [v, omega]
+R_PX, MU, RDOT_PX, MUDOT, M_B, ENERGY = 13, 14, 15, 16, 17, 18
+N_STATE = 19
+# input layout
+RDDOT_PX, MUDDOT, MDOT_B = 0, 1, 2
+N_INPUT = 3
+
+
+_MATRIX_FIELDS = ("J_rb", "M_f", "J_f", "C_f")
+_SCALAR_FIELDS = ("mbar", "m_rb", "m_p", "R_p", "K_D0", "K_D", "K_L0", "K_L", "K_beta", "K_M0", "K_M",
+                  "K_q", "K_MY", "K_r", "K_MR", "K_p", "d_v", "d_w", "g")
+_ENERGY_FIELDS = ("drive_efficiency", "pump_efficiency", "hotel_power")
+CONSTANTS_DTYPE = np.dtype([(n, "f8") for n in _SCALAR_FIELDS + _ENERGY_FIELDS]
+                           + [("r_rb", "f8", (3,))] + [(n, "f8", (3, 3)) for n in _MATRIX_FIELDS])
+
+
+def constants(p: GliderParams) -> np.ndarray:
+    """The vehicle and energy parameters as a one-element record array, the form the kernel takes (SI)."""
+    c = np.zeros(1, dtype=CONSTANTS_DTYPE)
+    for name in _SCALAR_FIELDS + ("r_rb",) + _MATRIX_FIELDS:
+        c[name] = getattr(p.vehicle, name)
+    for name in _ENERGY_FIELDS:
+        c[name] = getattr(p.actuators, name)
+    return c
+
+
+# ---------------------------------------------------------------- small vector helpers (kernel)
+
+
+@njit(cache=True)
+def cross(a, b):
+    """a x b for 3-vectors."""
+    out = np.empty(3)
+    out[0] = a[1] * b[2] - a[2] * b[1]
+    out[1] = a[2] * b[0] - a[0] * b[2]
+    out[2] = a[0] * b[1] - a[1] * b[0]
+    return out
+
+
+@njit(cache=True)
+def mv(A, b):
+    """A b for a 3x3 matrix and a 3-vector (explicit: BLAS is slow at this size)."""
+    out = np.empty(3)
+    for i in range(3):
+        out[i] = A[i, 0] * b[0] + A[i, 1] * b[1] + A[i, 2] * b[2]
+    return out
+
+
+@njit(cache=True)
+def mtv(A, b):
+    """A^T b for a 3x3 matrix and a 3-vector."""
+    out = np.empty(3)
+    for i in range(3):
+        out[i] = A[0, i] * b[0] + A[1, i] * b[1] + A[2, i] * b[2]
+    return out
+
+
+@njit(cache=True)
+def mm(A, B):
+    """A B for 3x3 matrices."""
+    out = np.empty((3, 3))
+    for i in range(3):
+        for j in range(3):
+            out[i, j] = A[i, 0] * B[0, j] + A[i, 1] * B[1, j] + A[i, 2] * B[2, j]
+    return out
+
+
+@njit(cache=True)
+def hat(a):
+    """Skew matrix: hat(a) b = a x b."""
+    return np.array([[0.0, -a[2], a[1]], [a[2], 0.0, -a[0]], [-a[1], a[0], 0.0]])
+
+
+@njit(cache=True)
+def rotation(q):
+    """R (body -> inertial) of a unit quaternion [w, x, y, z]."""
+    w, x, y, z = q[0], q[1], q[2], q[3]
+    return np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
+                     [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
+                     [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)]])
+
+
+@njit(cache=True)
+def _masses(x, c):
+    """Total mass m, first mass moment c_m, inertia J about the CB, and r_p (section 2, M1)."""
+    r_p = np.array([x[R_PX], -c.R_p * np.sin(x[MU]), c.R_p * np.cos(x[MU])])        # M1
+    m = c.m_rb + c.m_p + x[M_B]
+    c_m = c.m_rb * c.r_rb + c.m_p * r_p
+    J = c.J_rb - c.m_p * mm(hat(r_p), hat(r_p))
+    return m, c_m, J, r_p
+
+
+@njit(cache=True)
+def _mtot(m, c_m, J, c):
+    """Generalised mass [[m I + M_f, hat(c)^T + C_f^T], [hat(c) + C_f, J + J_f]] (M6)."""
+    M = np.empty((6, 6))
+    hc = hat(c_m)
+    M[:3, :3] = m * np.eye(3) + c.M_f
+    M[:3, 3:] = hc.T + c.C_f.T
+    M[3:, :3] = hc + c.C_f
+    M[3:, 3:] = J + c.J_f
+    return M
+
+
+# aux columns of the kernel
+A_V, A_ALPHA, A_BETA, A_UPX, A_UMU, A_POWER = 0, 1, 2, 3, 4, 5
+A_SPECIFIC_FORCE, A_V_R, A_OMEGA_R, A_V_F, A_OMEGA_F = slice(6, 9), slice(9, 12), slice(12, 15), \
+    slice(15, 18), slice(18, 21)
+A_K, A_R_P, A_RHS = slice(21, 24), slice(24, 27), slice(27, 33)
+N_AUX = 33
+
+
+@njit(cache=True)
+def _kernel(x, u, V_fi, dVdt_i, G_i, c, xdot, aux):
+    """Evaluate M1-M12 for one state x (19,) with input u (3,) and the flow at the CB (inertial)."""
+    g = c.g
+    q = x[QUAT]
+    R = rotation(q)
+    v = x[VEL].copy()
+    w = x[OMEGA].copy()
+    rdot_px, mudot = x[RDOT_PX], x[MUDOT]
+    rddot_px, muddot, mdot_b = u[RDDOT_PX], u[MUDDOT], u[MDOT_B]
+
+    # masses and the moving mass (section 2, M1, M2)
+    k = R[2, :].copy()                                         # R^T e3
+    m, c_m, J, r_p = _masses(x, c)
+    mtilde = m - c.mbar
+    e1xr = np.array([0.0, -r_p[2], r_p[1]])                    # e1 x r_p
+    rdot_p = np.array([rdot_px, 0.0, 0.0]) + e1xr * mudot      # M2
+    rddot_p = (np.array([rddot_px, 0.0, 0.0]) + e1xr * muddot
+               - np.array([0.0, r_p[1], r_p[2]]) * mudot * mudot)
+
+    # the flow in body axes (M4, M5)
+    v_f = mtv(R, V_fi)
+    G_b = mm(R.T, mm(G_i, R))
+    a_f = mtv(R, dVdt_i + mv(G_i, V_fi))
+    omega_f = 0.5 * np.array([G_b[2, 1] - G_b[1, 2], G_b[0, 2] - G_b[2, 0], G_b[1, 0] - G_b[0, 1]])
+    v_r = v - v_f
+    omega_r = w - omega_f
+    vdot_f = -cross(w, v_f) + mtv(R, dVdt_i) + mv(G_b, v)         # M5
+    omegadot_f = -cross(w, omega_f)
+
+    # fluid impulse of the relative motion (M7)
+    P = mv(c.M_f, v_r) + mtv(c.C_f, omega_r)
+    H = mv(c.C_f, v_r) + mv(c.J_f, omega_r)
+
+    # viscous forces and moments (M11, M12)
+    V = np.sqrt(v_r[0] ** 2 + v_r[1] ** 2 + v_r[2] ** 2)
+    alpha = np.arctan2(v_r[2], v_r[0])
+    beta = np.arcsin(min(1.0, max(-1.0, v_r[1] / max(V, 1e-12)))) if V > 0 else 0.0   # guarded at V -> 0
+    V2 = V * V
+    D = (c.K_D0 + c.K_D * alpha * alpha) * V2
+    SF = c.K_beta * beta * V2
+    L = (c.K_L0 + c.K_L * alpha) * V2
+    ca, sa, cb, sb = np.cos(alpha), np.sin(alpha), np.cos(beta), np.sin(beta)
+    R_BW = np.array([[ca * cb, -ca * sb, -sa], [sb, cb, 0.0], [sa * cb, -sa * sb, ca]])    # M11
+    F_visc = mv(R_BW, np.array([-D, SF, -L])) - c.d_v * v_r
+    T_visc = V2 * np.array([c.K_MR * beta + c.K_p * omega_r[0],
+                            c.K_M0 + c.K_M * alpha + c.K_q * omega_r[1],
+                            c.K_MY * beta + c.K_r * omega_r[2]]) - c.d_w * omega_r        # M12
+
+    # right-hand side (M8, M9)
+    coriolis_p = 2.0 * cross(w, rdot_p) + rddot_p
+    f = (mtilde * g * k
+         + c.mbar * a_f
+         - cross(w, P) - mtv(G_b, P)
+         + mv(c.M_f, vdot_f) + mtv(c.C_f, omegadot_f)
+         + F_visc
+         - m * cross(w, v) - cross(w, cross(w, c_m))
+         - c.m_p * coriolis_p)                                                        # M8
+    tau = (cross(c_m, g * k)
+           - cross(w, H) - cross(v_r, P)
+           + mv(c.C_f, vdot_f) + mv(c.J_f, omegadot_f)
+           + T_visc
+           - cross(w, mv(J, w)) - cross(c_m, cross(w, v))
+           - c.m_p * cross(r_p, coriolis_p))                                          # M9
+
+    # the solve (M6)
+    rhs = np.concatenate((f, tau))
+    nudot = np.linalg.solve(_mtot(m, c_m, J, c), rhs)
+    vdot, wdot = nudot[:3], nudot[3:]
+
+    # kinematics (M3): Xdot = R v, qdot = 1/2 q (x) [0, omega]
+    xdot[POS] = mv(R, v)
+    xdot[3] = -0.5 * (q[1] * w[0] + q[2] * w[1] + q[3] * w[2])
+    xdot[4:7] = 0.5 * (q[0] * w + cross(q[1:], w))
+    xdot[VEL] = vdot
+    xdot[OMEGA] = wdot
+
+    # actuator loads (M10) and electrical power (section 6)
+    a = vdot + cross(w, v)
+    a_p = a + cross(wdot, r_p) + cross(w, cross(w, r_p)) + coriolis_p
+    F_int = c.m_p * (a_p - g * k)
+    u_px = F_int[0]
+    u_mu = e1xr[1] * F_int[1] + e1xr[2] * F_int[2]
+    depth = x[2]
+    pump = g * depth * -mdot_b if (mdot_b < 0.0 and depth > 0.0) else 0.0    # pumping out at depth
+    power = ((abs(u_px * rdot_px) + abs(u_mu * mudot)) / c.drive_efficiency
+             + pump / c.pump_efficiency + c.hotel_power)
+    xdot[R_PX] = rdot_px
+    xdot[MU] = mudot
+    xdot[RDOT_PX] = rddot_px
+    xdot[MUDOT] = muddot
+    xdot[M_B] = mdot_b
+    xdot[ENERGY] = power
+
+    aux[A_V], aux[A_ALPHA], aux[A_BETA] = V, alpha, beta
+    aux[A_UPX], aux[A_UMU], aux[A_POWER] = u_px, u_mu, power
+    aux[A_SPECIFIC_FORCE] = a - g * k
+    aux[A_V_R] = v_r
+    aux[A_OMEGA_R] = omega_r
+    aux[A_V_F] = v_f
+    aux[A_OMEGA_F] = omega_f
+    aux[A_K] = k
+    aux[A_R_P] = r_p
+    aux[A_RHS] = rhs
+
+
+@njit(cache=True)
+def _kernel_batch(x, u, V_f, dVdt, G, constants, xdot, aux):
+    c = constants[0]
+    for n in range(x.shape[0]):
+        _kernel(x[n], u[n], V_f[n], dVdt[n], G[n], c, xdot[n], aux[n])
+
+
+class Terms(NamedTuple):
+    """The model's terms for a batch of N states (body axes, SI)."""
+
+    xdot: np.ndarray            # (N,19) state derivative
+    V: np.ndarray               # (N,) flow-relative speed, m/s
+    alpha: np.ndarray           # (N,) angle of attack, rad
+    beta: np.ndarray            # (N,) sideslip, rad
+    u_px: np.ndarray            # (N,) lead-screw force, N (M10)
+    u_mu: np.ndarray            # (N,) roll-drive torque, N m (M10)
+    power: np.ndarray           # (N,) electrical power, W
+    specific_force: np.ndarray  # (N,3) a - g k at the CB (what an accelerometer there reads), m/s^2
+    v_r: np.ndarray             # (N,3) flow-relative velocity, m/s
+    omega_r: np.ndarray         # (N,3) flow-relative angular velocity, rad/s
+    v_f: np.ndarray             # (N,3) flow velocity at the CB, m/s
+    omega_f: np.ndarray         # (N,3) fluid rotation rate (half vorticity), rad/s
+    k: np.ndarray               # (N,3) direction of gravity
+    r_p: np.ndarray             # (N,3) moving-mass position, m
+    rhs: np.ndarray             # (N,6) [f; tau] of M8, M9
+
+
+_CONSTANTS_CACHE: dict[int, tuple[GliderParams, np.ndarray]] = {}
+
+
+def _constants_of(p: GliderParams) -> np.ndarray:
+    hit = _CONSTANTS_CACHE.get(id(p))
+    if hit is None or hit[0] is not p:
+        hit = (p, constants(p))
+        _CONSTANTS_CACHE[id(p)] = hit
+    return hit[1]
+
+
+def _run(x: np.ndarray, u: np.ndarray, flow: FlowSample, p: GliderParams) -> tuple[np.ndarray, np.ndarray]:
+    x2 = np.ascontiguousarray(np.atleast_2d(x), dtype=float)
+    n = x2.shape[0]
+    u2 = np.ascontiguousarray(np.broadcast_to(u, (n, N_INPUT)), dtype=float)
+    xdot = np.empty((n, N_STATE))
+    aux = np.empty((n, N_AUX))
+    _kernel_batch(x2, u2, np.ascontiguousarray(flow.V, dtype=float), np.ascontiguousarray(flow.dVdt, dtype=float),
+                  np.ascontiguousarray(flow.G, dtype=float), _constants_of(p), xdot, aux)
+    return xdot, aux
+
+
+def evaluate(x: np.ndarray, u: np.ndarray, flow: FlowSample, p: GliderParams) -> Terms:
+    """All terms of M1-M12 for states x (19,)/(N,19), inputs u (3,)/(N,3), flow samples at the CB (N points)."""
+    xdot, aux = _run(x, u, flow, p)
+    return Terms(xdot, aux[:, A_V], aux[:, A_ALPHA], aux[:, A_BETA], aux[:, A_UPX], aux[:, A_UMU],
+                 aux[:, A_POWER], aux[:, A_SPECIFIC_FORCE], aux[:, A_V_R], aux[:, A_OMEGA_R],
+                 aux[:, A_V_F], aux[:, A_OMEGA_F], aux[:, A_K], aux[:, A_R_P], aux[:, A_RHS])
+
+
+def derivative(x: np.ndarray, u: np.ndarray, flow: FlowSample, p: GliderParams) -> np.ndarray:
+    """State derivative xdot, same shape as x."""
+    xdot = _run(x, u, flow, p)[0]
+    return xdot[0] if np.ndim(x) == 1 else xdot
+
+
+def generalised_mass(x: np.ndarray, p: GliderParams) -> tuple[np.ndarray, np.ndarray]:
+    """Mtot (6,6) (M6) and first mass moment c (3,) of one state."""
+    c = _constants_of(p)[0]
+    m, c_m, J, _ = _masses(np.ascontiguousarray(x, dtype=float), c)
+    return _mtot(m, c_m, J, c), c_m
+
+
+def mechanical_energy(x: np.ndarray, p: GliderParams) -> float:
+    """T1 invariant E = 1/2 nu^T Mtot nu + g (|c| - c . k) (still water, mtilde = 0, fixed moving mass), J."""
+    M, c_m = generalised_mass(x, p)
+    nu = x[NU]
+    k = rotation(np.ascontiguousarray(x[QUAT]))[2, :]
+    return 0.5 * nu @ M @ nu + p.vehicle.g * (np.linalg.norm(c_m) - c_m @ k)

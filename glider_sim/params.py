@@ -1,0 +1,272 @@
+"""Vehicle, actuator and sensor parameters (MODEL.md sections 6, 6b, 8).
+
+Frozen dataclasses, loaded from YAML in the ROS 2 parameter-file form
+(``/**: ros__parameters: {...}``) so that all three nodes read the same file.
+ROS parameters cannot nest arrays, so 3x3 matrices are 9-element row-major
+lists in the file; overrides in a scenario also accept a nested 3x3.
+Every value is checked at construction: a bad one raises ``ConfigError``
+naming the field and the allowed range. All quantities SI, NED/FRD.
+"""
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Mapping
+
+import numpy as np
+import yaml
+
+
+class ConfigError(ValueError):
+    """A configuration value outside its allowed range; ``field`` names it."""
+
+    def __init__(self, field_name: str, message: str):
+        super().__init__(f"{field_name}: {message}")
+        self.field = field_name
+
+
+# ---------------------------------------------------------------- checks
+
+
+def as_float(name: str, value: Any) -> float:
+    """A finite float, or ConfigError naming ``name``."""
+    if isinstance(value, bool):
+        raise ConfigError(name, f"must be a finite number, got {value!r}")
+    try:
+        x = float(value)
+    except (TypeError, ValueError):
+        raise ConfigError(name, f"must be a finite number, got {value!r}") from None
+    if not math.isfinite(x):
+        raise ConfigError(name, f"must be a finite number, got {value!r}")
+    return x
+
+
+def as_vector(name: str, value: Any, n: int = 3) -> np.ndarray:
+    """A finite float vector of length ``n`` (read-only)."""
+    try:
+        a = np.array(value, dtype=float).reshape(-1)
+    except (TypeError, ValueError):
+        raise ConfigError(name, f"must be a list of {n} finite numbers, got {value!r}") from None
+    if a.size != n or not np.all(np.isfinite(a)):
+        raise ConfigError(name, f"must be a list of {n} finite numbers, got {value!r}")
+    a.setflags(write=False)
+    return a
+
+
+def as_matrix3(name: str, value: Any) -> np.ndarray:
+    """A finite 3x3 matrix from a nested 3x3 or a flat row-major 9-list (read-only)."""
+    try:
+        a = np.array(value, dtype=float)
+    except (TypeError, ValueError):
+        raise ConfigError(name, f"must be a 3x3 matrix (nested, or 9 numbers row-major), got {value!r}") from None
+    if a.size != 9 or a.shape not in ((9,), (3, 3)) or not np.all(np.isfinite(a)):
+        raise ConfigError(name, f"must be a 3x3 matrix (nested, or 9 numbers row-major) of finite numbers, got {value!r}")
+    a = a.reshape(3, 3)
+    a.setflags(write=False)
+    return a
+
+
+def check_positive(name: str, x: float, allow_zero: bool = False) -> None:
+    if x < 0 or (x == 0 and not allow_zero):
+        raise ConfigError(name, f"must be {'>= 0' if allow_zero else '> 0'}, got {x}")
+
+
+def check_spd(name: str, a: np.ndarray, semi: bool = False) -> None:
+    """Symmetric positive definite (or semi-definite with ``semi``), or ConfigError."""
+    kind = "positive semi-definite" if semi else "positive definite"
+    scale = max(1.0, np.abs(a).max())
+    if not np.allclose(a, a.T, rtol=0, atol=1e-12 * scale):
+        raise ConfigError(name, f"must be symmetric {kind} (it is not symmetric)")
+    lowest = np.linalg.eigvalsh(a).min()
+    if lowest < -1e-12 * scale if semi else lowest <= 0:
+        raise ConfigError(name, f"must be symmetric {kind} (lowest eigenvalue {lowest:.3g})")
+
+
+# ---------------------------------------------------------------- dataclasses
+
+
+def _diag(*d: float) -> np.ndarray:
+    return np.diag(d).astype(float)
+
+
+@dataclass(frozen=True, eq=False)
+class Vehicle:
+    """Hull, masses, added mass and hydrodynamic coefficients (MODEL.md section 8)."""
+
+    mbar: float = 52.0                       # displaced fluid mass, kg
+    m_rb: float = 42.0                       # hull mass, kg
+    m_p: float = 9.0                         # moving mass, kg
+    m_b0: float = 1.0                        # neutral ballast mass, kg
+    r_rb: np.ndarray = field(default_factory=lambda: np.array([0.0, 0.0, 0.004]))  # hull CM from CB, m
+    R_p: float = 0.02                        # moving-mass offset from the hull axis, m
+    J_rb: np.ndarray = field(default_factory=lambda: _diag(0.3, 6.0, 6.0))  # hull inertia about CB, kg m^2
+    M_f: np.ndarray = field(default_factory=lambda: _diag(2.5, 50.0, 55.0))  # added mass, kg
+    J_f: np.ndarray = field(default_factory=lambda: _diag(0.5, 5.0, 5.0))  # added inertia, kg m^2
+    C_f: np.ndarray = field(default_factory=lambda: np.zeros((3, 3)))  # added-mass coupling, kg m
+    K_D0: float = 7.0
+    K_D: float = 55.0
+    K_L0: float = 0.0
+    K_L: float = 260.0
+    K_beta: float = -60.0
+    K_M0: float = 0.0
+    K_M: float = -100.0
+    K_q: float = -60.0
+    K_MY: float = 90.0
+    K_r: float = -60.0
+    K_MR: float = -20.0
+    K_p: float = -10.0
+    d_v: float = 0.1                         # linear translational damping, N s/m
+    d_w: float = 0.05                        # linear rotational damping, N m s
+    rho: float = 1025.0                      # water density, kg/m^3
+    g: float = 9.81                          # gravity, m/s^2
+
+    def __post_init__(self):
+        _normalise(self)
+        for name in ("mbar", "m_rb", "m_p", "m_b0", "rho"):
+            check_positive(name, getattr(self, name))
+        for name in ("R_p", "g", "d_v", "d_w", "K_D0", "K_D"):
+            check_positive(name, getattr(self, name), allow_zero=True)
+        check_spd("J_rb", self.J_rb)
+        # Added mass may be singular (a sphere has J_f = 0, a body of revolution no added roll
+        # inertia), never indefinite; the total Mtot of M6 stays definite through J_rb and m.
+        check_spd("M_f", self.M_f, semi=True)
+        check_spd("J_f", self.J_f, semi=True)
+        check_spd("M_A (added mass [[M_f, C_f^T], [C_f, J_f]])", self.M_A, semi=True)
+
+    @property
+    def M_A(self) -> np.ndarray:
+        """6x6 added-mass matrix [[M_f, C_f^T], [C_f, J_f]] (M7)."""
+        return np.block([[self.M_f, self.C_f.T], [self.C_f, self.J_f]])
+
+
+@dataclass(frozen=True, eq=False)
+class Actuators:
+    """Servo limits, travel limits and energy figures (MODEL.md section 6). Angles in rad."""
+
+    r_px_min: float = -0.03                  # m
+    r_px_max: float = 0.03                   # m
+    r_px_rate_max: float = 0.005             # m/s
+    r_px_accel_max: float = 0.01             # m/s^2
+    mu_min: float = -math.radians(60.0)      # rad
+    mu_max: float = math.radians(60.0)       # rad
+    mu_rate_max: float = math.radians(10.0)  # rad/s
+    mu_accel_max: float = math.radians(20.0)  # rad/s^2
+    m_b_min: float = -0.25                   # kg, relative to m_b0
+    m_b_max: float = 0.25                    # kg, relative to m_b0
+    mdot_b_max: float = 0.02                 # kg/s
+    pump_time_constant: float = 2.0          # s, first-order pump response inside the rate limit
+    drive_efficiency: float = 0.5
+    pump_efficiency: float = 0.3
+    hotel_power: float = 1.0                 # W
+
+    def __post_init__(self):
+        _normalise(self)
+        for lo, hi in (("r_px_min", "r_px_max"), ("mu_min", "mu_max"), ("m_b_min", "m_b_max")):
+            if getattr(self, lo) >= getattr(self, hi):
+                raise ConfigError(f"{lo}/{hi}", f"travel limits reversed or empty: {lo} must be < {hi}, "
+                                  f"got {getattr(self, lo)} >= {getattr(self, hi)}")
+        if not (-math.pi <= self.mu_min and self.mu_max <= math.pi):
+            raise ConfigError("mu_min/mu_max", f"must lie within [-pi, pi] rad, got [{self.mu_min}, {self.mu_max}]")
+        for name in ("r_px_rate_max", "r_px_accel_max", "mu_rate_max", "mu_accel_max",
+                     "mdot_b_max", "pump_time_constant"):
+            check_positive(name, getattr(self, name))
+        for name in ("drive_efficiency", "pump_efficiency"):
+            x = getattr(self, name)
+            if not 0 < x <= 1:
+                raise ConfigError(name, f"must be in (0, 1], got {x}")
+        check_positive("hotel_power", self.hotel_power, allow_zero=True)
+
+
+@dataclass(frozen=True, eq=False)
+class Sensors:
+    """Simulated sensor noise (1 sigma, white), biases and rates (MODEL.md section 6b). Angles in rad."""
+
+    attitude_noise: float = math.radians(0.2)     # rad per axis
+    gyro_noise: float = math.radians(0.01)        # rad/s
+    accel_noise: float = 0.01                     # m/s^2
+    depth_noise: float = 0.05                     # m of water (pressure sensor)
+    gps_noise: float = 3.0                        # m, horizontal
+    attitude_bias: np.ndarray = field(default_factory=lambda: np.zeros(3))  # rad, roll/pitch/yaw
+    gyro_bias: np.ndarray = field(default_factory=lambda: np.zeros(3))      # rad/s, body FRD
+    depth_bias: float = 0.0                       # m of water
+    imu_rate: float = 10.0                        # Hz
+    pressure_rate: float = 10.0                   # Hz
+    gps_rate: float = 1.0                         # Hz
+    gps_max_depth: float = 0.5                    # m: GPS fixes only shallower than this
+    p_atm: float = 101325.0                       # Pa
+
+    def __post_init__(self):
+        _normalise(self)
+        for name in ("attitude_noise", "gyro_noise", "accel_noise", "depth_noise", "gps_noise"):
+            check_positive(name, getattr(self, name), allow_zero=True)
+        for name in ("imu_rate", "pressure_rate", "gps_rate", "gps_max_depth", "p_atm"):
+            check_positive(name, getattr(self, name))
+
+
+@dataclass(frozen=True, eq=False)
+class GliderParams:
+    """Everything the vehicle file holds: the three groups above."""
+
+    vehicle: Vehicle = field(default_factory=Vehicle)
+    actuators: Actuators = field(default_factory=Actuators)
+    sensors: Sensors = field(default_factory=Sensors)
+
+    def replace(self, overrides: Mapping[str, Any]) -> "GliderParams":
+        """A copy with flat overrides ``{field_name: value}``; unknown names refused."""
+        groups = {g.name: {} for g in dataclasses.fields(self)}
+        for key, value in overrides.items():
+            if key not in _FIELD_GROUP:
+                raise ConfigError(key, f"unknown parameter (known: {', '.join(sorted(_FIELD_GROUP))})")
+            groups[_FIELD_GROUP[key]][key] = value
+        return GliderParams(**{g: dataclasses.replace(getattr(self, g), **kw) for g, kw in groups.items()})
+
+    def flat(self) -> dict[str, Any]:
+        """Flat ``{field_name: value}`` with matrices as 9-lists and vectors as lists (ROS form)."""
+        out = {}
+        for g in dataclasses.fields(self):
+            obj = getattr(self, g.name)
+            for f in dataclasses.fields(obj):
+                v = getattr(obj, f.name)
+                out[f.name] = v.reshape(-1).tolist() if isinstance(v, np.ndarray) else v
+        return out
+
+
+def _normalise(obj) -> None:
+    """Coerce each field of a frozen dataclass to a finite float / vector / 3x3 matrix."""
+    for f in dataclasses.fields(obj):
+        v = getattr(obj, f.name)
+        default = f.default_factory() if f.default is dataclasses.MISSING else f.default
+        if isinstance(default, np.ndarray):
+            v = as_matrix3(f.name, v) if default.shape == (3, 3) else as_vector(f.name, v, default.size)
+        else:
+            v = as_float(f.name, v)
+        object.__setattr__(obj, f.name, v)
+
+
+_FIELD_GROUP = {f.name: g.name
+                for g in dataclasses.fields(GliderParams)
+                for f in dataclasses.fields(g.default_factory)}
+
+
+def ros_parameters(doc: Any, source: str) -> dict[str, Any]:
+    """The ``ros__parameters`` mapping of a ROS 2 parameter file (first node entry, e.g. ``/**``)."""
+    if not isinstance(doc, dict) or not doc:
+        raise ConfigError(source, "must be a ROS 2 parameter file: '/**: ros__parameters: {...}'")
+    entry = next(iter(doc.values()))
+    if not isinstance(entry, dict) or not isinstance(entry.get("ros__parameters"), dict):
+        raise ConfigError(source, "must be a ROS 2 parameter file: '/**: ros__parameters: {...}'")
+    return entry["ros__parameters"]
+
+
+def load_params(path: str | Path, overrides: Mapping[str, Any] | None = None) -> GliderParams:
+    """Read a vehicle file (ROS parameter-file form) and apply optional flat overrides."""
+    path = Path(path)
+    try:
+        doc = yaml.safe_load(path.read_text())
+    except (OSError, yaml.YAMLError) as e:
+        raise ConfigError(str(path), f"cannot read vehicle file: {e}") from None
+    values = dict(ros_parameters(doc, str(path)))
+    values.update(overrides or {})
+    return GliderParams().replace(values)

@@ -1,0 +1,135 @@
+"""Simulated measurements from the true state (MODEL.md section 6b), NED/FRD, SI units.
+
+Each sensor adds its constant bias and white Gaussian noise (1 sigma from
+``params.Sensors``) to the truth. The IMU, the pressure sensor and the GPS
+draw from independent random streams spawned from one seed, so the same seed
+gives the same noise, and sampling one sensor more or less often does not
+change the noise of the others. The caller decides when to sample (rates).
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .frames import euler_to_quat, quat_to_euler
+from .params import Sensors
+
+# WGS-84 ellipsoid, for the local radii of curvature at the GPS origin.
+WGS84_A = 6378137.0                        # semi-major axis, m
+WGS84_E2 = 6.69437999014e-3                # first eccentricity squared
+
+
+class SensorSuite:
+    """IMU, pressure and GPS models; ``zero_noise=True`` makes every measurement truth + bias."""
+
+    def __init__(self, sensors: Sensors, rho: float, g: float, seed: int | None = None,
+                 zero_noise: bool = False):
+        self.sensors = sensors
+        self.rho = rho
+        self.g = g
+        self.zero_noise = zero_noise
+        imu_seed, pressure_seed, gps_seed = np.random.SeedSequence(seed).spawn(3)
+        self._rng_imu = np.random.default_rng(imu_seed)
+        self._rng_pressure = np.random.default_rng(pressure_seed)
+        self._rng_gps = np.random.default_rng(gps_seed)
+
+    def _noise(self, rng: np.random.Generator, sigma: float, shape: tuple[int, ...]) -> np.ndarray:
+        """White Gaussian noise of standard deviation ``sigma`` (zeros in zero-noise mode)."""
+        if self.zero_noise:
+            return np.zeros(shape)
+        return sigma * rng.standard_normal(shape)
+
+    def imu(self, q_true: np.ndarray, omega_true: np.ndarray, specific_force_true: np.ndarray):
+        """``(q_meas, omega_meas, f_meas)`` from the true attitude (NED<-FRD), rates and specific force (FRD).
+
+        Attitude: bias and noise are offsets of the ZYX Euler angles,
+        ``[phi, theta, psi]_meas = [phi, theta, psi]_true + attitude_bias + noise``
+        (so a pitch bias is exactly a pitch offset; valid away from pitch +-90 deg).
+        ``q_meas`` is returned in the hemisphere of ``q_true`` (no sign flips in the stream).
+        Gyro: ``omega + gyro_bias + noise`` (rad/s). Accelerometer: ``f + noise`` (m/s^2),
+        where the caller supplies the specific force ``a - g k``.
+        """
+        s = self.sensors
+        q_true = np.asarray(q_true, dtype=float)
+        omega_true = np.asarray(omega_true, dtype=float)
+        f_true = np.asarray(specific_force_true, dtype=float)
+        euler = (quat_to_euler(q_true) + s.attitude_bias
+                 + self._noise(self._rng_imu, s.attitude_noise, q_true.shape[:-1] + (3,)))
+        q_meas = euler_to_quat(*np.moveaxis(euler, -1, 0))
+        q_meas = np.where(np.sum(q_meas * q_true, axis=-1, keepdims=True) < 0.0, -q_meas, q_meas)
+        omega_meas = omega_true + s.gyro_bias + self._noise(self._rng_imu, s.gyro_noise, omega_true.shape)
+        f_meas = f_true + self._noise(self._rng_imu, s.accel_noise, f_true.shape)
+        return q_meas, omega_meas, f_meas
+
+    def pressure(self, depth_true):
+        """Absolute pressure (Pa) at true depth ``zeta`` (m): ``p_atm + rho g (zeta + depth_bias + noise)``."""
+        s = self.sensors
+        depth_true = np.asarray(depth_true, dtype=float)
+        noise = self._noise(self._rng_pressure, s.depth_noise, depth_true.shape)
+        return s.p_atm + self.rho * self.g * (depth_true + s.depth_bias + noise)
+
+    def depth_from_pressure(self, p):
+        """Depth (m) that an absolute pressure (Pa) indicates: ``(p - p_atm) / (rho g)`` (bias not known)."""
+        return (np.asarray(p, dtype=float) - self.sensors.p_atm) / (self.rho * self.g)
+
+    def gps(self, X_true: np.ndarray) -> tuple[float, float] | None:
+        """Horizontal fix ``(north, east)`` (m) of the CB at ``X_true`` (NED), or None at depth >= gps_max_depth."""
+        s = self.sensors
+        X_true = np.asarray(X_true, dtype=float)
+        if not X_true[2] < s.gps_max_depth:
+            return None
+        north, east = X_true[:2] + self._noise(self._rng_gps, s.gps_noise, (2,))
+        return float(north), float(east)
+
+    def imu_covariances(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Configured 3x3 covariances (orientation rad^2, angular rate (rad/s)^2, specific force (m/s^2)^2).
+
+        Each is isotropic (one sigma per sensor), hence the same in FRD and FLU axes.
+        They describe the sensor model and are reported in zero-noise mode too.
+        """
+        s = self.sensors
+        return tuple(sigma ** 2 * np.eye(3) for sigma in (s.attitude_noise, s.gyro_noise, s.accel_noise))
+
+    def pressure_variance(self) -> float:
+        """Configured variance of the pressure reading, Pa^2: ``(rho g depth_noise)^2``."""
+        return (self.rho * self.g * self.sensors.depth_noise) ** 2
+
+    def gps_variance(self) -> float:
+        """Configured variance of each horizontal GPS coordinate, m^2."""
+        return self.sensors.gps_noise ** 2
+
+
+def _radii_of_curvature(lat0: float) -> tuple[float, float]:
+    """WGS-84 meridian radius M and prime-vertical radius N (m) at latitude ``lat0`` (deg)."""
+    s2 = math.sin(math.radians(lat0)) ** 2
+    M = WGS84_A * (1.0 - WGS84_E2) / (1.0 - WGS84_E2 * s2) ** 1.5
+    N = WGS84_A / math.sqrt(1.0 - WGS84_E2 * s2)
+    return M, N
+
+
+def _wrap_degrees(a):
+    """Angle(s) in degrees wrapped to [-180, 180)."""
+    return (a + 180.0) % 360.0 - 180.0
+
+
+def geodetic_from_local(north, east, lat0: float, lon0: float) -> tuple:
+    """``(lat, lon)`` (deg, lon in [-180, 180)) of a local offset ``(north, east)`` (m) from the origin ``(lat0, lon0)`` (deg).
+
+    Equirectangular (flat-earth) mapping with the WGS-84 radii of curvature at
+    the origin: ``lat = lat0 + north / M``, ``lon = lon0 + east / (N cos lat0)``.
+    Metre-accurate over the few-km extent of a glider mission; not for use near the poles.
+    """
+    M, N = _radii_of_curvature(lat0)
+    lat = lat0 + np.degrees(np.asarray(north, dtype=float) / M)
+    lon = lon0 + np.degrees(np.asarray(east, dtype=float) / (N * math.cos(math.radians(lat0))))
+    return lat, _wrap_degrees(lon)
+
+
+def local_from_geodetic(lat, lon, lat0: float, lon0: float) -> tuple:
+    """Inverse of ``geodetic_from_local``: ``(north, east)`` (m) of ``(lat, lon)`` (deg) from the origin."""
+    M, N = _radii_of_curvature(lat0)
+    dlon = _wrap_degrees(np.asarray(lon, dtype=float) - lon0)
+    north = np.radians(np.asarray(lat, dtype=float) - lat0) * M
+    east = np.radians(dlon) * N * math.cos(math.radians(lat0))
+    return north, east

@@ -1,0 +1,190 @@
+"""The two install routes produce the layout that ROS 2 tools rely on.
+
+colcon route: `colcon build` in a temporary workspace must give `ros2 run` its
+executables in lib/glider_sim/ and `ros2 launch` the ament index marker,
+package.xml, config/ and launch/ under share/glider_sim/. pip route: the wheel
+carries the same data files and the console scripts.
+
+The build tools (requirements-build.txt) live in .venv-colcon/ in the repo,
+created on the first run and reused while requirements-build.txt is unchanged.
+"""
+import fcntl
+import importlib.util
+import json
+import os
+import shutil
+import subprocess
+import sys
+import zipfile
+from pathlib import Path
+
+import pytest
+
+pytestmark = pytest.mark.colcon
+
+REPO = Path(__file__).resolve().parent.parent
+COLCON_VENV = REPO / '.venv-colcon'
+BUILD_REQUIREMENTS = REPO / 'requirements-build.txt'
+ROS_EXECUTABLES = ('simulator', 'controller', 'estimator', 'recorder', 'bringup')
+CONSOLE_SCRIPTS = ROS_EXECUTABLES + ('glider-sim', 'glider-plot')
+REQUIRED_SHARE_FILES = ('package.xml', 'config/glider.yaml', 'launch/glider.launch.py')
+# Top-level entries of a working copy that are not part of the package source.
+NOT_SOURCE = {'.git', '.venv', '.venv-colcon', '.venv-colcon.lock', '.pytest_cache',
+              'out', 'build', 'install', 'log'}
+
+
+def _run(command, **kwargs):
+    """Run a command; on failure, fail the test with its output."""
+    result = subprocess.run(command, capture_output=True, text=True, **kwargs)
+    if result.returncode != 0:
+        pytest.fail(f"{' '.join(map(str, command))} exited {result.returncode}\n"
+                    f"--- stdout\n{result.stdout[-6000:]}\n--- stderr\n{result.stderr[-6000:]}")
+    return result
+
+
+def _clean_env(**extra):
+    """This process's environment without Python path overrides, plus `extra`."""
+    env = {k: v for k, v in os.environ.items() if k not in ('PYTHONPATH', 'VIRTUAL_ENV')}
+    env.update(extra)
+    return env
+
+
+def _build_tools() -> Path:
+    """The bin/ of .venv-colcon, (re)created when requirements-build.txt changed.
+
+    A lock file keeps two test runs in the same checkout from building it at once."""
+    stamp = COLCON_VENV / '.requirements-build.txt'
+    wanted = BUILD_REQUIREMENTS.read_text()
+    with open(REPO / '.venv-colcon.lock', 'w') as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)
+        if not (stamp.is_file() and stamp.read_text() == wanted):
+            shutil.rmtree(COLCON_VENV, ignore_errors=True)
+            _run([sys.executable, '-m', 'venv', COLCON_VENV])
+            _run([COLCON_VENV / 'bin' / 'python', '-m', 'pip', 'install', '-q',
+                  '-r', BUILD_REQUIREMENTS], env=_clean_env())
+            stamp.write_text(wanted)
+    return COLCON_VENV / 'bin'
+
+
+def _ignore_non_source(directory, names):
+    skipped = {n for n in names if n == '__pycache__' or n.endswith('.egg-info')}
+    if Path(directory) == REPO:
+        skipped |= NOT_SOURCE & set(names)
+    return skipped
+
+
+def _copy_source(destination: Path) -> Path:
+    shutil.copytree(REPO, destination, ignore=_ignore_non_source)
+    return destination
+
+
+def _repo_data_files():
+    """Every file under config/ and launch/, relative to the repo root."""
+    return sorted(p.relative_to(REPO).as_posix()
+                  for folder in ('config', 'launch') for p in (REPO / folder).rglob('*')
+                  if p.is_file() and '__pycache__' not in p.parts)
+
+
+@pytest.fixture(scope='module')
+def colcon_install(tmp_path_factory) -> Path:
+    """install/glider_sim of a fresh `colcon build` of a copy of the repo."""
+    tools = _build_tools()
+    workspace = tmp_path_factory.mktemp('ws')
+    _copy_source(workspace / 'src' / 'glider_sim')
+    _run([tools / 'colcon', 'build', '--event-handlers', 'console_direct-'],
+         cwd=workspace, env=_clean_env(PATH=f"{tools}{os.pathsep}{os.environ['PATH']}"),
+         timeout=600)
+    return workspace / 'install' / 'glider_sim'
+
+
+@pytest.fixture(scope='module')
+def wheel(tmp_path_factory) -> zipfile.ZipFile:
+    """The wheel that `pip install .` would install."""
+    tools = _build_tools()
+    scratch = tmp_path_factory.mktemp('wheel')
+    source = _copy_source(scratch / 'src')
+    _run([tools / 'python', '-m', 'pip', 'wheel', '-q', '--no-deps', '--no-build-isolation',
+          '-w', scratch / 'dist', source], env=_clean_env(), timeout=600)
+    (path,) = (scratch / 'dist').glob('glider_sim-*.whl')
+    with zipfile.ZipFile(path) as archive:
+        yield archive
+
+
+def test_colcon_installs_executables_for_ros2_run(colcon_install):
+    lib = colcon_install / 'lib' / 'glider_sim'
+    for name in CONSOLE_SCRIPTS:
+        assert os.access(lib / name, os.X_OK), f"{lib / name} missing or not executable"
+
+
+def test_colcon_installs_ament_index_marker_and_share_files(colcon_install):
+    assert (colcon_install / 'share/ament_index/resource_index/packages/glider_sim').is_file()
+    share = colcon_install / 'share' / 'glider_sim'
+    for relative in REQUIRED_SHARE_FILES:
+        assert (share / relative).is_file(), f"{share / relative} missing"
+    for relative in _repo_data_files():
+        installed = share / relative
+        assert installed.is_file(), f"{relative} not installed to {share}"
+        assert installed.read_bytes() == (REPO / relative).read_bytes(), relative
+
+
+def test_colcon_install_runs_from_the_install_tree(colcon_install, tmp_path):
+    """With only the install tree on the paths (as after sourcing setup.bash), the
+    package imports from there, finds its share dir through the ament index, and
+    every console script resolves to a callable."""
+    probe = (
+        "import importlib.metadata as md, json, glider_sim\n"
+        "from glider_sim.share import share_dir\n"
+        "dist = md.distribution('glider_sim')\n"
+        "broken = {}\n"
+        "for ep in dist.entry_points.select(group='console_scripts'):\n"
+        "    try:\n"
+        "        assert callable(ep.load()), 'not callable'\n"
+        "    except Exception as error:\n"
+        "        broken[ep.name] = f'{ep.value}: {type(error).__name__}: {error}'\n"
+        "print(json.dumps({'module': glider_sim.__file__, 'share': str(share_dir()),\n"
+        "                  'version': dist.version, 'broken': broken}))\n")
+    site_packages = next((colcon_install / 'lib').glob('python3*/site-packages'))
+    result = _run([sys.executable, '-c', probe], cwd=tmp_path,
+                  env=_clean_env(PYTHONPATH=str(site_packages),
+                                 AMENT_PREFIX_PATH=str(colcon_install)))
+    found = json.loads(result.stdout.strip().splitlines()[-1])
+    assert Path(found['module']).is_relative_to(site_packages), found['module']
+    assert Path(found['share']) == colcon_install / 'share' / 'glider_sim'
+    assert found['version'] == '0.1.0'
+    assert found['broken'] == {}, f"console scripts that do not load: {found['broken']}"
+
+
+def test_wheel_carries_console_scripts_and_share_files(wheel):
+    names = set(wheel.namelist())
+    data = 'glider_sim-0.1.0.data/data/share/'
+    assert data + 'ament_index/resource_index/packages/glider_sim' in names
+    for relative in ('package.xml', *REQUIRED_SHARE_FILES, *_repo_data_files()):
+        assert data + 'glider_sim/' + relative in names, f"{relative} not in the wheel"
+    entry_points = wheel.read('glider_sim-0.1.0.dist-info/entry_points.txt').decode()
+    for name in CONSOLE_SCRIPTS:
+        assert f'\n{name} = ' in entry_points, f"console script {name} missing"
+
+
+def test_share_dir_is_the_repo_in_a_source_checkout():
+    from glider_sim.share import share_dir
+    assert share_dir() == REPO
+
+
+def test_launch_files_compile():
+    launch_files = sorted((REPO / 'launch').glob('*.py'))
+    assert launch_files, "launch/ has no launch file"
+    for path in launch_files:
+        compile(path.read_text(), str(path), 'exec')
+
+
+def test_launch_file_yields_a_launch_description():
+    if importlib.util.find_spec('launch_ros') is None:
+        pytest.skip("launch_ros is not installable from PyPI (there is no ros-jazzy-launch-ros "
+                    "or ros-jazzy-launch wheel), so the launch file can only be loaded on a ROS "
+                    "install; its installation is checked by the colcon tests")
+    from launch import LaunchDescription
+    path = REPO / 'launch' / 'glider.launch.py'
+    spec = importlib.util.spec_from_file_location('glider_launch', path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    assert isinstance(module.generate_launch_description(), LaunchDescription)
