@@ -58,6 +58,7 @@
     attitude_bias: [0.0, 0.0, 0.0]         # rad, roll/pitch/yaw
     gyro_bias: [0.0, 0.0, 0.0]             # rad/s, FRD
     depth_bias: 0.0         # m of water
+    actuator_bias: [0.0, 0.0, 0.0]         # read-out offsets of [r_px m, mu rad, m_b kg]
     imu_rate: 10.0          # Hz
     pressure_rate: 10.0     # Hz
     gps_rate: 1.0           # Hz

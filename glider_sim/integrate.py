@@ -13,9 +13,9 @@ from typing import Callable
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from .actuators import enforce_limits, servo_input, servo_limits
+from .actuators import _servo_batch, enforce_limits, servo_input, servo_limits
 from .flow import Flow
-from .model import POS, QUAT, Terms, derivative, evaluate
+from .model import N_AUX, N_INPUT, N_STATE, POS, QUAT, Terms, _constants_of, _kernel, evaluate, njit
 from .params import GliderParams
 
 
@@ -37,9 +37,15 @@ class Plant:
         return evaluate(x, u, self.flow.sample(np.atleast_2d(x)[:, POS], t), self.params)
 
     def rhs(self, t: float, x: np.ndarray, setpoint: np.ndarray) -> np.ndarray:
-        """State derivative, same shape as x."""
-        u = servo_input(x, setpoint, self.limits)
-        return derivative(x, u, self.flow.sample(np.atleast_2d(x)[:, POS], t), self.params)
+        """State derivative, same shape as x (servo and model in one compiled call)."""
+        x2 = np.atleast_2d(x)
+        fs = self.flow.sample(x2[:, POS], t)
+        xdot = np.empty(x2.shape)
+        _servo_and_model(np.ascontiguousarray(x2, dtype=float),
+                         np.ascontiguousarray(np.broadcast_to(setpoint, (x2.shape[0], 3)), dtype=float),
+                         self.limits, np.ascontiguousarray(fs.V), np.ascontiguousarray(fs.dVdt),
+                         np.ascontiguousarray(fs.G), _constants_of(self.params), xdot)
+        return xdot[0] if np.ndim(x) == 1 else xdot
 
     def project(self, x: np.ndarray) -> np.ndarray:
         """Unit quaternion and actuator hard stops (in place, returns x)."""
@@ -54,6 +60,18 @@ class Plant:
         k3 = self.rhs(t + 0.5 * dt, x + 0.5 * dt * k2, setpoint)
         k4 = self.rhs(t + dt, x + dt * k3, setpoint)
         return self.project(x + (dt / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4))
+
+
+@njit(cache=True)
+def _servo_and_model(x, sp, lim, V_f, dVdt, G, constants, xdot):
+    """xdot (N,19) of the model driven by the servo (the plant's right-hand side)."""
+    n = x.shape[0]
+    u = np.empty((n, N_INPUT))
+    _servo_batch(x, sp, lim, u)
+    aux = np.empty(N_AUX)
+    c = constants[0]
+    for i in range(n):
+        _kernel(x[i], u[i], V_f[i], dVdt[i], G[i], c, xdot[i], aux)
 
 
 Schedule = Callable[[float], np.ndarray]

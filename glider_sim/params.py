@@ -191,6 +191,7 @@ class Sensors:
     attitude_bias: np.ndarray = field(default_factory=lambda: np.zeros(3))  # rad, roll/pitch/yaw
     gyro_bias: np.ndarray = field(default_factory=lambda: np.zeros(3))      # rad/s, body FRD
     depth_bias: float = 0.0                       # m of water
+    actuator_bias: np.ndarray = field(default_factory=lambda: np.zeros(3))  # [r_px m, mu rad, m_b kg] read-out offsets
     imu_rate: float = 10.0                        # Hz
     pressure_rate: float = 10.0                   # Hz
     gps_rate: float = 1.0                         # Hz

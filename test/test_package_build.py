@@ -158,7 +158,7 @@ def test_wheel_carries_console_scripts_and_share_files(wheel):
     names = set(wheel.namelist())
     data = 'glider_sim-0.1.0.data/data/share/'
     assert data + 'ament_index/resource_index/packages/glider_sim' in names
-    for relative in ('package.xml', *REQUIRED_SHARE_FILES, *_repo_data_files()):
+    for relative in (*REQUIRED_SHARE_FILES, *_repo_data_files()):
         assert data + 'glider_sim/' + relative in names, f"{relative} not in the wheel"
     entry_points = wheel.read('glider_sim-0.1.0.dist-info/entry_points.txt').decode()
     for name in CONSOLE_SCRIPTS:

@@ -1,0 +1,97 @@
+"""One simulated glider: plant, state, clock, held set-point and sensors (shared by the CLI and the node).
+
+The physics advances in fixed RK4 steps of ``dt`` with the actuator
+set-point held over each step. Sensors are sampled on request; the caller
+(the headless loop or the ROS node) decides the rates. NED/FRD, SI units.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .actuators import clamp_setpoint
+from .flow import Flow
+from .integrate import Plant
+from .model import M_B, MU, MUDOT, POS, QUAT, R_PX, RDOT_PX, Terms, OMEGA
+from .params import GliderParams
+from .sensors import SensorSuite
+
+
+class NonFiniteState(RuntimeError):
+    """The integration produced a non-finite state; the simulation stops stepping."""
+
+
+@dataclass(frozen=True)
+class Measurement:
+    """What the vehicle's own sensors report (NED/FRD, SI): no position, no velocity."""
+
+    t: float                   # s
+    q: np.ndarray              # (4,) attitude NED <- FRD from the AHRS
+    omega: np.ndarray          # (3,) gyro, rad/s
+    specific_force: np.ndarray  # (3,) accelerometer, m/s^2
+    pressure: float            # Pa, absolute
+    depth: float               # m, from the pressure
+    actuators: np.ndarray      # (3,) measured [r_px (m), mu (rad), m_b (kg, absolute)], with read-out bias
+    actuator_rates: np.ndarray  # (3,) [rdot_px, mudot, mdot_b]
+    gps: tuple[float, float] | None  # (north, east) m, only at the surface
+
+
+class Simulation:
+    """A glider in a flow, stepped at fixed ``dt`` (s) from the state ``x0`` (layout in model.py)."""
+
+    def __init__(self, params: GliderParams, flow: Flow, x0: np.ndarray, dt: float,
+                 seed: int = 0, zero_noise: bool = False):
+        if not dt > 0:
+            raise ValueError(f"dt must be > 0 s, got {dt}")
+        self.params = params
+        self.plant = Plant(params, flow)
+        self.dt = float(dt)
+        self.seed = seed
+        self.zero_noise = zero_noise
+        self._x0 = self.plant.project(np.array(x0, dtype=float))
+        self.reset()
+
+    def reset(self) -> None:
+        """Back to the initial state, time 0, the initial actuator positions as set-point, fresh noise."""
+        self.t = 0.0
+        self.x = self._x0.copy()
+        self.setpoint = self.x[[R_PX, MU, M_B]].copy()
+        self.sensors = SensorSuite(self.params.sensors, self.params.vehicle.rho, self.params.vehicle.g,
+                                   seed=self.seed, zero_noise=self.zero_noise)
+        self._steps = 0
+
+    def set_setpoint(self, setpoint: np.ndarray) -> np.ndarray:
+        """Hold a new set-point [r_px, mu, m_b]; returns it clipped to the travel limits."""
+        self.setpoint = clamp_setpoint(np.asarray(setpoint, dtype=float), self.params.actuators,
+                                       self.params.vehicle)
+        return self.setpoint
+
+    def step(self) -> None:
+        """Advance one RK4 step; raises NonFiniteState (and keeps the last good state) on a blow-up."""
+        x = self.plant.step(self.t, self.x, self.setpoint, self.dt)
+        if not np.all(np.isfinite(x)):
+            raise NonFiniteState(f"non-finite state after t = {self.t:.3f} s; the simulation is stopped")
+        self._steps += 1
+        self.t = self._steps * self.dt
+        self.x = x
+
+    def terms(self) -> Terms:
+        """The model's terms at the current state (flow-relative speed, angles, loads, power...)."""
+        return self.plant.terms(self.t, self.x, self.setpoint)
+
+    def flow_sample(self):
+        """The flow at the CB now (inertial NED): velocity, time derivative, gradient."""
+        return self.plant.flow.sample(self.x[None, POS], self.t)
+
+    def measure(self) -> Measurement:
+        """Sample every sensor once at the current time."""
+        x = self.x
+        q, omega, f = self.sensors.imu(x[QUAT], x[OMEGA], self.terms().specific_force[0])
+        p = float(self.sensors.pressure(x[2]))
+        xdot_mb = self.plant.rhs(self.t, x, self.setpoint)[M_B]
+        return Measurement(t=self.t, q=q, omega=omega, specific_force=f, pressure=p,
+                           depth=float(self.sensors.depth_from_pressure(p)),
+                           actuators=x[[R_PX, MU, M_B]] + self.params.sensors.actuator_bias,
+                           actuator_rates=np.array([x[RDOT_PX], x[MUDOT], xdot_mb]),
+                           gps=self.sensors.gps(x[POS]))
