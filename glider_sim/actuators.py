@@ -9,7 +9,7 @@ full rate is half the limit, so the servo stops without overshoot, and
 (double pole at ``-2 k_p``: -2 1/s for both drives with the default limits).
 Ballast: first order with time constant ``pump_time_constant``, rate clipped
 to ``mdot_b_max``. Set-points are clipped to the travel limits, and the
-travel limits are hard stops (``enforce_limits``), applied after every
+travel limits are hard stops (``integrate.Plant.project``), applied after every
 integration step. Set-points are ``[r_px (m), mu (rad), m_b (kg, absolute)]``.
 """
 from __future__ import annotations
@@ -52,9 +52,10 @@ def _drive(e, vel, v_max, a_max):
 @njit(cache=True)
 def _servo_batch(x, sp, lim, u):
     for n in range(x.shape[0]):
-        r_px_cmd = min(lim[3], max(lim[0], sp[n, 0]))
-        mu_cmd = min(lim[4], max(lim[1], sp[n, 1]))
-        m_b_cmd = min(lim[5], max(lim[2], sp[n, 2]))
+        s = sp[min(n, sp.shape[0] - 1)]          # one set-point for all, or one per state
+        r_px_cmd = min(lim[3], max(lim[0], s[0]))
+        mu_cmd = min(lim[4], max(lim[1], s[1]))
+        m_b_cmd = min(lim[5], max(lim[2], s[2]))
         u[n, RDDOT_PX] = _drive(r_px_cmd - x[n, R_PX], x[n, RDOT_PX], lim[6], lim[8])
         u[n, MUDDOT] = _drive(mu_cmd - x[n, MU], x[n, MUDOT], lim[7], lim[9])
         u[n, MDOT_B] = min(lim[10], max(-lim[10], (m_b_cmd - x[n, M_B]) / lim[11]))
@@ -65,21 +66,7 @@ def servo_input(x: np.ndarray, setpoint: np.ndarray, limits: np.ndarray) -> np.n
 
     ``limits`` comes from ``servo_limits`` (computed once per parameter set).
     """
-    x2 = np.atleast_2d(x)
-    sp = np.ascontiguousarray(np.broadcast_to(setpoint, (x2.shape[0], 3)), dtype=float)
+    x2 = np.ascontiguousarray(np.atleast_2d(x), dtype=float)
     u = np.empty((x2.shape[0], N_INPUT))
-    _servo_batch(np.ascontiguousarray(x2, dtype=float), sp, limits, u)
+    _servo_batch(x2, np.asarray(setpoint, dtype=float).reshape(-1, 3), limits, u)
     return u
-
-
-def enforce_limits(x: np.ndarray, ap: Actuators, vp: Vehicle) -> np.ndarray:
-    """Hard stops: clip r_px, mu, m_b to travel and zero a rate pushing past a stop (in place, returns x)."""
-    lo, hi = travel_limits(ap, vp)
-    xs = np.atleast_2d(x)
-    for pos, rate, lo_i, hi_i in ((R_PX, RDOT_PX, lo[0], hi[0]), (MU, MUDOT, lo[1], hi[1])):
-        outside = (xs[:, pos] < lo_i) | (xs[:, pos] > hi_i)
-        if outside.any():
-            xs[outside, rate] = 0.0
-            xs[:, pos] = np.clip(xs[:, pos], lo_i, hi_i)
-    xs[:, M_B] = np.clip(xs[:, M_B], lo[2], hi[2])
-    return x

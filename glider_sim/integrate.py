@@ -13,9 +13,10 @@ from typing import Callable
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from .actuators import _servo_batch, enforce_limits, servo_input, servo_limits
+from .actuators import _servo_batch, servo_input, servo_limits
 from .flow import Flow
-from .model import N_AUX, N_INPUT, N_STATE, POS, QUAT, Terms, _constants_of, _kernel, evaluate, njit
+from .model import (M_B, MU, MUDOT, N_AUX, N_INPUT, POS, QUAT, R_PX, RDOT_PX, Terms, _constants_of, _kernel,
+                    evaluate, njit)
 from .params import GliderParams
 
 
@@ -38,20 +39,18 @@ class Plant:
 
     def rhs(self, t: float, x: np.ndarray, setpoint: np.ndarray) -> np.ndarray:
         """State derivative, same shape as x (servo and model in one compiled call)."""
-        x2 = np.atleast_2d(x)
+        x2 = x.reshape(-1, x.shape[-1])
         fs = self.flow.sample(x2[:, POS], t)
         xdot = np.empty(x2.shape)
-        _servo_and_model(np.ascontiguousarray(x2, dtype=float),
-                         np.ascontiguousarray(np.broadcast_to(setpoint, (x2.shape[0], 3)), dtype=float),
+        _servo_and_model(np.ascontiguousarray(x2), np.asarray(setpoint, dtype=float).reshape(-1, 3),
                          self.limits, np.ascontiguousarray(fs.V), np.ascontiguousarray(fs.dVdt),
                          np.ascontiguousarray(fs.G), _constants_of(self.params), xdot)
-        return xdot[0] if np.ndim(x) == 1 else xdot
+        return xdot.reshape(x.shape)
 
     def project(self, x: np.ndarray) -> np.ndarray:
         """Unit quaternion and actuator hard stops (in place, returns x)."""
-        xs = np.atleast_2d(x)
-        xs[:, QUAT] /= np.linalg.norm(xs[:, QUAT], axis=1, keepdims=True)
-        return enforce_limits(x, self.params.actuators, self.params.vehicle)
+        _project(x.reshape(-1, x.shape[-1]), self.limits)
+        return x
 
     def step(self, t: float, x: np.ndarray, setpoint: np.ndarray, dt: float) -> np.ndarray:
         """One classical RK4 step of length dt (s)."""
@@ -64,7 +63,7 @@ class Plant:
 
 @njit(cache=True)
 def _servo_and_model(x, sp, lim, V_f, dVdt, G, constants, xdot):
-    """xdot (N,19) of the model driven by the servo (the plant's right-hand side)."""
+    """xdot (N,19) of the model driven by the servo; one set-point (1,3) for all or one per state (N,3)."""
     n = x.shape[0]
     u = np.empty((n, N_INPUT))
     _servo_batch(x, sp, lim, u)
@@ -72,6 +71,18 @@ def _servo_and_model(x, sp, lim, V_f, dVdt, G, constants, xdot):
     c = constants[0]
     for i in range(n):
         _kernel(x[i], u[i], V_f[i], dVdt[i], G[i], c, xdot[i], aux)
+
+
+@njit(cache=True)
+def _project(x, lim):
+    """Renormalise the quaternion (M3) and apply the actuator hard stops, in place (x (N,19))."""
+    for i in range(x.shape[0]):
+        x[i, QUAT] /= np.sqrt(np.sum(x[i, QUAT] ** 2))
+        for pos, rate, j in ((R_PX, RDOT_PX, 0), (MU, MUDOT, 1)):
+            if x[i, pos] < lim[j] or x[i, pos] > lim[3 + j]:
+                x[i, pos] = min(lim[3 + j], max(lim[j], x[i, pos]))
+                x[i, rate] = 0.0
+        x[i, M_B] = min(lim[5], max(lim[2], x[i, M_B]))
 
 
 Schedule = Callable[[float], np.ndarray]

@@ -1,0 +1,131 @@
+"""``glider-sim``: the headless command line (no ROS needed).
+
+    glider-sim run SCENARIO.yaml --out run.csv [--model full|dynamic_particle|kinematic_particle]
+    glider-sim bench [--json FILE]
+    glider-sim estimate SCENARIO.yaml --out est.csv      (the flow-gradient filter on simulated data)
+    glider-sim compare SCENARIO.yaml --out DIR           (full vs particle models)
+    glider-sim sweep SWEEP.yaml --out table.csv          (a parameter grid in parallel)
+
+A bad scenario gets one line naming the key, and exit code 2.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+from .params import ConfigError
+from .scenario import Scenario, csv_rows, default_scenario_path, load_scenario, run_scenario, write_csv
+
+MODELS = ("full", "dynamic_particle", "kinematic_particle")
+
+
+def make_controller(scn: Scenario):
+    """The closed-loop controller of a scenario with ``actuators: {mode: controller}``, else None."""
+    if scn.actuator_mode != "controller":
+        return None
+    from glider_control.controller import Controller
+    from glider_control.mission import MissionConfig
+    return Controller(scn.model_params, MissionConfig.from_mapping(scn.mission))
+
+
+def run_full(scn: Scenario) -> np.ndarray:
+    """The CSV table of the full model over the scenario (closed loop if the scenario says so)."""
+    return csv_rows(run_scenario(scn, controller=make_controller(scn)), scn)
+
+
+def cmd_run(args) -> int:
+    scn = load_scenario(args.scenario)
+    if args.model == "full":
+        table = run_full(scn)
+    else:
+        from .particle import run_particle
+        table = run_particle(scn, args.model)[1]
+    write_csv(args.out, table)
+    last = table[-1]
+    print(f"{args.model}: {scn.duration:g} s simulated, {len(table)} rows -> {args.out}; "
+          f"final position N {last[1]:.1f} m, E {last[2]:.1f} m, depth {last[3]:.1f} m, "
+          f"energy {last[-1]:.0f} J")
+    return 0
+
+
+def bench(scenario_path: Path) -> dict:
+    """Benchmark numbers: RHS cost (single state, and per state in a batch of 41) and the real-time
+    factor (simulated s per wall s) of a whole scenario run."""
+    import timeit
+
+    from .model import N_INPUT, derivative
+    scn = load_scenario(scenario_path)
+    x = scn.x0
+    fs1 = scn.flow.sample(x[None, :3], 0.0)
+    u1 = np.zeros(N_INPUT)
+    X41 = np.tile(x, (41, 1))
+    X41[:, 7] += np.linspace(-0.01, 0.01, 41)
+    fs41 = scn.flow.sample(X41[:, :3], 0.0)
+    u41 = np.zeros((41, N_INPUT))
+    derivative(x, u1, fs1, scn.params)          # compile / load the kernel before timing
+    n = 20000
+    single = min(timeit.repeat(lambda: derivative(x, u1, fs1, scn.params), number=n, repeat=3)) / n
+    nb = 2000
+    batch = min(timeit.repeat(lambda: derivative(X41, u41, fs41, scn.params), number=nb, repeat=3)) / nb
+    run_full(scn.__class__(**{**scn.__dict__, "duration": 10 * scn.dt}))   # warm up the whole loop
+    t0 = time.perf_counter()
+    run_full(scn)
+    wall = time.perf_counter() - t0
+    return {"rhs_us_single": single * 1e6, "rhs_us_batch41_per_state": batch * 1e6 / 41,
+            "realtime_factor_default": scn.duration / wall, "scenario": str(scenario_path),
+            "dt": scn.dt, "duration": scn.duration, "wall_s": wall}
+
+
+def cmd_bench(args) -> int:
+    result = bench(Path(args.scenario) if args.scenario else default_scenario_path())
+    for key, value in result.items():
+        print(f"{key}: {value:.4g}" if isinstance(value, float) else f"{key}: {value}")
+    if args.json:
+        Path(args.json).parent.mkdir(parents=True, exist_ok=True)
+        Path(args.json).write_text(json.dumps(result, indent=2) + "\n")
+    return 0
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(prog="glider-sim", description=__doc__.split("\n")[0])
+    sub = parser.add_subparsers(dest="command", required=True)
+    p = sub.add_parser("run", help="run a scenario headless and write a CSV")
+    p.add_argument("scenario")
+    p.add_argument("--out", default="run.csv")
+    p.add_argument("--model", choices=MODELS, default="full")
+    p.set_defaults(func=cmd_run)
+    p = sub.add_parser("bench", help="benchmark the model and the default scenario")
+    p.add_argument("--json", help="also write the numbers to this JSON file")
+    p.add_argument("--scenario", help="scenario to time (default: config/scenarios/default.yaml)")
+    p.set_defaults(func=cmd_bench)
+    _add_external(sub)
+    args = parser.parse_args(argv)
+    try:
+        return args.func(args)
+    except ConfigError as e:
+        print(f"glider-sim: error: {e}", file=sys.stderr)
+        return 2
+
+
+def _add_external(sub) -> None:
+    """Subcommands implemented next to the code they run (estimator, comparison study)."""
+    from glider_estimation import headless
+    from . import compare, sweep
+    p = sub.add_parser("estimate", help="run the flow-gradient filter on a scenario's simulated sensors")
+    headless.add_arguments(p)
+    p.set_defaults(func=headless.main)
+    p = sub.add_parser("compare", help="full vs particle models on one scenario")
+    compare.add_compare_arguments(p)
+    p.set_defaults(func=compare.compare_main)
+    p = sub.add_parser("sweep", help="run a parameter grid of a scenario in parallel")
+    sweep.add_sweep_arguments(p)
+    p.set_defaults(func=sweep.sweep_main)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

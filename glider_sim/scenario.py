@@ -1,0 +1,300 @@
+"""Scenario files: schema, validation, and the headless loop that runs one end to end.
+
+A scenario names the vehicle file, a flow, the initial state, how the
+actuators are driven (hold, a schedule of set-points, or a closed-loop
+controller) and the time grid. Unknown keys are refused, and every error
+names the key (``initial.euler_deg: ...``). Vectors NED/FRD, SI; angles in
+the file in degrees where the key says ``_deg``, otherwise rad.
+
+The headless loop steps a ``Simulation`` at ``dt``; a controller (if any) is
+given the sensors' measurement every ``1 / control_rate`` s and an estimator
+(if any) every ``1 / estimator_rate`` s. Controller and estimator are objects
+passed in by the caller (the CLI builds them from ``glider_control`` and
+``glider_estimation``; this core module does not import them):
+
+    controller.update(m: Measurement) -> set-point [r_px, mu, m_b]; controller.state -> str
+    estimator.update(m: Measurement) -> None;  estimator.estimate() -> object
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Mapping
+
+import numpy as np
+import yaml
+
+from .actuators import SETPOINT_NAMES, travel_limits
+from .flow import Flow, load_flow, make_flow
+from .frames import euler_to_quat, quat_to_euler, quat_to_rot
+from .integrate import Plant
+from .model import ENERGY, M_B, MU, N_STATE, OMEGA, POS, QUAT, R_PX, VEL
+from .params import ConfigError, GliderParams, as_float, as_vector, load_params
+from .share import share_dir
+from .simulation import Simulation
+
+ACTUATOR_MODES = ("hold", "schedule", "controller")
+_KEYS = {"vehicle", "vehicle_overrides", "truth_overrides", "flow", "initial", "actuators", "mission",
+         "estimator", "duration", "dt", "output_rate", "control_rate", "estimator_rate", "seed",
+         "zero_noise", "description"}
+_INITIAL_KEYS = {"position", "euler_deg", "velocity", "velocity_frame", "angular_velocity", "actuators"}
+
+
+@dataclass(frozen=True, eq=False)
+class Scenario:
+    """A validated scenario. ``params`` is the simulated (true) vehicle; ``model_params`` the nominal
+    vehicle the controller and estimator believe (the same unless ``truth_overrides`` is given)."""
+
+    path: Path | None
+    params: GliderParams
+    model_params: GliderParams
+    flow: Flow
+    x0: np.ndarray
+    duration: float
+    dt: float
+    output_rate: float
+    control_rate: float
+    estimator_rate: float
+    seed: int
+    zero_noise: bool
+    actuator_mode: str
+    schedule: tuple[tuple[float, np.ndarray], ...]   # (t, full set-point) in time order (mode schedule)
+    mission: Mapping[str, Any] = field(default_factory=dict)
+    estimator: Mapping[str, Any] | None = None
+    flow_spec: Any = None
+
+    def setpoint_at(self, t: float) -> np.ndarray:
+        """The scheduled (or held) set-point [r_px, mu, m_b] at time t."""
+        sp = self.x0[[R_PX, MU, M_B]]
+        for t_i, sp_i in self.schedule:
+            if t_i > t + 1e-9:
+                break
+            sp = sp_i
+        return sp
+
+
+def _mapping(name: str, value: Any, allowed: set[str] | None = None) -> Mapping[str, Any]:
+    if value is None:
+        return {}
+    if not isinstance(value, Mapping):
+        raise ConfigError(name, f"must be a mapping, got {value!r}")
+    if allowed is not None:
+        for key in value:
+            if key not in allowed:
+                raise ConfigError(f"{name}.{key}", f"unknown key (allowed: {', '.join(sorted(allowed))})")
+    return value
+
+
+def _resolve(file: Any, base: Path | None, name: str) -> Path:
+    """A file named relative to the scenario's folder, else to the package share dir."""
+    if not isinstance(file, str) or not file:
+        raise ConfigError(name, f"must be a file path, got {file!r}")
+    candidates = [Path(file)] if Path(file).is_absolute() else \
+        [p for p in ((base / file) if base else None, share_dir() / file) if p is not None]
+    for c in candidates:
+        if c.is_file():
+            return c
+    raise ConfigError(name, f"file not found: {file} (looked in {', '.join(str(c) for c in candidates)})")
+
+
+def _positive(name: str, value: Any) -> float:
+    x = as_float(name, value)
+    if x <= 0:
+        raise ConfigError(name, f"must be > 0, got {x}")
+    return x
+
+
+def _setpoint_values(name: str, spec: Any, base: np.ndarray) -> np.ndarray:
+    """Set-point [r_px, mu, m_b] from a mapping of any subset of the names, the rest from ``base``."""
+    spec = _mapping(name, spec, set(SETPOINT_NAMES))
+    sp = np.array(base, dtype=float)
+    for i, key in enumerate(SETPOINT_NAMES):
+        if key in spec:
+            sp[i] = as_float(f"{name}.{key}", spec[key])
+    return sp
+
+
+def _check_travel(name: str, sp: np.ndarray, p: GliderParams) -> None:
+    lo, hi = travel_limits(p.actuators, p.vehicle)
+    for i, key in enumerate(SETPOINT_NAMES):
+        if not lo[i] <= sp[i] <= hi[i]:
+            raise ConfigError(f"{name}.{key}", f"must be within [{lo[i]:g}, {hi[i]:g}], got {sp[i]:g}")
+
+
+def parse_scenario(doc: Any, base: Path | None = None, path: Path | None = None) -> Scenario:
+    """Validate a scenario mapping; files are resolved relative to ``base``, then the share dir."""
+    doc = _mapping("scenario", doc, _KEYS)
+    vehicle_file = _resolve(doc.get("vehicle", "config/glider.yaml"), base, "vehicle")
+    overrides = dict(_mapping("vehicle_overrides", doc.get("vehicle_overrides")))
+    truth = dict(_mapping("truth_overrides", doc.get("truth_overrides")))
+    model_params = _prefixed("vehicle_overrides", lambda: load_params(vehicle_file, overrides))
+    params = _prefixed("truth_overrides", lambda: model_params.replace(truth)) if truth else model_params
+
+    flow_spec = doc.get("flow", {"type": "uniform", "V": [0.0, 0.0, 0.0]})
+    if isinstance(flow_spec, str):
+        flow = load_flow(_resolve(flow_spec, base, "flow"))
+    else:
+        flow = make_flow(flow_spec, base)
+
+    ini = _mapping("initial", doc.get("initial"), _INITIAL_KEYS)
+    x0 = np.zeros(N_STATE)
+    x0[POS] = as_vector("initial.position", ini.get("position", [0.0, 0.0, 0.0]))
+    euler = np.radians(as_vector("initial.euler_deg", ini.get("euler_deg", [0.0, 0.0, 0.0])))
+    x0[QUAT] = euler_to_quat(*euler)
+    x0[OMEGA] = as_vector("initial.angular_velocity", ini.get("angular_velocity", [0.0, 0.0, 0.0]))
+    x0[[R_PX, MU, M_B]] = _setpoint_values("initial.actuators", ini.get("actuators"),
+                                           [0.0, 0.0, params.vehicle.m_b0])
+    _check_travel("initial.actuators", x0[[R_PX, MU, M_B]], params)
+    velocity = as_vector("initial.velocity", ini.get("velocity", [0.0, 0.0, 0.0]))
+    frame = ini.get("velocity_frame", "body")
+    if frame == "relative_to_flow":   # velocity is v_r: add the flow at the start, in body axes
+        velocity = velocity + quat_to_rot(x0[QUAT]).T @ flow.velocity(x0[None, POS], 0.0)[0]
+    elif frame != "body":
+        raise ConfigError("initial.velocity_frame", f"must be 'body' or 'relative_to_flow', got {frame!r}")
+    x0[VEL] = velocity
+
+    act = _mapping("actuators", doc.get("actuators", {"mode": "hold"}), {"mode", "schedule"})
+    mode = act.get("mode", "hold")
+    if mode not in ACTUATOR_MODES:
+        raise ConfigError("actuators.mode", f"must be one of {', '.join(ACTUATOR_MODES)}, got {mode!r}")
+    schedule = []
+    if mode == "schedule":
+        entries = act.get("schedule")
+        if not isinstance(entries, list) or not entries:
+            raise ConfigError("actuators.schedule", "must be a non-empty list of [t, {r_px: .., mu: .., m_b: ..}]")
+        sp = x0[[R_PX, MU, M_B]]
+        last_t = -math.inf
+        for i, entry in enumerate(entries):
+            name = f"actuators.schedule[{i}]"
+            if not isinstance(entry, (list, tuple)) or len(entry) != 2:
+                raise ConfigError(name, f"must be [t, {{r_px: .., mu: .., m_b: ..}}], got {entry!r}")
+            t_i = as_float(f"{name}[0]", entry[0])
+            if t_i < last_t:
+                raise ConfigError(f"{name}[0]", f"times must not decrease, got {t_i} after {last_t}")
+            sp = _setpoint_values(f"{name}[1]", entry[1], sp)
+            _check_travel(f"{name}[1]", sp, params)
+            schedule.append((t_i, sp))
+            last_t = t_i
+    elif "schedule" in act:
+        raise ConfigError("actuators.schedule", "only allowed with mode: schedule")
+
+    duration = _positive("duration", doc.get("duration", 3600.0))
+    dt = _positive("dt", doc.get("dt", 0.1))
+    if abs(round(duration / dt) * dt - duration) > 1e-9 * duration:
+        raise ConfigError("dt", f"must divide duration {duration} s, got {dt}")
+    output_rate = _positive("output_rate", doc.get("output_rate", 1.0))
+    control_rate = _positive("control_rate", doc.get("control_rate", 1.0))
+    estimator_rate = _positive("estimator_rate", doc.get("estimator_rate", 10.0))
+    seed = doc.get("seed", 0)
+    if not isinstance(seed, int) or isinstance(seed, bool) or seed < 0:
+        raise ConfigError("seed", f"must be an integer >= 0, got {seed!r}")
+    zero_noise = doc.get("zero_noise", False)
+    if not isinstance(zero_noise, bool):
+        raise ConfigError("zero_noise", f"must be true or false, got {zero_noise!r}")
+    mission = dict(_mapping("mission", doc.get("mission")))
+    if mission and mode != "controller":
+        raise ConfigError("mission", "only used with actuators: {mode: controller}")
+    estimator = doc.get("estimator")
+    estimator = None if estimator is None else dict(_mapping("estimator", estimator))
+    return Scenario(path=path, params=params, model_params=model_params, flow=flow, x0=x0,
+                    duration=duration, dt=dt, output_rate=output_rate, control_rate=control_rate,
+                    estimator_rate=estimator_rate, seed=seed, zero_noise=zero_noise, actuator_mode=mode,
+                    schedule=tuple(schedule), mission=mission, estimator=estimator, flow_spec=flow_spec)
+
+
+def _prefixed(prefix: str, build):
+    """Run ``build`` and prefix the field of a ConfigError with the scenario key it came from."""
+    try:
+        return build()
+    except ConfigError as e:
+        raise ConfigError(f"{prefix}.{e.field}", str(e).split(": ", 1)[-1]) from None
+
+
+def load_scenario(path: str | Path) -> Scenario:
+    """Read and validate a scenario YAML file (files in it relative to its folder, then the share dir)."""
+    path = Path(path)
+    try:
+        doc = yaml.safe_load(path.read_text())
+    except (OSError, yaml.YAMLError) as e:
+        raise ConfigError(str(path), f"cannot read scenario: {e}") from None
+    return parse_scenario(doc, path.parent, path)
+
+
+def default_scenario_path() -> Path:
+    return share_dir() / "config" / "scenarios" / "default.yaml"
+
+
+# ---------------------------------------------------------------- the headless loop
+
+CSV_COLUMNS = ("t,xi,eta,zeta,q_w,q_x,q_y,q_z,u,v,w,p,q,r,r_px,mu,rdot_px,mudot,m_b,"
+               "phi,theta,psi,V,alpha,beta,energy").split(",")
+
+
+@dataclass
+class Result:
+    """Output rows of a run: times (M,), states (M,19), set-points (M,3), and what the loop's
+    controller and estimator reported at those times (empty lists when absent)."""
+
+    times: np.ndarray
+    states: np.ndarray
+    setpoints: np.ndarray
+    mission_states: list[str]
+    estimates: list[Any]
+
+
+def _every(rate: float, dt: float, name: str) -> int:
+    """Steps between two samples at ``rate`` Hz; the period must be a multiple of dt."""
+    k = max(1, int(round(1.0 / (rate * dt))))
+    if abs(k * dt * rate - 1.0) > 1e-6:
+        raise ConfigError(name, f"1/{name} must be a multiple of dt = {dt} s, got {rate} Hz")
+    return k
+
+
+def run_scenario(scn: Scenario, controller=None, estimator=None) -> Result:
+    """Run the scenario to its end; rows every 1/output_rate s (t = 0 included)."""
+    sim = Simulation(scn.params, scn.flow, scn.x0, scn.dt, seed=scn.seed, zero_noise=scn.zero_noise)
+    n = int(round(scn.duration / scn.dt))
+    out_k = _every(scn.output_rate, scn.dt, "output_rate")
+    ctrl_k = _every(scn.control_rate, scn.dt, "control_rate") if controller is not None else 0
+    est_k = _every(scn.estimator_rate, scn.dt, "estimator_rate") if estimator is not None else 0
+    times, states, setpoints, modes, estimates = [], [], [], [], []
+    for i in range(n + 1):
+        m = None
+        if (ctrl_k and i % ctrl_k == 0) or (est_k and i % est_k == 0):
+            m = sim.measure()
+        if est_k and i % est_k == 0:
+            estimator.update(m)
+        if ctrl_k and i % ctrl_k == 0:
+            sim.set_setpoint(controller.update(m))
+        elif controller is None:
+            sim.set_setpoint(scn.setpoint_at(sim.t))
+        if i % out_k == 0:
+            times.append(sim.t)
+            states.append(sim.x.copy())
+            setpoints.append(sim.setpoint.copy())
+            if controller is not None:
+                modes.append(controller.state)
+            if estimator is not None:
+                estimates.append(estimator.estimate())
+        if i < n:
+            sim.step()
+    return Result(np.array(times), np.array(states), np.array(setpoints), modes, estimates)
+
+
+def csv_rows(result: Result, scn: Scenario) -> np.ndarray:
+    """The CSV table (M, 26) of a run, columns CSV_COLUMNS (NED/FRD, SI, angles in rad)."""
+    plant = Plant(scn.params, scn.flow)
+    rows = []
+    for t, x, sp in zip(result.times, result.states, result.setpoints):
+        te = plant.terms(t, x, sp)
+        rows.append(np.concatenate(([t], x[:ENERGY], quat_to_euler(x[QUAT]),
+                                    [te.V[0], te.alpha[0], te.beta[0], x[ENERGY]])))
+    return np.array(rows)
+
+
+def write_csv(path: str | Path, table: np.ndarray, columns=CSV_COLUMNS) -> None:
+    """Write a numeric table with a header line (full double precision, deterministic)."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    np.savetxt(path, table, delimiter=",", header=",".join(columns), comments="", fmt="%.10g")
