@@ -31,6 +31,7 @@
     K_p: -10.0
     d_v: 0.1                # linear translational damping, N s/m
     d_w: 0.05               # linear rotational damping, N m s
+    hull_diameter: 0.22     # m: displaced volume leaves the water over this height at the surface (M13)
     rho: 1025.0             # water density, kg/m^3
     g: 9.81                 # m/s^2
     # --- actuators (MODEL.md section 6)

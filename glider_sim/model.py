@@ -46,7 +46,7 @@ N_INPUT = 3
 
 
 _MATRIX_FIELDS = ("J_rb", "M_f", "J_f", "C_f")
-_SCALAR_FIELDS = ("mbar", "m_rb", "m_p", "R_p", "K_D0", "K_D", "K_L0", "K_L", "K_beta", "K_M0", "K_M",
+_SCALAR_FIELDS = ("mbar", "m_rb", "m_p", "R_p", "hull_diameter", "K_D0", "K_D", "K_L0", "K_L", "K_beta", "K_M0", "K_M",
                   "K_q", "K_MY", "K_r", "K_MR", "K_p", "d_v", "d_w", "g")
 _ENERGY_FIELDS = ("drive_efficiency", "pump_efficiency", "hotel_power")
 CONSTANTS_DTYPE = np.dtype([(n, "f8") for n in _SCALAR_FIELDS + _ENERGY_FIELDS]
@@ -163,7 +163,11 @@ def _kernel(x, u, V_fi, dVdt_i, G_i, c, xdot, aux):
     # masses and the moving mass (section 2, M1, M2)
     k = R[2, :].copy()                                         # R^T e3
     m, c_m, J, r_p = _masses(x, c)
-    mtilde = m - c.mbar
+    # M13 (ours, beyond MODEL.md, which assumes a submerged hull): at the surface the displaced mass
+    # falls linearly as the CB rises above the water, to zero at one hull diameter, so a buoyant
+    # glider floats (at a few mm) instead of flying out; below the surface mbar_s = mbar exactly.
+    mbar_s = c.mbar * min(1.0, max(0.0, 1.0 + x[2] / c.hull_diameter))
+    mtilde = m - mbar_s
     e1xr = np.array([0.0, -r_p[2], r_p[1]])                    # e1 x r_p
     rdot_p = np.array([rdot_px, 0.0, 0.0]) + e1xr * mudot      # M2
     rddot_p = (np.array([rddot_px, 0.0, 0.0]) + e1xr * muddot
@@ -201,7 +205,7 @@ def _kernel(x, u, V_fi, dVdt_i, G_i, c, xdot, aux):
     # right-hand side (M8, M9)
     coriolis_p = 2.0 * cross(w, rdot_p) + rddot_p
     f = (mtilde * g * k
-         + c.mbar * a_f
+         + mbar_s * a_f
          - cross(w, P) - mtv(G_b, P)
          + mv(c.M_f, vdot_f) + mtv(c.C_f, omegadot_f)
          + F_visc

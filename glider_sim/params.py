@@ -119,12 +119,13 @@ class Vehicle:
     K_p: float = -10.0
     d_v: float = 0.1                         # linear translational damping, N s/m
     d_w: float = 0.05                        # linear rotational damping, N m s
+    hull_diameter: float = 0.22              # m: the displaced volume leaves the water over this height (M13)
     rho: float = 1025.0                      # water density, kg/m^3
     g: float = 9.81                          # gravity, m/s^2
 
     def __post_init__(self):
         _normalise(self)
-        for name in ("mbar", "m_rb", "m_p", "m_b0", "rho"):
+        for name in ("mbar", "m_rb", "m_p", "m_b0", "rho", "hull_diameter"):
             check_positive(name, getattr(self, name))
         for name in ("R_p", "g", "d_v", "d_w", "K_D0", "K_D"):
             check_positive(name, getattr(self, name), allow_zero=True)

@@ -267,7 +267,7 @@ def run_scenario(scn: Scenario, controller=None, estimator=None) -> Result:
             estimator.update(m)
         if ctrl_k and i % ctrl_k == 0:
             sim.set_setpoint(controller.update(m))
-        elif controller is None:
+        elif controller is None and scn.schedule:
             sim.set_setpoint(scn.setpoint_at(sim.t))
         if i % out_k == 0:
             times.append(sim.t)

@@ -18,7 +18,8 @@ def settle(flow=None, climb=False):
     doc = yaml.safe_load(SCENARIO.read_text())
     if flow is not None:
         doc["flow"] = flow
-    if climb:   # the mirror image: mass forward -> aft, heavy -> light, nose up
+    if climb:   # the mirror image from 300 m: mass forward -> aft, heavy -> light, nose up
+        doc["initial"]["position"] = [0.0, 0.0, 300.0]
         doc["initial"]["euler_deg"] = [0.0, 15.0, 0.0]
         doc["initial"]["actuators"] = {"r_px": -0.0103, "mu": 0.0, "m_b": 0.75}
     scn = parse_scenario(doc, SCENARIO.parent)
@@ -54,3 +55,20 @@ def test_the_same_glide_in_a_uniform_current_drifts_by_exactly_the_current():
     ground_moving = t_moving.xdot[0, POS]
     assert np.abs(ground_moving - ground_still - V_u).max() < 1e-9
     assert np.abs(moving.states[-1, VEL] - still.states[-1, VEL]).max() > 0.05   # body velocity differs
+
+
+def test_a_buoyant_glider_rises_and_floats_at_the_surface():
+    """M13: with the displaced mass leaving the water over one hull diameter, a glider 0.25 kg buoyant
+    floats with its CB (0.25 / 52) x 0.22 m = 1.06 mm above the surface, and stays there."""
+    doc = yaml.safe_load(SCENARIO.read_text())
+    doc["initial"].update(position=[0.0, 0.0, 20.0], euler_deg=[0.0, 20.0, 0.0],
+                          actuators={"r_px": -0.0103, "mu": 0.0, "m_b": 0.75})
+    doc["duration"] = 1200
+    scn = parse_scenario(doc, SCENARIO.parent)
+    res = run_scenario(scn)
+    depth = res.states[:, 2]
+    assert depth.min() > -0.22                                   # never leaves the water entirely
+    float_depth = -(0.25 / scn.params.vehicle.mbar) * scn.params.vehicle.hull_diameter
+    late = res.times > 900
+    assert np.abs(depth[late] - float_depth).max() < 2e-4
+    assert np.abs(res.states[late][:, VEL]).max() < 0.05        # floating, nearly at rest

@@ -88,7 +88,7 @@ def test_T3_sphere_in_unsteady_uniform_current_instantaneous():
     flow = TidalFlow(V_amp=[0.3, 0.1, 0.05], period=60.0, V_mean=[0.1, 0, 0])
     rng = np.random.default_rng(3)
     n = 50
-    x = np.array([state(position=rng.normal(size=3) * 50, euler=rng.uniform(-1, 1, 3),
+    x = np.array([state(position=rng.normal(size=3) * 50 + [0, 0, 200], euler=rng.uniform(-1, 1, 3),
                         v=rng.normal(size=3) * 0.3, omega=rng.normal(size=3) * 0.2, r_px=0.0, mu=0.0, m_b=1.6)
                   for _ in range(n)])
     t = rng.uniform(0, 60)
@@ -177,7 +177,7 @@ def test_T4_auton_lift_on_a_sphere_moving_through_linear_flow():
     G -= np.eye(3) * np.trace(G) / 3                           # incompressible
     flow = LinearFlow(G=G, V0=[0.1, -0.05, 0.0])
     n = 40
-    x = np.array([state(position=rng.normal(size=3) * 20, euler=rng.uniform(-1, 1, 3), v=rng.normal(size=3) * 0.3,
+    x = np.array([state(position=rng.normal(size=3) * 20 + [0, 0, 100], euler=rng.uniform(-1, 1, 3), v=rng.normal(size=3) * 0.3,
                         omega=rng.normal(size=3) * 0.1, r_px=0.0, mu=0.0, m_b=1.4) for _ in range(n)])
     fs = flow.sample(x[:, POS], 0.0)
     terms = evaluate(x, np.zeros((n, N_INPUT)), fs, p)

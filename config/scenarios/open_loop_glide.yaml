@@ -11,6 +11,6 @@ initial:
   actuators: {r_px: 0.0103, mu: 0.0, m_b: 1.25}
 actuators: {mode: hold}
 duration: 600
-dt: 0.2
+dt: 0.1
 output_rate: 1.0
 seed: 0

@@ -1,0 +1,153 @@
+"""The dive/climb mission: its configuration and its state machine (no ROS, no physics).
+
+    DIVE --(depth >= dive_depth - lead)--> CLIMB --(depth <= climb_depth + lead)--> DIVE ...
+    after ``cycles`` dive-climb cycles the last CLIMB ends at climb_depth in SURFACE;
+    any state --(abort(reason))--> ABORT (latched).
+
+The leads are the depths the vehicle still travels after the set-point switch
+before its vertical motion reverses (computed by the controller from the
+model), so that the inflections fall on the commanded depths. The mission
+also holds the heading reference: ``heading_deg``, changed by the entries of
+``heading_schedule`` as their times pass (seconds since the mission started)
+and by a run-time change of ``heading_deg``, whichever came last. Every
+transition is logged (logger ``glider_control.mission``) and kept in
+``transitions``. Depth in m (down positive), times in s, angles in the
+config in degrees.
+"""
+from __future__ import annotations
+
+import dataclasses
+import logging
+import math
+from dataclasses import dataclass
+from enum import Enum
+from typing import Any, Mapping
+
+from glider_sim.params import ConfigError, as_float
+
+LOG = logging.getLogger(__name__)
+
+
+class MissionState(str, Enum):
+    DIVE = "DIVE"
+    CLIMB = "CLIMB"
+    SURFACE = "SURFACE"
+    ABORT = "ABORT"
+
+
+# set-points changeable at run time (the node's dynamic parameters)
+RUNTIME_KEYS = ("glide_angle_deg", "speed", "heading_deg", "dive_depth", "climb_depth")
+# allowed ranges (inclusive) of the float fields
+_RANGES = {"glide_angle_deg": (5.0, 60.0), "speed": (0.05, 1.5), "heading_deg": (-360.0, 360.0),
+           "dive_depth": (1.0, 11000.0), "climb_depth": (0.0, 11000.0), "max_depth": (1.0, 11000.0),
+           "sensor_timeout": (0.1, 600.0), "heading_error_limit_deg": (1.0, 90.0), "control_rate": (0.1, 100.0)}
+
+
+@dataclass(frozen=True)
+class MissionConfig:
+    """Mission set-points and limits. Angles deg, speed m/s, depths m, times s, rates Hz."""
+
+    glide_angle_deg: float = 25.0       # glide path angle below (dive) / above (climb) the horizontal
+    speed: float = 0.35                 # flow-relative speed
+    heading_deg: float = 0.0            # heading, clockwise from north
+    dive_depth: float = 100.0           # inflection depth of the dives
+    climb_depth: float = 5.0            # inflection depth of the climbs
+    cycles: int = 3                     # dive-climb cycles before SURFACE
+    max_depth: float = 200.0            # hard limit: deeper -> ABORT
+    sensor_timeout: float = 5.0         # imu, pressure or actuator_states older than this -> ABORT
+    heading_schedule: tuple[float, ...] = ()   # flat [t_0, heading_0_deg, t_1, heading_1_deg, ...]
+    heading_error_limit_deg: float = 30.0      # heading error fed to the feedback is clipped to this
+    control_rate: float = 10.0          # control updates per second (the node's timer)
+
+    def __post_init__(self):
+        for name, (lo, hi) in _RANGES.items():
+            x = as_float(f"mission.{name}", getattr(self, name))
+            if not lo <= x <= hi:
+                raise ConfigError(f"mission.{name}", f"must be in [{lo:g}, {hi:g}], got {x:g}")
+            object.__setattr__(self, name, x)
+        if isinstance(self.cycles, bool) or not isinstance(self.cycles, int) or not 0 <= self.cycles <= 10000:
+            raise ConfigError("mission.cycles", f"must be an integer in [0, 10000], got {self.cycles!r}")
+        if not self.climb_depth < self.dive_depth < self.max_depth:
+            raise ConfigError("mission.dive_depth", f"must satisfy climb_depth < dive_depth < max_depth, "
+                              f"got {self.climb_depth:g}, {self.dive_depth:g}, {self.max_depth:g}")
+        schedule = self.heading_schedule
+        if isinstance(schedule, (str, bytes)) or not hasattr(schedule, "__len__") or len(schedule) % 2:
+            raise ConfigError("mission.heading_schedule",
+                              f"must be a flat list [t_0, heading_0_deg, t_1, ...] of pairs, got {schedule!r}")
+        schedule = tuple(as_float("mission.heading_schedule", v) for v in schedule)
+        if any(b < a for a, b in zip(schedule[0::2], schedule[2::2])) or any(t < 0 for t in schedule[0::2]):
+            raise ConfigError("mission.heading_schedule", f"times must be >= 0 and not decrease, got {schedule}")
+        object.__setattr__(self, "heading_schedule", schedule)
+
+    @classmethod
+    def from_mapping(cls, values: Mapping[str, Any] | None) -> "MissionConfig":
+        """From a scenario's ``mission:`` mapping (or node parameters); unknown keys refused."""
+        values = dict(values or {})
+        names = {f.name for f in dataclasses.fields(cls)}
+        for key in values:
+            if key not in names:
+                raise ConfigError(f"mission.{key}", f"unknown key (allowed: {', '.join(sorted(names))})")
+        return cls(**values)
+
+    def replace(self, **changes: Any) -> "MissionConfig":
+        """A validated copy with some fields changed."""
+        return MissionConfig.from_mapping({**dataclasses.asdict(self), **changes})
+
+    @property
+    def gamma(self) -> float:
+        """Glide path angle magnitude, rad."""
+        return math.radians(self.glide_angle_deg)
+
+
+class Mission:
+    """DIVE/CLIMB/SURFACE/ABORT from the measured depth; heading reference. ``lead`` depths in m."""
+
+    def __init__(self, config: MissionConfig, dive_lead: float = 0.0, climb_lead: float = 0.0):
+        self.state = MissionState.DIVE if config.cycles > 0 else MissionState.SURFACE
+        self.reason = "mission start"
+        self.cycles_done = 0
+        self.transitions: list[tuple[float, MissionState, MissionState, str]] = []
+        self._t0: float | None = None
+        self._next_entry = 0
+        self.configure(config, dive_lead, climb_lead)
+
+    def configure(self, config: MissionConfig, dive_lead: float, climb_lead: float) -> None:
+        """New set-points (the state is kept); a changed heading_deg becomes the heading reference."""
+        if not hasattr(self, "config") or config.heading_deg != self.config.heading_deg:
+            self.heading_ref = math.radians(config.heading_deg)
+        self.config = config
+        self.dive_lead, self.climb_lead = dive_lead, climb_lead
+
+    def _go(self, t: float, state: MissionState, reason: str) -> None:
+        self.transitions.append((t, self.state, state, reason))
+        LOG.info("t = %.1f s: %s -> %s (%s)", t, self.state.value, state.value, reason)
+        self.state, self.reason = state, reason
+
+    def abort(self, t: float, reason: str) -> None:
+        """Go to ABORT (latched) unless already there."""
+        if self.state is not MissionState.ABORT:
+            self._go(t, MissionState.ABORT, reason)
+
+    def update(self, t: float, depth: float) -> MissionState:
+        """Advance with the measured depth (m) at time t (s); returns the state."""
+        c = self.config
+        if self._t0 is None:
+            self._t0 = t
+        schedule = c.heading_schedule
+        while 2 * self._next_entry < len(schedule) and schedule[2 * self._next_entry] <= t - self._t0:
+            self.heading_ref = math.radians(schedule[2 * self._next_entry + 1])
+            self._next_entry += 1
+        if self.state in (MissionState.SURFACE, MissionState.ABORT):
+            return self.state
+        if depth > c.max_depth:
+            self.abort(t, f"depth {depth:.1f} m beyond the hard limit {c.max_depth:g} m")
+        elif self.state is MissionState.DIVE and depth >= c.dive_depth - self.dive_lead:
+            self._go(t, MissionState.CLIMB, f"depth {depth:.1f} m: inflection for {c.dive_depth:g} m")
+        elif self.state is MissionState.CLIMB:
+            if self.cycles_done + 1 >= c.cycles and depth <= c.climb_depth:
+                self.cycles_done += 1
+                self._go(t, MissionState.SURFACE, f"{self.cycles_done} cycles done")
+            elif self.cycles_done + 1 < c.cycles and depth <= c.climb_depth + self.climb_lead:
+                self.cycles_done += 1
+                self._go(t, MissionState.DIVE, f"depth {depth:.1f} m: inflection for {c.climb_depth:g} m")
+        return self.state

@@ -1,0 +1,278 @@
+"""``simulator`` node: steps ``glider_sim.simulation.Simulation`` and publishes sensors, truth and clock.
+
+Topics, frames, QoS and parameters are those of INTERFACES.md (docs/ros.md lists
+them all). Every physics step advances sim time by ``1 / physics_rate``; each
+topic is published every N steps (N = physics_rate / its rate), stamped with
+sim time. Stand-alone, a steady-clock timer paces the steps by
+``real_time_factor``; ``bringup`` instead calls ``advance()`` and ``publish()``
+itself, in lock-step with the other nodes. ``~/reset`` restarts from the initial
+state with the current parameters, sim time continuing one step later (so
+/clock never runs backwards).
+"""
+from __future__ import annotations
+
+import sys
+import time
+
+import numpy as np
+import rclpy
+from diagnostic_msgs.msg import DiagnosticArray
+from geometry_msgs.msg import TwistStamped
+from nav_msgs.msg import Odometry
+from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
+from rclpy.clock import Clock, ClockType
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+from rosgraph_msgs.msg import Clock as ClockMsg
+from sensor_msgs.msg import BatteryState, FluidPressure, Imu, JointState, NavSatFix
+from std_msgs.msg import Float64MultiArray
+from std_srvs.srv import SetBool, Trigger
+
+from . import ros_convert as rc
+from .actuators import travel_limits
+from .model import ENERGY
+from .params import ConfigError
+from .scenario import load_scenario
+from .sensors import geodetic_from_local
+from .simulation import NonFiniteState, Simulation
+
+RELIABLE = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
+CLOCK_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.BEST_EFFORT)
+TOPICS = {"imu": Imu, "pressure": FluidPressure, "actuator_states": JointState, "gps": NavSatFix,
+          "battery": BatteryState, "ground_truth/odom": Odometry, "ground_truth/current": TwistStamped,
+          "ground_truth/flow_gradient": Float64MultiArray}
+WARN_EVERY = 5.0   # s (wall) between two warnings about actuator_cmd
+
+
+class Simulator(Node):
+    """The simulated glider on the ROS graph; ``paced=False`` leaves the stepping to the caller."""
+
+    def __init__(self, paced: bool = True, **kwargs):
+        super().__init__("simulator", **kwargs)
+        scenario = self.declare_parameter("scenario", "", ParameterDescriptor(
+            description="scenario YAML: vehicle, flow, initial state, step and seed (defaults of the rest)",
+            read_only=True)).value
+        self._scenario = load_scenario(scenario) if scenario else None
+        defaults = rc.parameter_defaults(self._scenario)
+        self._names = tuple(defaults)
+        for name, default in defaults.items():
+            description = rc.NODE_PARAMETERS.get(name, (None, "vehicle parameter (config/glider.yaml)"))[1]
+            self.declare_parameter(name, default, ParameterDescriptor(
+                description=description, dynamic_typing=not isinstance(default, (bool, str))))
+        self.config = rc.sim_config(self._values(), self._scenario)
+
+        self._pub = {name: self.create_publisher(kind, name, RELIABLE) for name, kind in TOPICS.items()}
+        self._clock_pub = self.create_publisher(ClockMsg, "/clock", CLOCK_QOS)
+        self._diag_pub = self.create_publisher(DiagnosticArray, "/diagnostics", RELIABLE)
+        self.create_subscription(JointState, "actuator_cmd", self._on_actuator_cmd, RELIABLE)
+        self.create_service(Trigger, "~/reset", self._on_reset)
+        self.create_service(SetBool, "~/pause", self._on_pause)
+        self.add_on_set_parameters_callback(self._check_parameters)
+        self._steady = Clock(clock_type=ClockType.STEADY_TIME)
+        self._timer = None
+        self.paused = False
+        self.failure = None                  # why stepping stopped (a non-finite state)
+        self._start(t_origin=0.0)
+        if paced:
+            self._set_pace()
+
+    # ------------------------------------------------------------ configuration
+
+    def _values(self, changes=()) -> dict:
+        values = {name: self.get_parameter(name).value for name in self._names}
+        values.update({p.name: p.value for p in changes})
+        return values
+
+    def _check_parameters(self, changes) -> SetParametersResult:
+        """Refuse a change that makes the configuration invalid; pacing and publishing follow at once,
+        the vehicle, flow, initial state, seed and physics_rate from the next ~/reset."""
+        try:
+            config = rc.sim_config(self._values(changes), self._scenario)
+        except ConfigError as e:
+            return SetParametersResult(successful=False, reason=str(e))
+        pace_changed = config.real_time_factor != self.config.real_time_factor
+        self.config = config
+        if pace_changed and self._timer is not None:
+            self._set_pace()
+        return SetParametersResult(successful=True)
+
+    def _start(self, t_origin: float) -> None:
+        """A fresh simulation from the configured initial state; ROS time = t_origin + sim.t."""
+        c = self.config
+        self.sim = Simulation(c.params, c.flow, c.x0, c.dt, seed=c.seed, zero_noise=c.zero_noise)
+        self.t_origin = t_origin
+        self._published_step = -1
+        self._cmd_problems = []              # since the last diagnostics
+        self._diag_wall = (time.monotonic(), self.now())
+
+    def _set_pace(self) -> None:
+        """Step on a steady-clock timer: dt / real_time_factor, or back to back when it is 0."""
+        if self._timer is not None:
+            self.destroy_timer(self._timer)
+        rtf = self.config.real_time_factor
+        self._timer = self.create_timer(self.sim.dt / rtf if rtf > 0 else 0.0, self.tick, clock=self._steady)
+
+    # ------------------------------------------------------------ stepping
+
+    def now(self) -> float:
+        """ROS (sim) time of the current state, s."""
+        return self.t_origin + self.sim.t
+
+    def step_index(self) -> int:
+        return round(self.sim.t / self.sim.dt)
+
+    @property
+    def running(self) -> bool:
+        return not self.paused and self.failure is None
+
+    def tick(self) -> None:
+        """One beat of the timer: a physics step when running, then whatever is due."""
+        if self.running:
+            self.advance()
+        self.publish()
+
+    def advance(self) -> None:
+        """One physics step; a non-finite state stops the stepping (ERROR on /diagnostics)."""
+        try:
+            self.sim.step()
+        except NonFiniteState as e:
+            self._stop(str(e))
+
+    def _stop(self, reason: str) -> None:
+        self.failure = reason
+        self.get_logger().error(f"simulation stopped: {reason}; call ~/reset to start again")
+
+    def publish(self) -> None:
+        """Publish /clock and every topic due at the current step (once per step)."""
+        k = self.step_index()
+        if k == self._published_step:
+            if time.monotonic() - self._diag_wall[0] >= 1.0:      # paused or stopped: 1 Hz wall
+                self._publish_diagnostics()
+            return
+        self._published_step = k
+        c, sim, t = self.config, self.sim, self.now()
+        due = {topic: k % n == 0 for topic, n in c.every.items()}
+        if c.publish_clock:
+            self._clock_pub.publish(rc.clock_msg(t))
+        x, m_b0 = sim.x, sim.params.vehicle.m_b0
+        m = sim.measure() if due["imu"] or due["pressure"] or due["actuator_states"] or due["gps"] else None
+        terms = sim.terms() if due["actuator_states"] or due["battery"] else None
+        fs = sim.flow_sample() if due["ground_truth"] else None
+        if not _all_finite(m, terms, fs):
+            self._stop(f"non-finite sensor or flow value at t = {t:.3f} s")
+            return
+        sensors = sim.sensors
+        if due["imu"]:
+            self._pub["imu"].publish(rc.imu_msg(t, m.q, m.omega, m.specific_force, sensors.imu_covariances(),
+                                                c.convention))
+        if due["pressure"]:
+            self._pub["pressure"].publish(rc.pressure_msg(t, m.pressure, sensors.pressure_variance(), c.convention))
+        if due["actuator_states"]:
+            effort = [terms.u_px[0], terms.u_mu[0], _pump_power(sim, m.actuator_rates[2])]
+            self._pub["actuator_states"].publish(rc.actuator_state_msg(
+                t, m.actuators, m.actuator_rates, effort, m_b0, c.convention))
+        if due["gps"] and m.gps is not None:
+            lat, lon = geodetic_from_local(*m.gps, *c.gps_origin)
+            self._pub["gps"].publish(rc.navsat_msg(t, lat, lon, sensors.gps_variance(), c.convention))
+        if due["battery"]:
+            self._pub["battery"].publish(rc.battery_msg(t, x[ENERGY], terms.power[0], *c.battery, c.convention))
+        if due["ground_truth"]:
+            self._pub["ground_truth/odom"].publish(rc.odometry_msg(t, x, c.convention))
+            self._pub["ground_truth/current"].publish(rc.current_msg(t, fs.V[0], fs.G[0], c.convention))
+            self._pub["ground_truth/flow_gradient"].publish(rc.gradient_msg(fs.G[0], c.convention))
+        if due["diagnostics"]:
+            self._publish_diagnostics()
+
+    def _publish_diagnostics(self) -> None:
+        wall, t = time.monotonic(), self.now()
+        achieved = (t - self._diag_wall[1]) / max(wall - self._diag_wall[0], 1e-9)
+        self._diag_wall = (wall, t)
+        problems, self._cmd_problems = self._cmd_problems, []
+        level, message = "OK", "running"
+        if self.failure is not None:
+            level, message = "ERROR", f"stopped: {self.failure}"
+        elif problems:
+            level, message = "WARN", f"{len(problems)} actuator_cmd problem(s): {problems[-1]}"
+        elif self.paused:
+            message = "paused"
+        sp = self.sim.setpoint
+        self._diag_pub.publish(rc.diagnostics_msg(t, "simulator: physics", level, message, {
+            "sim_time (s)": t, "physics_rate (Hz)": 1.0 / self.sim.dt,
+            "real_time_factor target": self.config.real_time_factor,
+            "real_time_factor achieved (wall clock)": achieved,
+            "setpoint moving_mass_position (m)": sp[0], "setpoint moving_mass_roll (rad)": sp[1],
+            "setpoint ballast_mass (kg)": sp[2] - self.sim.params.vehicle.m_b0,
+            "actuator_cmd problems": len(problems)}))
+
+    # ------------------------------------------------------------ inputs
+
+    def _on_actuator_cmd(self, msg: JointState) -> None:
+        """Hold the commanded set-points (any subset); refuse malformed, clamp out-of-range ones."""
+        m_b0 = self.sim.params.vehicle.m_b0
+        setpoint, problems = rc.setpoint_from_joint_state(msg, self.sim.setpoint, m_b0)
+        if setpoint is not None:
+            applied = self.sim.set_setpoint(setpoint)
+            lo, hi = travel_limits(self.sim.params.actuators, self.sim.params.vehicle)
+            for i in np.flatnonzero(applied != setpoint):
+                offset = m_b0 if i == 2 else 0.0
+                problems.append(f"{rc.JOINT_NAMES[i]} = {setpoint[i] - offset:g} clamped to "
+                                f"[{lo[i] - offset:g}, {hi[i] - offset:g}]")
+        if problems:
+            self._cmd_problems += problems
+            self.get_logger().warning("actuator_cmd: " + "; ".join(problems), throttle_duration_sec=WARN_EVERY)
+
+    def _on_reset(self, request, response):
+        self._start(t_origin=self.now() + self.sim.dt)
+        self.failure = None
+        response.success, response.message = True, f"reset to the initial state at t = {self.now():.3f} s"
+        return response
+
+    def _on_pause(self, request, response):
+        if not request.data and self.failure is not None:
+            response.success, response.message = False, f"stopped ({self.failure}); call ~/reset"
+            return response
+        self.paused = request.data
+        response.success, response.message = True, "paused" if self.paused else "running"
+        return response
+
+
+def _all_finite(*items) -> bool:
+    """Every array field of the given records (None skipped) is finite."""
+    for item in items:
+        if item is None:
+            continue
+        for value in (item._asdict().values() if hasattr(item, "_asdict") else vars(item).values()):
+            if value is not None and not np.all(np.isfinite(value)):
+                return False
+    return True
+
+
+def _pump_power(sim: Simulation, mdot_b: float) -> float:
+    """Electrical pump power (W) pumping out at depth (MODEL.md section 6; pumping in is free)."""
+    depth = sim.x[2]
+    if mdot_b >= 0.0 or depth <= 0.0:
+        return 0.0
+    return sim.params.vehicle.g * depth * -mdot_b / sim.params.actuators.pump_efficiency
+
+
+def main(args=None) -> int:
+    rclpy.init(args=args)
+    try:
+        node = Simulator()
+    except ConfigError as e:
+        print(f"simulator: invalid parameter {e}", file=sys.stderr)
+        rclpy.try_shutdown()
+        return 2
+    try:
+        rclpy.spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
