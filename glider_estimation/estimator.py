@@ -458,7 +458,7 @@ class FlowEstimator:
         inputs = KnownInputs(self._last.actuators, self._last.actuator_rates, m.actuators, m.actuator_rates)
         n_steps = max(1, math.ceil(dt / self.config.max_step - 1e-9))
         L = self.layout
-        self.ukf.predict(lambda X: propagate(X, inputs, dt, n_steps, L, self.params), self._Q_rate * dt)
+        self.ukf.predict(lambda X: propagate(X, inputs, dt, n_steps, L, self.params), np.diag(self._Q_rate * dt))
         z = np.concatenate((quat_to_euler(m.q), m.omega, [m.depth]))
         innovation = self.ukf.update(z, lambda X: measure(X, L), self.R, measurement_diff)
         k = self.n_updates % self.config.nis_window

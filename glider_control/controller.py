@@ -1,0 +1,282 @@
+"""The glider controller: trim feedforward, LQR feedback, dive/climb mission, failsafe (no ROS).
+
+It uses only what the vehicle measures: the AHRS attitude ``q`` and gyro
+``omega`` (imu), the depth from the pressure, and the actuator read-outs
+(``actuator_states``); never the true state. Each leg (dive, climb) has a
+trim (glider_control.trim) and an LQR gain about it (glider_control.feedback);
+the set-point is
+
+    sp = clip(sp_trim - K dx, travel limits)
+
+with ``dx`` the deviation of the measured/estimated state from the trim and
+the heading error clipped to ``heading_error_limit_deg``. Right after a leg
+starts (an inflection) the vehicle is far from the new trim and slow, so the
+controller holds the feedforward ``sp_trim`` alone until the pitch is within
+``SETTLE_PITCH`` of the trim pitch and the vertical velocity has the new
+sign; the feedback then takes over.
+
+Not measured, hence estimated: the flow-relative velocity ``v`` (so ``V``,
+``alpha`` and ``gamma``). ``VelocityObserver`` integrates the still-water
+model's translational dynamics (M6-M12) driven by the measured attitude,
+rates and actuator states -- a stable system, as drag and lift damp it -- and
+corrects the result with the depth through a second-order complementary
+filter on the vertical velocity. In a uniform current the still-water model
+is exact for the flow-relative velocity (test T2), and without vertical
+current the depth rate is its vertical component; slowly varying currents
+(shear) make it approximate.
+
+The dive and climb legs switch early by the depth the model says the vehicle
+travels before its vertical motion reverses (``trim.inflection``), so the
+inflections fall on the commanded depths. SURFACE and ABORT hold full
+buoyancy (``m_b`` at its minimum), the moving mass fully aft (``r_px`` at
+its minimum: nose up) and ``mu = 0``. ABORT (latched) when the imu,
+pressure or actuator read-out has had no valid sample for
+``sensor_timeout`` (samples with non-finite values, wrong sizes or a
+non-unit quaternion are rejected, so garbage input leads there too), when
+the depth passes ``max_depth``, or when the measured state is non-finite.
+Trims are solved when the controller is made and when a set-point changes;
+an infeasible set-point is refused (ConfigError with the reason) and the
+previous one kept. Frames NED/FRD, SI units.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from glider_sim.actuators import clamp_setpoint, travel_limits
+from glider_sim.flow import FlowSample
+from glider_sim.frames import quat_to_euler, quat_to_rot
+from glider_sim.model import M_B, MU, MUDOT, N_INPUT, N_STATE, OMEGA, QUAT, R_PX, RDOT_PX, VEL, evaluate
+from glider_sim.params import ConfigError, GliderParams
+from glider_sim.simulation import Measurement
+
+from .feedback import ATTITUDE, RATE, VELOCITY, bryson, linearise, lqr, wrap
+from .mission import RUNTIME_KEYS, Mission, MissionConfig, MissionState
+from .trim import Trim, TrimInfeasible, glide_trim, inflection
+
+# LQR weights by Bryson's rule: the largest acceptable deviation of each state of feedback.DEVIATION_NAMES
+# (rad, m/s, rad/s, m, rad, m/s, rad/s, kg) and of each set-point (m, rad, kg)
+STATE_MAX = [math.radians(5.0), math.radians(2.0), math.radians(10.0), 0.05, 0.05, 0.02,
+             math.radians(1.0), math.radians(1.0), math.radians(0.5), 0.02, 1.0, 0.005, 0.2, 0.2]
+SETPOINT_MAX = [0.01, 0.5, 0.1]
+SETTLE_PITCH = math.radians(3.0)      # feedback starts when the pitch is this close to the leg's trim
+OBSERVER_BANDWIDTH = 0.05             # rad/s, depth correction of the velocity observer
+OBSERVER_STEP = 0.1                   # s, largest integration step of the observer
+_STILL = FlowSample(np.zeros((1, 3)), np.zeros((1, 3)), np.zeros((1, 3, 3)))
+
+
+@dataclass(frozen=True)
+class Leg:
+    """A dive or climb: its trim, LQR gain (3,14) and the depth (m) travelled after switching away."""
+
+    trim: Trim
+    K: np.ndarray
+    lead: float
+
+
+def plan(params: GliderParams, config: MissionConfig) -> dict[MissionState, Leg]:
+    """Trims, gains and inflection leads of both legs; ConfigError (naming the set-point) if infeasible."""
+    trims = {}
+    for state, sign in ((MissionState.DIVE, 1.0), (MissionState.CLIMB, -1.0)):
+        try:
+            trims[state] = glide_trim(params, config.speed, sign * config.gamma)
+        except TrimInfeasible as e:
+            key = "speed" if e.nearest is not None and e.nearest.V != config.speed else "glide_angle_deg"
+            raise ConfigError(f"mission.{key}", str(e)) from None
+    dive, climb = trims[MissionState.DIVE], trims[MissionState.CLIMB]
+    legs = {}
+    for state, trim, other in ((MissionState.DIVE, dive, climb), (MissionState.CLIMB, climb, dive)):
+        A, B = linearise(params, trim)
+        K = lqr(A, B, bryson(STATE_MAX), bryson(SETPOINT_MAX))
+        legs[state] = Leg(trim, K, inflection(params, trim, other).overshoot)
+    return legs
+
+
+class VelocityObserver:
+    """Flow-relative velocity v (body FRD, m/s) and depth (m) from the model and the measured depth."""
+
+    def __init__(self, params: GliderParams, bandwidth: float = OBSERVER_BANDWIDTH):
+        self.params = params
+        self.l1, self.l2 = 2.0 * 0.7 * bandwidth, bandwidth ** 2      # damping 0.7
+        self.v = np.zeros(3)
+        self.depth: float | None = None
+
+    def update(self, dt: float, q: np.ndarray, omega: np.ndarray, actuators: np.ndarray,
+               rates: np.ndarray, depth: float) -> None:
+        """Advance by dt (s) with the measured attitude, rates, actuators [r_px, mu, m_b], rates, depth."""
+        if self.depth is None:
+            self.depth = depth
+        x = np.zeros(N_STATE)
+        x[QUAT], x[OMEGA] = q, omega
+        x[[R_PX, MU, M_B]] = actuators
+        x[[RDOT_PX, MUDOT]] = rates[:2]
+        down = quat_to_rot(q)[2]                      # k = R^T e3, body components of down
+        n = max(1, int(math.ceil(dt / OBSERVER_STEP)))
+        h = dt / n
+        for _ in range(n):
+            x[VEL] = self.v
+            vdot = evaluate(x, np.zeros(N_INPUT), _STILL, self.params).xdot[0, VEL]    # M6
+            e = depth - self.depth
+            self.depth += h * (down @ self.v + self.l1 * e)
+            self.v = self.v + h * (vdot + self.l2 * e * down)
+
+    def glide(self, q: np.ndarray) -> tuple[float, float, float]:
+        """Estimated (V m/s, alpha rad, gamma rad diving > 0) at attitude q."""
+        V = float(np.linalg.norm(self.v))
+        alpha = math.atan2(self.v[2], self.v[0])
+        gamma = math.asin(float(np.clip(quat_to_rot(q)[2] @ self.v / max(V, 1e-9), -1.0, 1.0)))
+        return V, alpha, gamma
+
+
+class _Input:
+    """The latest valid sample of one input stream and when it came (s)."""
+
+    def __init__(self, name: str):
+        self.name, self.t, self.value, self.rejected = name, None, None, 0
+
+    def offer(self, t: float, value: tuple | None) -> None:
+        if value is None:
+            self.rejected += 1
+        else:
+            self.t, self.value = t, value
+
+    def age(self, t: float, t0: float) -> float:
+        return t - (self.t if self.t is not None else t0)
+
+
+def _vector(a, n: int) -> np.ndarray | None:
+    """A finite float vector of length n, or None."""
+    try:
+        v = np.asarray(a, dtype=float).reshape(-1)
+    except (TypeError, ValueError):
+        return None
+    return v if v.size == n and np.all(np.isfinite(v)) else None
+
+
+class Controller:
+    """Closed-loop mission controller: ``update(m) -> set-point [r_px, mu, m_b (absolute)]``, ``state``."""
+
+    def __init__(self, model_params: GliderParams, config: MissionConfig):
+        self.params = model_params
+        self.config = config
+        self.legs = plan(model_params, config)
+        self.mission = Mission(config, self.legs[MissionState.DIVE].lead, self.legs[MissionState.CLIMB].lead)
+        self.observer = VelocityObserver(model_params)
+        self.imu, self.pressure, self.actuators = _Input("imu"), _Input("pressure"), _Input("actuator_states")
+        lo, _ = travel_limits(model_params.actuators, model_params.vehicle)
+        self.safe_setpoint = np.array([lo[0], 0.0, lo[2]])    # mass aft, roll neutral, full buoyancy
+        self.setpoint = self.safe_setpoint.copy()
+        self.settled = False
+        self.saturated = np.zeros(3, dtype=bool)
+        self._t0: float | None = None
+        self._t_last: float | None = None
+        self._leg_state = self.mission.state
+
+    @property
+    def state(self) -> str:
+        """Mission state: DIVE, CLIMB, SURFACE or ABORT."""
+        return self.mission.state.value
+
+    # ------------------------------------------------------------ inputs (validated, timestamped)
+
+    def on_imu(self, t: float, q, omega) -> None:
+        """AHRS attitude q (4,) NED <- FRD and gyro omega (3,) rad/s, at time t (s)."""
+        q, omega = _vector(q, 4), _vector(omega, 3)
+        ok = q is not None and omega is not None and abs(np.linalg.norm(q) - 1.0) < 0.1
+        self.imu.offer(t, (q / np.linalg.norm(q), omega) if ok else None)
+
+    def on_pressure(self, t: float, pressure: float) -> None:
+        """Absolute pressure (Pa) at time t (s); depth = (p - p_atm) / (rho g)."""
+        p = _vector(pressure, 1)
+        vp = self.params.vehicle
+        self.pressure.offer(t, None if p is None else
+                            (float(p[0] - self.params.sensors.p_atm) / (vp.rho * vp.g),))
+
+    def on_actuators(self, t: float, positions, rates) -> None:
+        """Measured [r_px m, mu rad, m_b kg absolute] and their rates, at time t (s)."""
+        positions, rates = _vector(positions, 3), _vector(rates, 3)
+        self.actuators.offer(t, None if positions is None or rates is None else (positions, rates))
+
+    def update(self, m: Measurement) -> np.ndarray:
+        """One control step from a full measurement (the headless loop's protocol)."""
+        self.on_imu(m.t, m.q, m.omega)
+        self.on_pressure(m.t, m.pressure)
+        self.on_actuators(m.t, m.actuators, m.actuator_rates)
+        return self.command(m.t)
+
+    # ------------------------------------------------------------ the control step
+
+    def command(self, t: float) -> np.ndarray:
+        """The set-point at time t (s) from the latest inputs; runs the failsafe and the mission."""
+        if self._t0 is None:
+            self._t0 = t
+        dt = 0.0 if self._t_last is None else max(0.0, t - self._t_last)
+        self._t_last = t
+        stale = [i for i in (self.imu, self.pressure, self.actuators)
+                 if i.age(t, self._t0) > self.config.sensor_timeout]
+        if stale:
+            self.mission.abort(t, "; ".join(f"{i.name}: no valid sample for {i.age(t, self._t0):.1f} s "
+                                            f"({i.rejected} rejected)" for i in stale))
+        if self.mission.state is MissionState.ABORT or any(i.value is None for i in (self.imu, self.pressure,
+                                                                                     self.actuators)):
+            return self._hold(self.safe_setpoint if self.mission.state is MissionState.ABORT else
+                              self.legs[MissionState.DIVE].trim.setpoint)
+        (q, omega), (depth,), (act, rates) = self.imu.value, self.pressure.value, self.actuators.value
+        self.observer.update(dt, q, omega, act, rates, depth)
+        if not np.all(np.isfinite(self.observer.v)):
+            self.mission.abort(t, "non-finite velocity estimate")
+        state = self.mission.update(t, depth)
+        if state in (MissionState.SURFACE, MissionState.ABORT):
+            return self._hold(self.safe_setpoint)
+        if state is not self._leg_state:
+            self._leg_state, self.settled = state, False
+        leg = self.legs[state]
+        euler = quat_to_euler(q)
+        dx = np.empty(14)
+        dx[ATTITUDE] = euler - [leg.trim.phi, leg.trim.theta, 0.0]
+        limit = math.radians(self.config.heading_error_limit_deg)
+        dx[2] = np.clip(wrap(euler[2] - self.mission.heading_ref), -limit, limit)
+        x_trim = leg.trim.state()
+        dx[VELOCITY] = self.observer.v - x_trim[VEL]
+        dx[RATE] = omega - x_trim[OMEGA]
+        dx[9:] = np.array([act[0], act[1], rates[0], rates[1], act[2]]) - x_trim[[R_PX, MU, RDOT_PX, MUDOT, M_B]]
+        if not self.settled:
+            _, _, gamma = self.observer.glide(q)
+            self.settled = abs(dx[1]) < SETTLE_PITCH and gamma * leg.trim.gamma > 0
+        sp = leg.trim.setpoint - (leg.K @ dx if self.settled else 0.0)
+        return self._hold(sp)
+
+    def _hold(self, sp: np.ndarray) -> np.ndarray:
+        clipped = clamp_setpoint(sp, self.params.actuators, self.params.vehicle)
+        self.saturated = clipped != sp
+        self.setpoint = clipped
+        return clipped.copy()
+
+    # ------------------------------------------------------------ run-time set-points
+
+    def set_setpoint(self, **changes) -> None:
+        """Change run-time set-points (mission.RUNTIME_KEYS); refused with ConfigError (the reason) if
+        invalid or infeasible, keeping the previous ones."""
+        for key in changes:
+            if key not in RUNTIME_KEYS:
+                raise ConfigError(f"mission.{key}", f"not changeable at run time (allowed: {', '.join(RUNTIME_KEYS)})")
+        config = self.config.replace(**changes)
+        legs = plan(self.params, config)
+        self.config, self.legs = config, legs
+        self.mission.configure(config, legs[MissionState.DIVE].lead, legs[MissionState.CLIMB].lead)
+
+    def status(self) -> dict:
+        """Diagnostics: state, reason, estimates, saturation, input ages (s) and rejected samples."""
+        out = {"state": self.state, "reason": self.mission.reason, "settled": self.settled,
+               "saturated": [n for n, s in zip(("r_px", "mu", "m_b"), self.saturated) if s],
+               "heading_ref_deg": math.degrees(self.mission.heading_ref)}
+        if self.imu.value is not None:
+            V, alpha, gamma = self.observer.glide(self.imu.value[0])
+            out.update(V=V, alpha_deg=math.degrees(alpha), gamma_deg=math.degrees(gamma))
+        t = self._t_last if self._t_last is not None else 0.0
+        for i in (self.imu, self.pressure, self.actuators):
+            out[f"{i.name}_age"] = i.age(t, self._t0 if self._t0 is not None else t)
+            out[f"{i.name}_rejected"] = i.rejected
+        return out
