@@ -11,7 +11,7 @@ initial:
   velocity_frame: relative_to_flow
   actuators: {r_px: 0.0103, mu: 0.0, m_b: 1.25}
 actuators: {mode: hold}
-duration: 1500
+duration: 1200
 dt: 0.2
 output_rate: 0.5
 seed: 0
