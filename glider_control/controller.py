@@ -47,86 +47,141 @@ import numpy as np
 
 from glider_sim.actuators import clamp_setpoint, travel_limits
 from glider_sim.flow import FlowSample
-from glider_sim.frames import quat_to_euler, quat_to_rot
-from glider_sim.model import M_B, MU, MUDOT, N_INPUT, N_STATE, OMEGA, QUAT, R_PX, RDOT_PX, VEL, evaluate
+from glider_sim.frames import quat_conjugate, quat_multiply, quat_to_euler, quat_to_rot
+from glider_sim.model import M_B, MU, MUDOT, N_INPUT, N_STATE, OMEGA, QUAT, R_PX, RDOT_PX, VEL, derivative
 from glider_sim.params import ConfigError, GliderParams
 from glider_sim.simulation import Measurement
 
-from .feedback import ATTITUDE, RATE, VELOCITY, bryson, linearise, lqr, wrap
+from .feedback import DEVIATION_NAMES, REGULATED, regulator, wrap
 from .mission import RUNTIME_KEYS, Mission, MissionConfig, MissionState
 from .trim import Trim, TrimInfeasible, glide_trim, inflection
 
-# LQR weights by Bryson's rule: the largest acceptable deviation of each state of feedback.DEVIATION_NAMES
-# (rad, m/s, rad/s, m, rad, m/s, rad/s, kg) and of each set-point (m, rad, kg)
-STATE_MAX = [math.radians(5.0), math.radians(2.0), math.radians(10.0), 0.05, 0.05, 0.02,
-             math.radians(1.0), math.radians(1.0), math.radians(0.5), 0.02, 1.0, 0.005, 0.2, 0.2]
+# LQR weights by Bryson's rule: the largest acceptable deviation of each regulated state
+# (feedback.REGULATED: rad, m/s, rad/s, m, rad, m/s, rad/s, kg) and of each set-point (m, rad, kg)
+STATE_MAX = {"phi": math.radians(10.0), "theta": math.radians(2.0), "u": 0.05, "v": 0.05, "w": 0.02,
+             "p": math.radians(2.0), "q": math.radians(1.0), "r": math.radians(2.0), "r_px": 0.02,
+             "mu": 1.0, "rdot_px": 0.005, "mudot": 0.2, "m_b": 0.2}
 SETPOINT_MAX = [0.01, 0.5, 0.1]
+TURN_MARGIN = 0.9                     # fraction of the feasible turn rate used when max_turn_rate is beyond it
 SETTLE_PITCH = math.radians(3.0)      # feedback starts when the pitch is this close to the leg's trim
 OBSERVER_BANDWIDTH = 0.05             # rad/s, depth correction of the velocity observer
 OBSERVER_STEP = 0.1                   # s, largest integration step of the observer
+ATTITUDE_TIME_CONSTANT = 10.0         # s, of the attitude complementary filter
+OBSERVER_WARMUP = 30.0                # s of observer updates before the feedback may use its estimate
 _STILL = FlowSample(np.zeros((1, 3)), np.zeros((1, 3)), np.zeros((1, 3, 3)))
+# a leg's reference table holds, per trim, the REGULATED deviations' reference: [phi, theta] and these
+# model state entries; the set-point [r_px, mu, m_b] sits at columns _SETPOINT of it
+_REFERENCE = [*range(VEL.start, VEL.stop), *range(OMEGA.start, OMEGA.stop), R_PX, MU, RDOT_PX, MUDOT, M_B]
+_SETPOINT = [[DEVIATION_NAMES[i] for i in REGULATED].index(name) for name in ("r_px", "mu", "m_b")]
 
 
 @dataclass(frozen=True)
 class Leg:
-    """A dive or climb: its trim, LQR gain (3,14) and the depth (m) travelled after switching away."""
+    """A dive or climb: trims at turn rates, LQR gain about the wings-level trim, inflection lead."""
 
-    trim: Trim
-    K: np.ndarray
-    lead: float
+    level: Trim               # the wings-level trim
+    turn_rates: np.ndarray    # (n,) rad/s, increasing, the feasible range of the heading loop
+    table: np.ndarray         # (n, 13) [phi, theta, v (3), omega (3), r_px, mu, rdot_px, mudot, m_b] per trim
+    K: np.ndarray             # (3, 13) on feedback.REGULATED
+    lead: float               # m, depth travelled after switching away from this leg
+
+    def reference(self, turn_rate: float) -> np.ndarray:
+        """The reference (13,) of the steady turn at ``turn_rate`` (rad/s), linear in the turn rate."""
+        r = self.turn_rates
+        i = int(np.clip(np.searchsorted(r, turn_rate), 1, len(r) - 1))
+        w = float(np.clip((turn_rate - r[i - 1]) / (r[i] - r[i - 1]), 0.0, 1.0))
+        return (1.0 - w) * self.table[i - 1] + w * self.table[i]
+
+
+def _turn_trim(params: GliderParams, V: float, gamma: float, turn_rate: float) -> Trim:
+    """The turn trim at ``turn_rate``, or at TURN_MARGIN of the feasible limit if that is lower."""
+    try:
+        return glide_trim(params, V, gamma, turn_rate)
+    except TrimInfeasible as e:
+        if e.nearest is None:
+            raise
+        return glide_trim(params, V, gamma, TURN_MARGIN * e.nearest.turn_rate)
 
 
 def plan(params: GliderParams, config: MissionConfig) -> dict[MissionState, Leg]:
     """Trims, gains and inflection leads of both legs; ConfigError (naming the set-point) if infeasible."""
-    trims = {}
+    levels = {}
     for state, sign in ((MissionState.DIVE, 1.0), (MissionState.CLIMB, -1.0)):
         try:
-            trims[state] = glide_trim(params, config.speed, sign * config.gamma)
+            levels[state] = glide_trim(params, config.speed, sign * config.gamma)
         except TrimInfeasible as e:
             key = "speed" if e.nearest is not None and e.nearest.V != config.speed else "glide_angle_deg"
             raise ConfigError(f"mission.{key}", str(e)) from None
-    dive, climb = trims[MissionState.DIVE], trims[MissionState.CLIMB]
     legs = {}
-    for state, trim, other in ((MissionState.DIVE, dive, climb), (MissionState.CLIMB, climb, dive)):
-        A, B = linearise(params, trim)
-        K = lqr(A, B, bryson(STATE_MAX), bryson(SETPOINT_MAX))
-        legs[state] = Leg(trim, K, inflection(params, trim, other).overshoot)
+    r_max = math.radians(config.max_turn_rate_deg)
+    for state, other in ((MissionState.DIVE, MissionState.CLIMB), (MissionState.CLIMB, MissionState.DIVE)):
+        level = levels[state]
+        try:
+            trims = [_turn_trim(params, level.V, level.gamma, f * r_max) for f in (-1.0, -0.5)] + [level] + \
+                    [_turn_trim(params, level.V, level.gamma, f * r_max) for f in (0.5, 1.0)]
+        except TrimInfeasible as e:
+            raise ConfigError("mission.max_turn_rate_deg", str(e)) from None
+        trims.sort(key=lambda tr: tr.turn_rate)
+        table = np.array([np.concatenate(([tr.phi, tr.theta], tr.state()[_REFERENCE])) for tr in trims])
+        K = regulator(params, level, [STATE_MAX[DEVIATION_NAMES[i]] for i in REGULATED], SETPOINT_MAX,
+                      1.0 / config.control_rate)
+        legs[state] = Leg(level, np.array([tr.turn_rate for tr in trims]), table, K,
+                          inflection(params, level, levels[other]).overshoot)
     return legs
 
 
-class VelocityObserver:
-    """Flow-relative velocity v (body FRD, m/s) and depth (m) from the model and the measured depth."""
+def _small_rotation(theta: np.ndarray) -> np.ndarray:
+    """Unit quaternion of a small rotation vector theta (rad), first order: [1, theta / 2], normalised."""
+    q = np.concatenate(([1.0], 0.5 * theta))
+    return q / np.linalg.norm(q)
 
-    def __init__(self, params: GliderParams, bandwidth: float = OBSERVER_BANDWIDTH):
+
+class Observer:
+    """Attitude, flow-relative velocity and depth from the measurements (NED/FRD, SI).
+
+    Attitude: a complementary filter -- the gyro rates propagate ``q``, and the AHRS
+    attitude pulls it back with time constant ``ATTITUDE_TIME_CONSTANT`` (the AHRS
+    noise is white, the gyro's far smaller). Velocity: the still-water model's
+    translational dynamics (M6) driven by the filtered attitude, the rates and the
+    actuator states, corrected by the depth through a second-order complementary
+    filter of bandwidth ``OBSERVER_BANDWIDTH`` on the vertical velocity.
+    """
+
+    def __init__(self, params: GliderParams):
         self.params = params
-        self.l1, self.l2 = 2.0 * 0.7 * bandwidth, bandwidth ** 2      # damping 0.7
+        self.l1, self.l2 = 2.0 * 0.7 * OBSERVER_BANDWIDTH, OBSERVER_BANDWIDTH ** 2    # damping 0.7
+        self.q: np.ndarray | None = None
         self.v = np.zeros(3)
-        self.depth: float | None = None
+        self.depth = 0.0
 
     def update(self, dt: float, q: np.ndarray, omega: np.ndarray, actuators: np.ndarray,
                rates: np.ndarray, depth: float) -> None:
-        """Advance by dt (s) with the measured attitude, rates, actuators [r_px, mu, m_b], rates, depth."""
-        if self.depth is None:
-            self.depth = depth
+        """Advance by dt (s) with the AHRS q, gyro omega, actuators [r_px, mu, m_b] and rates, depth."""
+        if self.q is None:
+            self.q, self.depth = q.copy(), depth
         x = np.zeros(N_STATE)
-        x[QUAT], x[OMEGA] = q, omega
+        x[QUAT], x[OMEGA] = self.q, omega
         x[[R_PX, MU, M_B]] = actuators
         x[[RDOT_PX, MUDOT]] = rates[:2]
-        down = quat_to_rot(q)[2]                      # k = R^T e3, body components of down
+        down = quat_to_rot(self.q)[2]                      # k = R^T e3, body components of down
         n = max(1, int(math.ceil(dt / OBSERVER_STEP)))
         h = dt / n
         for _ in range(n):
             x[VEL] = self.v
-            vdot = evaluate(x, np.zeros(N_INPUT), _STILL, self.params).xdot[0, VEL]    # M6
+            vdot = derivative(x, np.zeros(N_INPUT), _STILL, self.params)[VEL]        # M6
             e = depth - self.depth
             self.depth += h * (down @ self.v + self.l1 * e)
             self.v = self.v + h * (vdot + self.l2 * e * down)
+        q_pred = quat_multiply(self.q, _small_rotation(dt * omega))                 # M3
+        error = quat_multiply(quat_conjugate(q_pred), q)                          # body-frame AHRS - prediction
+        gain = min(1.0, dt / ATTITUDE_TIME_CONSTANT)
+        self.q = quat_multiply(q_pred, _small_rotation(gain * 2.0 * math.copysign(1.0, error[0]) * error[1:]))
 
-    def glide(self, q: np.ndarray) -> tuple[float, float, float]:
-        """Estimated (V m/s, alpha rad, gamma rad diving > 0) at attitude q."""
+    def glide(self) -> tuple[float, float, float]:
+        """Estimated (V m/s, alpha rad, gamma rad diving > 0)."""
         V = float(np.linalg.norm(self.v))
         alpha = math.atan2(self.v[2], self.v[0])
-        gamma = math.asin(float(np.clip(quat_to_rot(q)[2] @ self.v / max(V, 1e-9), -1.0, 1.0)))
+        gamma = math.asin(float(np.clip(quat_to_rot(self.q)[2] @ self.v / max(V, 1e-9), -1.0, 1.0)))
         return V, alpha, gamma
 
 
@@ -163,7 +218,8 @@ class Controller:
         self.config = config
         self.legs = plan(model_params, config)
         self.mission = Mission(config, self.legs[MissionState.DIVE].lead, self.legs[MissionState.CLIMB].lead)
-        self.observer = VelocityObserver(model_params)
+        self.observer = Observer(model_params)
+        self.observer.v = self.legs[MissionState.DIVE].level.state()[VEL]    # launched into the first dive
         self.imu, self.pressure, self.actuators = _Input("imu"), _Input("pressure"), _Input("actuator_states")
         lo, _ = travel_limits(model_params.actuators, model_params.vehicle)
         self.safe_setpoint = np.array([lo[0], 0.0, lo[2]])    # mass aft, roll neutral, full buoyancy
@@ -172,6 +228,7 @@ class Controller:
         self.saturated = np.zeros(3, dtype=bool)
         self._t0: float | None = None
         self._t_last: float | None = None
+        self._t_observer: float | None = None     # time of the first observer update
         self._leg_state = self.mission.state
 
     @property
@@ -222,9 +279,11 @@ class Controller:
         if self.mission.state is MissionState.ABORT or any(i.value is None for i in (self.imu, self.pressure,
                                                                                      self.actuators)):
             return self._hold(self.safe_setpoint if self.mission.state is MissionState.ABORT else
-                              self.legs[MissionState.DIVE].trim.setpoint)
+                              self.legs[MissionState.DIVE].level.setpoint)
         (q, omega), (depth,), (act, rates) = self.imu.value, self.pressure.value, self.actuators.value
         self.observer.update(dt, q, omega, act, rates, depth)
+        if self._t_observer is None:
+            self._t_observer = t
         if not np.all(np.isfinite(self.observer.v)):
             self.mission.abort(t, "non-finite velocity estimate")
         state = self.mission.update(t, depth)
@@ -233,19 +292,17 @@ class Controller:
         if state is not self._leg_state:
             self._leg_state, self.settled = state, False
         leg = self.legs[state]
-        euler = quat_to_euler(q)
-        dx = np.empty(14)
-        dx[ATTITUDE] = euler - [leg.trim.phi, leg.trim.theta, 0.0]
-        limit = math.radians(self.config.heading_error_limit_deg)
-        dx[2] = np.clip(wrap(euler[2] - self.mission.heading_ref), -limit, limit)
-        x_trim = leg.trim.state()
-        dx[VELOCITY] = self.observer.v - x_trim[VEL]
-        dx[RATE] = omega - x_trim[OMEGA]
-        dx[9:] = np.array([act[0], act[1], rates[0], rates[1], act[2]]) - x_trim[[R_PX, MU, RDOT_PX, MUDOT, M_B]]
+        euler = quat_to_euler(self.observer.q)
+        turn_rate = np.clip(wrap(self.mission.heading_ref - euler[2]) / self.config.heading_time_constant,
+                            leg.turn_rates[0], leg.turn_rates[-1])
+        ref = leg.reference(turn_rate)
+        measured = np.concatenate((euler[:2], self.observer.v, omega, act[:2], rates[:2], act[2:]))
+        dx = measured - ref                                        # feedback.REGULATED deviations
         if not self.settled:
-            _, _, gamma = self.observer.glide(q)
-            self.settled = abs(dx[1]) < SETTLE_PITCH and gamma * leg.trim.gamma > 0
-        sp = leg.trim.setpoint - (leg.K @ dx if self.settled else 0.0)
+            _, _, gamma = self.observer.glide()
+            self.settled = abs(dx[1]) < SETTLE_PITCH and gamma * leg.level.gamma > 0 and \
+                t - self._t_observer >= OBSERVER_WARMUP
+        sp = ref[_SETPOINT] - (leg.K @ dx if self.settled else 0.0)
         return self._hold(sp)
 
     def _hold(self, sp: np.ndarray) -> np.ndarray:
@@ -272,11 +329,11 @@ class Controller:
         out = {"state": self.state, "reason": self.mission.reason, "settled": self.settled,
                "saturated": [n for n, s in zip(("r_px", "mu", "m_b"), self.saturated) if s],
                "heading_ref_deg": math.degrees(self.mission.heading_ref)}
-        if self.imu.value is not None:
-            V, alpha, gamma = self.observer.glide(self.imu.value[0])
+        if self.observer.q is not None:
+            V, alpha, gamma = self.observer.glide()
             out.update(V=V, alpha_deg=math.degrees(alpha), gamma_deg=math.degrees(gamma))
         t = self._t_last if self._t_last is not None else 0.0
         for i in (self.imu, self.pressure, self.actuators):
-            out[f"{i.name}_age"] = i.age(t, self._t0 if self._t0 is not None else t)
+            out[f"{i.name}_age"] = max(0.0, i.age(t, self._t0 if self._t0 is not None else t))
             out[f"{i.name}_rejected"] = i.rejected
         return out

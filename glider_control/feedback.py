@@ -27,12 +27,12 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from scipy.linalg import solve_continuous_are
+from scipy.linalg import expm, solve_continuous_are, solve_discrete_are
 
 from glider_sim.flow import UniformFlow
 from glider_sim.frames import euler_to_quat
 from glider_sim.integrate import Plant
-from glider_sim.model import M_B, MU, MUDOT, N_STATE, OMEGA, QUAT, R_PX, RDOT_PX, VEL
+from glider_sim.model import M_B, MU, MUDOT, OMEGA, QUAT, R_PX, RDOT_PX, VEL
 from glider_sim.params import GliderParams
 
 from .trim import Trim
@@ -41,6 +41,9 @@ DEVIATION_NAMES = ("phi", "theta", "psi", "u", "v", "w", "p", "q", "r",
                    "r_px", "mu", "rdot_px", "mudot", "m_b")
 N_DEV = len(DEVIATION_NAMES)
 ATTITUDE, VELOCITY, RATE = slice(0, 3), slice(3, 6), slice(6, 9)
+# the deviations the LQR regulates: all but the heading, which an outer loop steers through the
+# turn-rate reference (it is a pure integrator: nothing in the dynamics depends on it)
+REGULATED = [i for i, name in enumerate(DEVIATION_NAMES) if name != "psi"]
 ACTUATOR_STATES = [R_PX, MU, RDOT_PX, MUDOT, M_B]      # model state indices of dx[9:14]
 # central-difference steps of dx (rad, m/s, rad/s, m, rad, m/s, rad/s, kg) and of dsp (m, rad, kg)
 _STEP_X = np.array([1e-6] * 3 + [1e-6] * 3 + [1e-7] * 3 + [1e-7, 1e-6, 1e-8, 1e-7, 1e-6])
@@ -107,3 +110,22 @@ def lqr(A: np.ndarray, B: np.ndarray, Q: np.ndarray, R: np.ndarray) -> np.ndarra
 def bryson(max_values) -> np.ndarray:
     """Diagonal weight matrix diag(1 / max^2) of the largest acceptable deviations (Bryson's rule)."""
     return np.diag(1.0 / np.asarray(max_values, dtype=float) ** 2)
+
+
+def discrete_lqr(A: np.ndarray, B: np.ndarray, Q: np.ndarray, R: np.ndarray, period: float) -> np.ndarray:
+    """LQR gain K of d(dx)/dt = A dx + B u sampled every ``period`` s with the input held (zero-order
+    hold), u_k = -K dx_k, for the cost integral weights Q, R (approximated as Q period, R period per step)."""
+    n, m = B.shape
+    M = expm(np.block([[A, B], [np.zeros((m, n + m))]]) * period)
+    Ad, Bd = M[:n, :n], M[:n, n:]
+    P = solve_discrete_are(Ad, Bd, Q * period, R * period)
+    return np.linalg.solve(R * period + Bd.T @ P @ Bd, Bd.T @ P @ Ad)
+
+
+def regulator(params: GliderParams, trim: Trim, state_max, setpoint_max, period: float) -> np.ndarray:
+    """LQR gain (3, 13) on the REGULATED deviations about ``trim`` for a control period (s), Bryson
+    weights from the largest acceptable deviations ``state_max`` (13, units of DEVIATION_NAMES) and
+    ``setpoint_max`` (3)."""
+    A, B = linearise(params, trim)
+    return discrete_lqr(A[np.ix_(REGULATED, REGULATED)], B[REGULATED], bryson(state_max),
+                        bryson(setpoint_max), period)

@@ -40,7 +40,8 @@ RUNTIME_KEYS = ("glide_angle_deg", "speed", "heading_deg", "dive_depth", "climb_
 # allowed ranges (inclusive) of the float fields
 _RANGES = {"glide_angle_deg": (5.0, 60.0), "speed": (0.05, 1.5), "heading_deg": (-360.0, 360.0),
            "dive_depth": (1.0, 11000.0), "climb_depth": (0.0, 11000.0), "max_depth": (1.0, 11000.0),
-           "sensor_timeout": (0.1, 600.0), "heading_error_limit_deg": (1.0, 90.0), "control_rate": (0.1, 100.0)}
+           "sensor_timeout": (0.1, 600.0), "max_turn_rate_deg": (0.05, 10.0), "heading_time_constant": (1.0, 1000.0),
+           "control_rate": (0.1, 100.0)}
 
 
 @dataclass(frozen=True)
@@ -56,8 +57,9 @@ class MissionConfig:
     max_depth: float = 200.0            # hard limit: deeper -> ABORT
     sensor_timeout: float = 5.0         # imu, pressure or actuator_states older than this -> ABORT
     heading_schedule: tuple[float, ...] = ()   # flat [t_0, heading_0_deg, t_1, heading_1_deg, ...]
-    heading_error_limit_deg: float = 30.0      # heading error fed to the feedback is clipped to this
-    control_rate: float = 10.0          # control updates per second (the node's timer)
+    max_turn_rate_deg: float = 0.8      # deg/s, turn rate limit of the heading loop (capped to what is feasible)
+    heading_time_constant: float = 20.0  # s, heading error / turn rate of the heading loop
+    control_rate: float = 1.0           # control updates per second: the LQR is designed for this period
 
     def __post_init__(self):
         for name, (lo, hi) in _RANGES.items():
@@ -103,17 +105,19 @@ class Mission:
     """DIVE/CLIMB/SURFACE/ABORT from the measured depth; heading reference. ``lead`` depths in m."""
 
     def __init__(self, config: MissionConfig, dive_lead: float = 0.0, climb_lead: float = 0.0):
+        self.config = config
+        self.dive_lead, self.climb_lead = dive_lead, climb_lead
+        self.heading_ref = math.radians(config.heading_deg)     # rad, clockwise from north
         self.state = MissionState.DIVE if config.cycles > 0 else MissionState.SURFACE
         self.reason = "mission start"
         self.cycles_done = 0
         self.transitions: list[tuple[float, MissionState, MissionState, str]] = []
         self._t0: float | None = None
-        self._next_entry = 0
-        self.configure(config, dive_lead, climb_lead)
+        self._next_entry = 0                                     # next heading_schedule pair
 
     def configure(self, config: MissionConfig, dive_lead: float, climb_lead: float) -> None:
         """New set-points (the state is kept); a changed heading_deg becomes the heading reference."""
-        if not hasattr(self, "config") or config.heading_deg != self.config.heading_deg:
+        if config.heading_deg != self.config.heading_deg:
             self.heading_ref = math.radians(config.heading_deg)
         self.config = config
         self.dive_lead, self.climb_lead = dive_lead, climb_lead

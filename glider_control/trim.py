@@ -49,7 +49,9 @@ _RELEASES = {"m_b": "V", "r_px": "gamma", "mu": "turn_rate", "alpha": "gamma"}
 # typical magnitudes (solver scaling): rad, m, kg, m/s, rad/s
 _SCALE = {"phi": 0.1, "theta": 0.1, "alpha": 0.05, "beta": 0.01, "r_px": 0.01, "mu": 0.1, "m_b": 0.1,
           "V": 0.1, "gamma": 0.1, "turn_rate": 0.01}
+SUBMERGED = (0.0, 0.0, 100.0)   # m NED: trims are evaluated well below the surface (MODEL.md M13)
 RESIDUAL_TOL = 1e-9        # max |[f; tau]| (N, N m) and |(R v)_3 - V sin gamma| (m/s) of an accepted trim
+TRAVEL_TOL = 1e-9         # m, rad, kg: a trim this close to a stop is on it (the nearest trims sit there)
 _STILL = FlowSample(np.zeros((1, 3)), np.zeros((1, 3)), np.zeros((1, 3, 3)))
 
 
@@ -82,7 +84,7 @@ class Trim:
         """Actuator set-point [r_px, mu, m_b]."""
         return np.array([self.r_px, self.mu, self.m_b])
 
-    def state(self, psi: float = 0.0, X=(0.0, 0.0, 0.0)) -> np.ndarray:
+    def state(self, psi: float = 0.0, X=SUBMERGED) -> np.ndarray:
         """Model state (19,) of this trim at heading ``psi`` (rad) and position X (NED, m), still water."""
         return _state(self.__dict__, psi, X)
 
@@ -91,7 +93,7 @@ class Trim:
                 f"turn rate {math.degrees(self.turn_rate):.3f} deg/s")
 
 
-def _state(values: Mapping[str, float], psi: float = 0.0, X=(0.0, 0.0, 0.0)) -> np.ndarray:
+def _state(values: Mapping[str, float], psi: float = 0.0, X=SUBMERGED) -> np.ndarray:
     """The steady state of trim variables ``values`` (still water, actuators at rest)."""
     x = np.zeros(N_STATE)
     x[POS] = X
@@ -160,7 +162,7 @@ def solve_trim(params: GliderParams, fixed: Mapping[str, float], start: Mapping[
         return _residual({**values, **dict(zip(free, z))}, params)
 
     sol = least_squares(residual, z0, bounds=(lo, hi), x_scale=np.array([_SCALE[n] for n in free]),
-                        jac="3-point", xtol=1e-15, ftol=1e-15, gtol=1e-15, max_nfev=200)
+                        jac="2-point", xtol=1e-15, ftol=1e-15, gtol=1e-15, max_nfev=200)
     values.update(zip(free, sol.x))
     r = np.abs(residual(sol.x))
     if not r.max() < RESIDUAL_TOL:
@@ -176,7 +178,7 @@ def _violations(params: GliderParams, trim: Trim) -> dict[str, tuple[float, str]
     out = {}
     for i, name in enumerate(("r_px", "mu", "m_b")):
         value = getattr(trim, name)
-        if not lo[i] <= value <= hi[i]:
+        if not lo[i] - TRAVEL_TOL <= value <= hi[i] + TRAVEL_TOL:
             limit = float(np.clip(value, lo[i], hi[i]))
             out[name] = (limit, f"{name} {value:.4g} outside [{lo[i]:.4g}, {hi[i]:.4g}]")
     return out
@@ -186,7 +188,7 @@ def _violations(params: GliderParams, trim: Trim) -> dict[str, tuple[float, str]
 def glide_trim(params: GliderParams, V: float, gamma: float, turn_rate: float = 0.0) -> Trim:
     """The trim of a set-point (flow-relative V m/s, gamma rad diving > 0, turn rate rad/s), within travel.
 
-    Turns are reached by continuation from the wings-level trim in steps of 0.25 deg/s.
+    Turns are reached by continuation from the wings-level trim in steps of 0.5 deg/s.
     Raises TrimInfeasible with the nearest feasible trim when an actuator would leave its
     travel or there is no solution.
     """
@@ -199,7 +201,7 @@ def glide_trim(params: GliderParams, V: float, gamma: float, turn_rate: float = 
         raise _nearest(params, fixed, guess(params, V, gamma), request,
                        {"alpha": (a_stop, "glide too shallow for the small-alpha branch")}) from None
     bad = _violations(params, trim)
-    steps = int(math.ceil(abs(turn_rate) / math.radians(0.25)))
+    steps = int(math.ceil(abs(turn_rate) / math.radians(0.5)))
     for k in range(1, steps + 1):
         if bad:
             break

@@ -87,6 +87,8 @@ class EstimatorConfig:
     ukf_alpha: float = 1.0
     ukf_beta: float = 2.0
     ukf_kappa: float = 0.0
+    measurements_per_update: int = 1         # odd N: one filter step per N measurements (see FlowEstimator)
+    input_tolerance: float = 1e-3            # actuator-acceleration change (fraction of its limit) that splits a step
     max_step: float = 0.1                    # s, longest RK4 step of the prediction
     max_gap: float = 5.0                     # s, a longer gap between measurements resets the filter
     gps_gap: float = 30.0                    # s, fixes further apart than this close a dive cycle
@@ -106,8 +108,13 @@ class EstimatorConfig:
                     raise ConfigError(name, f"must be {'> 0' if f.name in _STRICTLY_POSITIVE else '>= 0'}, "
                                       f"got {value}")
             object.__setattr__(self, f.name, value)
-        if not isinstance(self.nis_window, int) or isinstance(self.nis_window, bool) or self.nis_window < 1:
-            raise ConfigError("estimator.nis_window", f"must be an integer >= 1, got {self.nis_window!r}")
+        for name in ("nis_window", "measurements_per_update"):
+            value = getattr(self, name)
+            if not isinstance(value, (int, np.integer)) or isinstance(value, bool) or value < 1:
+                raise ConfigError(f"estimator.{name}", f"must be an integer >= 1, got {value!r}")
+        if self.measurements_per_update % 2 == 0:
+            raise ConfigError("estimator.measurements_per_update",
+                              f"must be odd (1, 3, 5, ...), got {self.measurements_per_update}")
         if not 0 < self.ukf_alpha <= 1:
             raise ConfigError("estimator.ukf_alpha", f"must be in (0, 1], got {self.ukf_alpha}")
         try:
@@ -216,24 +223,45 @@ def measurement_diff(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 
 
 @dataclass(frozen=True)
-class KnownInputs:
-    """Measured actuator states at both ends of a step: [r_px, mu, m_b] (m, rad, kg) and their rates."""
+class InputSegment:
+    """Known actuator inputs over ``duration`` (s): measured [r_px, mu, m_b] (m, rad, kg) and
+    [rdot_px, mudot, mdot_b] at its start, and the constant u = [rddot_px, muddot, mdot_b] over it."""
 
-    actuators0: np.ndarray
-    rates0: np.ndarray
-    actuators1: np.ndarray
-    rates1: np.ndarray
+    duration: float
+    actuators: np.ndarray
+    rates: np.ndarray
+    u: np.ndarray
 
 
-def propagate(X: np.ndarray, inputs: KnownInputs, dt: float, n_steps: int, layout: Layout,
-              p: GliderParams) -> np.ndarray:
-    """Filter states X (N, n+1) advanced by dt (s) through glider_sim.model with n_steps RK4 steps (batched)."""
+def input_segments(samples: list[Measurement], tolerance: np.ndarray) -> list[InputSegment]:
+    """Segments of constant actuator acceleration between consecutive measured samples.
+
+    Over each sample interval the moving-mass accelerations are the change of the
+    measured rates over the interval and the pump rate the change of the ballast;
+    consecutive intervals whose inputs agree within ``tolerance`` (3,) merge into one segment.
+    """
+    segments = []
+    for a, b in zip(samples[:-1], samples[1:]):
+        dt = b.t - a.t
+        u = np.array([(b.actuator_rates[0] - a.actuator_rates[0]) / dt,
+                      (b.actuator_rates[1] - a.actuator_rates[1]) / dt,
+                      (b.actuators[2] - a.actuators[2]) / dt])
+        last = segments[-1] if segments else None
+        if last is not None and np.all(np.abs(u - last.u) <= tolerance):
+            segments[-1] = dataclasses.replace(last, duration=last.duration + dt)
+        else:
+            segments.append(InputSegment(dt, a.actuators, a.actuator_rates, u))
+    return segments
+
+
+def propagate(X: np.ndarray, segment: InputSegment, n_steps: int, layout: Layout, p: GliderParams) -> np.ndarray:
+    """Filter states X (N, n+1) advanced over one input segment through glider_sim.model, n_steps RK4 steps."""
     N = X.shape[0]
     fm = layout.flow_model
     q = X[:, layout.q]
     V_c = X[:, layout.local] if fm.local_flow else np.zeros((N, 3))
     G = fm.gradient(X[:, layout.theta])
-    a0, r0 = inputs.actuators0, inputs.rates0
+    a0, r0, u = segment.actuators, segment.rates, segment.u
     s = np.zeros((N, model.N_STATE))
     s[:, 2] = X[:, layout.depth]
     s[:, model.QUAT] = q
@@ -244,8 +272,6 @@ def propagate(X: np.ndarray, inputs: KnownInputs, dt: float, n_steps: int, layou
     s[:, model.RDOT_PX] = r0[0]
     s[:, model.MUDOT] = r0[1]
     s[:, model.M_B] = a0[2] + layout.nuisance_of(X, "net_mass_error")
-    u = np.array([(inputs.rates1[0] - r0[0]) / dt, (inputs.rates1[1] - r0[1]) / dt,
-                  (inputs.actuators1[2] - a0[2]) / dt])
     X0 = s[:, model.POS].copy()
     zeros = np.zeros((N, 3))
 
@@ -253,7 +279,7 @@ def propagate(X: np.ndarray, inputs: KnownInputs, dt: float, n_steps: int, layou
         V = V_c + np.einsum("nij,nj->ni", G, state[:, model.POS] - X0)      # linear flow about X0
         return model.derivative(state, u, FlowSample(V, zeros, G), p)
 
-    h = dt / n_steps
+    h = segment.duration / n_steps
     for _ in range(n_steps):
         k1 = f(s)
         k2 = f(s + 0.5 * h * k1)
@@ -384,14 +410,17 @@ class FlowEstimator:
         self.flow_model = make_flow_model(config.flow_model, config.linear_entries)
         self.layout = Layout(self.flow_model, config.nuisance)
         s = model_params.sensors
-        self.R = np.diag([s.attitude_noise ** 2] * 3 + [s.gyro_noise ** 2] * 3 + [s.depth_noise ** 2])
+        N = config.measurements_per_update         # attitude and depth are averaged over N readings
+        self.R = np.diag([s.attitude_noise ** 2 / N] * 3 + [s.gyro_noise ** 2] * 3 + [s.depth_noise ** 2 / N])
         self._Q_rate = self._tangent_vector(config.attitude_process_noise, config.omega_process_noise,
                                             config.v_r_process_noise, config.depth_process_noise,
                                             config.local_flow_random_walk, config.flow_random_walk, 0.0) ** 2
         self.n_dropped_nonfinite = self.n_dropped_out_of_order = self.n_resets = self.n_updates = 0
         self.last_reset_reason = ""
+        a = model_params.actuators
+        self._input_tolerance = config.input_tolerance * np.array([a.r_px_accel_max, a.mu_accel_max, a.mdot_b_max])
         self.ukf: UnscentedKalmanFilter | None = None
-        self._last: Measurement | None = None
+        self._track: list[Measurement] = []
         self._nis = np.full(config.nis_window, np.nan)
         self._nu2 = np.full((config.nis_window, N_MEAS), np.nan)
         self.current = DepthAveragedCurrent(s.gps_noise, config.gps_gap, config.current_prior_std)
@@ -409,28 +438,36 @@ class FlowEstimator:
     # ------------------------------------------------------------ input handling
 
     def update(self, m: Measurement) -> None:
-        """Process one measurement set (drops non-finite or out-of-order ones, counted)."""
+        """Take one measurement set (non-finite or out-of-order ones are dropped and counted).
+
+        Every ``measurements_per_update`` (odd N) accepted measurements make one filter
+        step at the time of the middle one: attitude and depth averaged over the N
+        (noise variance / N), the gyro rates of the middle one (they are precise and
+        change too fast to average), and the prediction through all N actuator readings.
+        """
         if not _finite(m):
             self.n_dropped_nonfinite += 1
             return
-        if self._last is not None and not m.t > self._last.t:
+        if self._track and not m.t > self._track[-1].t:
             self.n_dropped_out_of_order += 1
             return
         if self.ukf is None:
             self._start(m)
             return
-        dt = m.t - self._last.t
-        if dt > self.config.max_gap:
-            self.reset(f"gap of {dt:.1f} s in the measurements (max_gap {self.config.max_gap} s)")
+        gap = m.t - self._track[-1].t
+        if gap > self.config.max_gap:
+            self.reset(f"gap of {gap:.1f} s in the measurements (max_gap {self.config.max_gap} s)")
             self._start(m)
             return
+        self._track.append(m)
+        self._window.append(m)
+        if len(self._window) < self.config.measurements_per_update:
+            return
         try:
-            self._step(m, dt)
+            self._step()
         except FilterDivergence as e:
             self.reset(f"filter diverged at t = {m.t:.1f} s: {e}")
             self._start(m)
-            return
-        self._last = m
 
     def reset(self, reason: str) -> None:
         """Forget the state (the next measurement restarts the filter); the reason is kept."""
@@ -451,24 +488,39 @@ class FlowEstimator:
                                    {n: getattr(c, f"{n}_initial_std") for n in NUISANCE})
         self.ukf = UnscentedKalmanFilter(x, np.diag(std ** 2), c.ukf_alpha, c.ukf_beta, c.ukf_kappa,
                                          L.add, L.diff)
-        self._last = m
+        self._track = [m]           # actuator readings from the filter time on
+        self._window = []           # measurements for the next filter step
         self._t = m.t
 
-    def _step(self, m: Measurement, dt: float) -> None:
-        inputs = KnownInputs(self._last.actuators, self._last.actuator_rates, m.actuators, m.actuator_rates)
-        n_steps = max(1, math.ceil(dt / self.config.max_step - 1e-9))
-        L = self.layout
-        self.ukf.predict(lambda X: propagate(X, inputs, dt, n_steps, L, self.params), np.diag(self._Q_rate * dt))
-        z = np.concatenate((quat_to_euler(m.q), m.omega, [m.depth]))
+    def _step(self) -> None:
+        """One filter step at the middle measurement of the window."""
+        L, window, N = self.layout, self._window, self.config.measurements_per_update
+        mid = window[N // 2]
+        k = self._track.index(mid)
+        segments = input_segments(self._track[:k + 1], self._input_tolerance)
+        dt = mid.t - self._t
+
+        def fx(X):
+            for seg in segments:
+                X = propagate(X, seg, max(1, math.ceil(seg.duration / self.config.max_step - 1e-9)), L, self.params)
+            return X
+
+        self.ukf.predict(fx, np.diag(self._Q_rate * dt))
+        euler = np.array([quat_to_euler(m.q) for m in window])
+        euler = euler[0] + wrap(euler - euler[0])              # unwrapped about the first
+        z = np.concatenate((euler.mean(axis=0), mid.omega, [np.mean([m.depth for m in window])]))
         innovation = self.ukf.update(z, lambda X: measure(X, L), self.R, measurement_diff)
-        k = self.n_updates % self.config.nis_window
-        self._nis[k] = innovation.nis
-        self._nu2[k] = innovation.nu ** 2 / np.diag(innovation.S)
+        i = self.n_updates % self.config.nis_window
+        self._nis[i] = innovation.nis
+        self._nu2[i] = innovation.nu ** 2 / np.diag(innovation.S)
         self.n_updates += 1
-        self._t = m.t
+        self._t = mid.t
+        self._track = self._track[k:]
+        self._window = []
         self._dead_reckon(dt)
-        if m.gps is not None:
-            self.current.fix(m.t, np.array(m.gps))
+        for m in window:
+            if m.gps is not None:
+                self.current.fix(m.t, np.array(m.gps))
 
     def _dead_reckon(self, dt: float) -> None:
         """Advance the flow-relative track with the current estimate (horizontal NED)."""

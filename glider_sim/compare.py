@@ -88,11 +88,9 @@ class Comparison:
 
 def compare(scn: Scenario) -> Comparison:
     """Run the full, dynamic-particle and kinematic-particle models over the scenario (hold or schedule)."""
-    full = csv_rows(run_scenario(scn), scn)
-    tables = {"full": full}
-    for model in MODELS[1:]:
-        tables[model] = run_particle(scn, model)[1]     # rows at the same times as the full model's
-    return Comparison(full[:, 0], tables)
+    particles = {m: run_particle(scn, m)[1] for m in MODELS[1:]}   # first: they refuse a bad scenario
+    full = csv_rows(run_scenario(scn), scn)                         # rows at the same times
+    return Comparison(full[:, 0], {"full": full, **particles})
 
 
 def write_comparison(cmp: Comparison, scn: Scenario, out: Path) -> dict:
@@ -149,11 +147,11 @@ def plot_tracks(cmp: Comparison, scn: Scenario, path: Path, title: str) -> None:
     V = scn.flow.velocity(P, t_mid).reshape(n_grid, n_grid, 3)
     speed = np.hypot(V[..., 0], V[..., 1])
     mesh = ax_plan.pcolormesh(ETA, XI, speed, cmap="Blues", shading="gouraud",
-                              vmin=0.0, vmax=max(0.05, speed.max()))
+                              vmin=0.0, vmax=1.6 * max(0.05, speed.max()))   # light: tracks stay visible
     fig.colorbar(mesh, ax=ax_plan, label="horizontal flow speed (m/s)", shrink=0.85)
     if speed.max() > 0:
         s = slice(None, None, 2)
-        ax_plan.quiver(ETA[s, s], XI[s, s], V[s, s, 1], V[s, s, 0], color="0.35", width=0.004)
+        ax_plan.quiver(ETA[s, s], XI[s, s], V[s, s, 1], V[s, s, 0], color="0.25", width=0.004)
     for m in MODELS:
         ax_plan.plot(tracks[m][:, 1], tracks[m][:, 0], **_STYLE[m])
     ax_plan.plot(full[0, 1], full[0, 0], "ko", ms=5)
@@ -171,7 +169,7 @@ def plot_tracks(cmp: Comparison, scn: Scenario, path: Path, title: str) -> None:
     P = np.column_stack([np.repeat(full[idx, 0], n_z), np.repeat(full[idx, 1], n_z), np.tile(z, n_s)])
     Vh = scn.flow.velocity(P, t_mid).reshape(n_s, n_z, 3)[..., :2]
     along = np.einsum("szk,sk->sz", Vh, tangent)
-    vmax = max(0.05, np.abs(along).max())
+    vmax = 1.6 * max(0.05, np.abs(along).max())
     mesh = ax_depth.pcolormesh(s_full[idx], z, along.T, cmap="RdBu_r", shading="gouraud",
                                vmin=-vmax, vmax=vmax)
     fig.colorbar(mesh, ax=ax_depth, label="flow along the full track (m/s)", shrink=0.85)

@@ -4,8 +4,8 @@ Topics, frames, QoS and parameters are those of INTERFACES.md (docs/ros.md lists
 them all). Every physics step advances sim time by ``1 / physics_rate``; each
 topic is published every N steps (N = physics_rate / its rate), stamped with
 sim time. Stand-alone, a steady-clock timer paces the steps by
-``real_time_factor``; ``bringup`` instead calls ``advance()`` and ``publish()``
-itself, in lock-step with the other nodes. ``~/reset`` restarts from the initial
+``real_time_factor``; ``bringup`` instead calls ``advance()``, ``publish_clock()``
+and ``publish_outputs()`` itself, in lock-step with the other nodes. ``~/reset`` restarts from the initial
 state with the current parameters, sim time continuing one step later (so
 /clock never runs backwards).
 """
@@ -93,8 +93,8 @@ class Simulator(Node):
             return SetParametersResult(successful=False, reason=str(e))
         pace_changed = config.real_time_factor != self.config.real_time_factor
         self.config = config
-        if pace_changed and self._timer is not None:
-            self._set_pace()
+        if pace_changed:
+            self._repace()
         return SetParametersResult(successful=True)
 
     def _start(self, t_origin: float) -> None:
@@ -107,11 +107,13 @@ class Simulator(Node):
         self._diag_wall = (time.monotonic(), self.now())
 
     def _set_pace(self) -> None:
-        """Step on a steady-clock timer: dt / real_time_factor, or back to back when it is 0."""
+        """Tick on a steady-clock timer: every dt / real_time_factor s, back to back when it is 0, and
+        every dt (wall) while paused or stopped."""
         if self._timer is not None:
             self.destroy_timer(self._timer)
         rtf = self.config.real_time_factor
-        self._timer = self.create_timer(self.sim.dt / rtf if rtf > 0 else 0.0, self.tick, clock=self._steady)
+        period = self.sim.dt if not self.running else self.sim.dt / rtf if rtf > 0 else 0.0
+        self._timer = self.create_timer(period, self.tick, clock=self._steady)
 
     # ------------------------------------------------------------ stepping
 
@@ -138,29 +140,45 @@ class Simulator(Node):
             self.sim.step()
         except NonFiniteState as e:
             self._stop(str(e))
+        except np.linalg.LinAlgError as e:         # the model's solve met a non-finite intermediate stage
+            self._stop(f"non-finite state in the step after t = {self.sim.t:.3f} s ({e})")
 
     def _stop(self, reason: str) -> None:
         self.failure = reason
         self.get_logger().error(f"simulation stopped: {reason}; call ~/reset to start again")
+        self._repace()
+
+    def _repace(self) -> None:
+        if self._timer is not None:
+            self._set_pace()
 
     def publish(self) -> None:
-        """Publish /clock and every topic due at the current step (once per step)."""
-        k = self.step_index()
-        if k == self._published_step:
-            if time.monotonic() - self._diag_wall[0] >= 1.0:      # paused or stopped: 1 Hz wall
-                self._publish_diagnostics()
-            return
-        self._published_step = k
+        """Publish /clock and every topic due, once per step; paused or stopped, diagnostics at 1 Hz wall."""
+        if self.failure is None and self.step_index() != self._published_step:
+            self.publish_clock()
+            self.publish_outputs()
+        elif time.monotonic() - self._diag_wall[0] >= 1.0:
+            self._publish_diagnostics()
+
+    def publish_clock(self) -> None:
+        if self.config.publish_clock:
+            self._clock_pub.publish(rc.clock_msg(self.now()))
+
+    def publish_outputs(self) -> None:
+        """Every topic due at the current step, stamped with its sim time."""
+        k = self._published_step = self.step_index()
         c, sim, t = self.config, self.sim, self.now()
         due = {topic: k % n == 0 for topic, n in c.every.items()}
-        if c.publish_clock:
-            self._clock_pub.publish(rc.clock_msg(t))
         x, m_b0 = sim.x, sim.params.vehicle.m_b0
-        m = sim.measure() if due["imu"] or due["pressure"] or due["actuator_states"] or due["gps"] else None
-        terms = sim.terms() if due["actuator_states"] or due["battery"] else None
-        fs = sim.flow_sample() if due["ground_truth"] else None
-        if not _all_finite(m, terms, fs):
-            self._stop(f"non-finite sensor or flow value at t = {t:.3f} s")
+        try:
+            m = sim.measure() if due["imu"] or due["pressure"] or due["actuator_states"] or due["gps"] else None
+            terms = sim.terms() if due["actuator_states"] or due["battery"] else None
+            fs = sim.flow_sample() if due["ground_truth"] else None
+        except np.linalg.LinAlgError:
+            m = terms = fs = None
+            x = np.array([np.nan])
+        if not _finite(x, m, terms, fs):
+            self._stop(f"non-finite sensor, model or flow value at t = {t:.3f} s")
             return
         sensors = sim.sensors
         if due["imu"]:
@@ -203,7 +221,8 @@ class Simulator(Node):
             "real_time_factor achieved (wall clock)": achieved,
             "setpoint moving_mass_position (m)": sp[0], "setpoint moving_mass_roll (rad)": sp[1],
             "setpoint ballast_mass (kg)": sp[2] - self.sim.params.vehicle.m_b0,
-            "actuator_cmd problems": len(problems)}))
+            "actuator_cmd problems": len(problems),
+            "gps_origin_lat (deg)": self.config.gps_origin[0], "gps_origin_lon (deg)": self.config.gps_origin[1]}))
 
     # ------------------------------------------------------------ inputs
 
@@ -225,6 +244,7 @@ class Simulator(Node):
     def _on_reset(self, request, response):
         self._start(t_origin=self.now() + self.sim.dt)
         self.failure = None
+        self._repace()
         response.success, response.message = True, f"reset to the initial state at t = {self.now():.3f} s"
         return response
 
@@ -233,19 +253,22 @@ class Simulator(Node):
             response.success, response.message = False, f"stopped ({self.failure}); call ~/reset"
             return response
         self.paused = request.data
+        self._repace()
         response.success, response.message = True, "paused" if self.paused else "running"
         return response
 
 
-def _all_finite(*items) -> bool:
-    """Every array field of the given records (None skipped) is finite."""
-    for item in items:
-        if item is None:
-            continue
-        for value in (item._asdict().values() if hasattr(item, "_asdict") else vars(item).values()):
-            if value is not None and not np.all(np.isfinite(value)):
-                return False
-    return True
+def _finite(x, m, terms, fs) -> bool:
+    """Every number about to be published is finite (the state, and the measurement, model terms and
+    flow sample when given)."""
+    values = [x]
+    if m is not None:
+        values += [m.q, m.omega, m.specific_force, [m.pressure], m.actuators, m.actuator_rates, m.gps or ()]
+    if terms is not None:
+        values += [terms.u_px, terms.u_mu, terms.power]
+    if fs is not None:
+        values += [fs.V.ravel(), fs.G.ravel()]
+    return bool(np.isfinite(np.concatenate(values)).all())
 
 
 def _pump_power(sim: Simulation, mdot_b: float) -> float:

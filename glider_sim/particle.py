@@ -15,7 +15,8 @@ the command's. Inertial NED, SI, angles in rad; the glide path angle
   level, pitch = trim alpha - path angle, yaw = heading of v_r).
 
 Both are stepped with classical RK4 at the scenario's ``dt`` and report rows
-with the full model's CSV columns (see ``run_particle``).
+with the full model's CSV columns (see ``run_particle``). P1 and P2 are this
+module's labels for the two equations (MODEL.md section 10 does not number them).
 """
 from __future__ import annotations
 
@@ -26,9 +27,9 @@ from scipy.optimize import root
 
 from .flow import FlowSample
 from .frames import euler_to_quat, quat_to_euler, quat_to_rot
-from .model import M_B, MU, N_STATE, QUAT, R_PX, VEL, derivative
+from .model import M_B, MU, N_STATE, OMEGA, QUAT, R_PX, VEL, derivative
 from .params import ConfigError, GliderParams
-from .scenario import Scenario, _every
+from .scenario import Scenario, every
 
 PARTICLE_MODELS = ("dynamic_particle", "kinematic_particle")
 _STILL_WATER = FlowSample(np.zeros((1, 3)), np.zeros((1, 3)), np.zeros((1, 3, 3)))
@@ -74,12 +75,13 @@ def steady_glide(params: GliderParams, setpoint: np.ndarray) -> Glide:
 
     def accelerations(z):
         xdot = derivative(_glide_state(z, setpoint), no_input, _STILL_WATER, params)
-        return xdot[[7, 9, 11]]            # udot, wdot, qdot
+        return np.array([xdot[VEL][0], xdot[VEL][2], xdot[OMEGA][1]])     # udot, wdot, qdot
 
     sol = root(accelerations, [0.35, s * 0.02, -s * 0.35], tol=1e-13)
     u, w, theta = sol.x
     alpha = float(np.arctan2(w, u))
-    if not sol.success or u <= 0 or np.max(np.abs(accelerations(sol.x))) > 1e-9 or abs(alpha) > np.radians(15):
+    # judged by the residual, not sol.success (which also reports "no further improvement" at round-off)
+    if u <= 0 or np.max(np.abs(accelerations(sol.x))) > 1e-9 or abs(alpha) > np.radians(15):
         raise ConfigError("initial.actuators", f"no steady small-alpha glide found for set-point "
                           f"{setpoint.tolist()} ({sol.message})")
     return Glide(V=float(np.hypot(u, w)), gamma=float(alpha - theta), alpha=alpha, theta=float(theta))
@@ -97,15 +99,14 @@ def kinematic_velocity(fs: FlowSample, glide: Glide, psi: float) -> np.ndarray:
     return fs.V + glide.V * direction                                          # P1
 
 
-def _wind_axes(v_r: np.ndarray) -> tuple[float, np.ndarray, np.ndarray, np.ndarray]:
-    """|v_r| and the wings-level flow axes w1 (along v_r), w2 (starboard, horizontal), w3 = w1 x w2."""
+def _wind_axes(v_r: np.ndarray) -> tuple[float, np.ndarray, np.ndarray]:
+    """|v_r| and two of the wings-level flow axes (NED): w1 along v_r and w3 = w1 x w2, where
+    w2 = [-sin psi, cos psi, 0] is horizontal to starboard (psi the heading of v_r)."""
     V = float(np.linalg.norm(v_r))
     w1 = v_r / max(V, 1e-12)
     psi = np.arctan2(v_r[1], v_r[0])
     c, s = np.cos(psi), np.sin(psi)
-    w2 = np.array([-s, c, 0.0])
-    w3 = np.array([-w1[2] * c, -w1[2] * s, w1[0] * c + w1[1] * s])      # w1 x w2
-    return V, w1, w2, w3
+    return V, w1, np.array([-w1[2] * c, -w1[2] * s, w1[0] * c + w1[1] * s])
 
 
 def path_added_mass(params: GliderParams, alpha: float) -> float:
@@ -127,7 +128,7 @@ def dynamic_acceleration(X: np.ndarray, Xdot: np.ndarray, fs: FlowSample, glide:
     vp = params.vehicle
     V_f, dVdt, G = fs.V[0], fs.dVdt[0], fs.G[0]
     v_r = Xdot - V_f
-    V, w1, _, w3 = _wind_axes(v_r)
+    V, w1, w3 = _wind_axes(v_r)
     m_a = path_added_mass(params, glide.alpha)
     D = (vp.K_D0 + vp.K_D * glide.alpha**2) * V**2                              # M12
     L = (vp.K_L0 + vp.K_L * glide.alpha) * V**2
@@ -150,14 +151,13 @@ def _rk4(f, t: float, y: np.ndarray, dt: float) -> np.ndarray:
 def _row(t: float, X: np.ndarray, Xdot: np.ndarray, v_r: np.ndarray, glide: Glide,
          setpoint: np.ndarray) -> np.ndarray:
     """One CSV_COLUMNS row with the attitude slaved to v_r (roll 0, pitch alpha - path angle)."""
-    V, w1, _, _ = _wind_axes(v_r)
+    V, w1, _ = _wind_axes(v_r)
     psi = np.arctan2(v_r[1], v_r[0])
     theta = glide.alpha - np.arcsin(np.clip(w1[2], -1.0, 1.0))      # theta = alpha - gamma
     q = euler_to_quat(0.0, theta, psi)
     v_body = quat_to_rot(q).T @ Xdot
-    zeros = np.zeros(3)
-    return np.concatenate(([t], X, q, v_body, zeros, setpoint[:2], [0.0, 0.0], setpoint[2:],
-                           quat_to_euler(q), [V, glide.alpha, 0.0, 0.0]))
+    return np.concatenate(([t], X, q, v_body, np.zeros(3), setpoint[:2], [0.0, 0.0], setpoint[2:],
+                           [0.0, theta, psi], [V, glide.alpha, 0.0, 0.0]))
 
 
 def run_particle(scn: Scenario, model: str) -> tuple[np.ndarray, np.ndarray]:
@@ -209,7 +209,7 @@ def run_particle(scn: Scenario, model: str) -> tuple[np.ndarray, np.ndarray]:
             return y[:3], y[3:]
 
     n = int(round(scn.duration / scn.dt))
-    out_k = _every(scn.output_rate, scn.dt, "output_rate")
+    out_k = every(scn.output_rate, scn.dt, "output_rate")
     times, rows = [], []
     for i in range(n + 1):
         t = i * scn.dt

@@ -183,9 +183,9 @@ def gradient_from_msg(msg: Float64MultiArray) -> np.ndarray:
 # ---------------------------------------------------------------- diagnostics
 
 def diagnostics_msg(t: float, name: str, level: str, message: str, values: Mapping[str, object]) -> DiagnosticArray:
-    """One DiagnosticStatus; ``level`` is OK, WARN or ERROR; values formatted with ``str``/``%.6g``."""
+    """One DiagnosticStatus; ``level`` is OK, WARN or ERROR; floats to 10 significant digits."""
     status = DiagnosticStatus(level=DIAGNOSTIC_LEVELS[level], name=name, message=message, hardware_id="glider_sim")
-    status.values = [KeyValue(key=k, value=f"{v:.6g}" if isinstance(v, float) else str(v))
+    status.values = [KeyValue(key=k, value=f"{v:.10g}" if isinstance(v, float) else str(v))
                      for k, v in values.items()]
     msg = DiagnosticArray(status=[status])
     msg.header.stamp = stamp(t)

@@ -243,7 +243,7 @@ class Result:
     estimates: list[Any]
 
 
-def _every(rate: float, dt: float, name: str) -> int:
+def every(rate: float, dt: float, name: str) -> int:
     """Steps between two samples at ``rate`` Hz; the period must be a multiple of dt."""
     k = max(1, int(round(1.0 / (rate * dt))))
     if abs(k * dt * rate - 1.0) > 1e-6:
@@ -255,9 +255,9 @@ def run_scenario(scn: Scenario, controller=None, estimator=None) -> Result:
     """Run the scenario to its end; rows every 1/output_rate s (t = 0 included)."""
     sim = Simulation(scn.params, scn.flow, scn.x0, scn.dt, seed=scn.seed, zero_noise=scn.zero_noise)
     n = int(round(scn.duration / scn.dt))
-    out_k = _every(scn.output_rate, scn.dt, "output_rate")
-    ctrl_k = _every(scn.control_rate, scn.dt, "control_rate") if controller is not None else 0
-    est_k = _every(scn.estimator_rate, scn.dt, "estimator_rate") if estimator is not None else 0
+    out_k = every(scn.output_rate, scn.dt, "output_rate")
+    ctrl_k = every(scn.control_rate, scn.dt, "control_rate") if controller is not None else 0
+    est_k = every(scn.estimator_rate, scn.dt, "estimator_rate") if estimator is not None else 0
     times, states, setpoints, modes, estimates = [], [], [], [], []
     for i in range(n + 1):
         m = None

@@ -1,7 +1,8 @@
-# Model comparison (docs/compare.md): steady uniform current 0.2 m/s towards the north-east.
-# Galilean invariance: each model's track is its still-water track plus V t, so the three
-# models must differ exactly as they do in still water.
-description: model comparison, uniform steady current, steady 25 deg dive heading north
+# Model comparison (docs/compare.md): the shipped gridded flow config/flows/eddy_grid.npz
+# (scripts/make_sample_grid.py): a cyclonic mesoscale eddy (0.3 m/s at 2 km radius, decaying
+# with depth) drifting west, in a sheared background current. The dive stays within the
+# grid's 200 m depth (it reaches about 190 m).
+description: model comparison, gridded eddy with shear, steady 25 deg dive heading north
 vehicle: config/glider.yaml
 flow: ../flows/eddy_grid.yaml
 initial:

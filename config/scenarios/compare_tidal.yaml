@@ -1,7 +1,6 @@
-# Model comparison (docs/compare.md): steady uniform current 0.2 m/s towards the north-east.
-# Galilean invariance: each model's track is its still-water track plus V t, so the three
-# models must differ exactly as they do in still water.
-description: model comparison, uniform steady current, steady 25 deg dive heading north
+# Model comparison (docs/compare.md): unsteady uniform (M2 tidal) current, config/flows/tidal.yaml:
+# 0.05 m/s mean northward plus [0.2, 0.1, 0] m/s amplitude, 12.42 h period.
+description: model comparison, tidal current, steady 25 deg dive heading north
 vehicle: config/glider.yaml
 flow: ../flows/tidal.yaml
 initial:

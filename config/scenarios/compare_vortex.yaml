@@ -1,9 +1,9 @@
-# Model comparison (docs/compare.md): steady uniform current 0.2 m/s towards the north-east.
-# Galilean invariance: each model's track is its still-water track plus V t, so the three
-# models must differ exactly as they do in still water.
-description: model comparison, uniform steady current, steady 25 deg dive heading north
+# Model comparison (docs/compare.md): a small (submesoscale) Lamb-Oseen vortex with a vertical
+# axis that the glider passes near: core radius 150 m, peak azimuthal speed 0.2 m/s at 168 m,
+# vorticity 4.2e-3 1/s on the axis, counter-clockwise seen from above.
+description: model comparison, vortex passed near, steady 25 deg dive heading north
 vehicle: config/glider.yaml
-flow: ../flows/vortex.yaml
+flow: {type: vortex, center: [200.0, -100.0], circulation: 300.0, core_radius: 150.0}
 initial:
   position: [0.0, 0.0, 0.0]
   euler_deg: [0.0, -21.53164, 0.0]

@@ -1,0 +1,159 @@
+"""``controller`` node: the ROS shell of ``glider_control.controller.Controller`` (INTERFACES.md).
+
+Subscribes ``imu`` (sensor_msgs/Imu), ``pressure`` (sensor_msgs/FluidPressure)
+and ``actuator_states`` (sensor_msgs/JointState, ballast relative to neutral);
+publishes ``actuator_cmd`` (JointState positions by the same names) every
+``1 / control_rate`` s, ``mission_state`` (std_msgs/String) on change and at
+1 Hz, and ``/diagnostics`` at 1 Hz. Parameters: the vehicle file's (the
+nominal vehicle the controller believes), the mission's
+(``glide_angle_deg, speed, heading_deg, dive_depth, climb_depth`` changeable
+at run time; an invalid or infeasible change is refused with the reason) and
+``frame_convention`` of the received messages. Inputs are stamped with the
+node clock on arrival (sim time with ``use_sim_time``); malformed messages
+are counted and ignored, so a stream of them ends in ABORT after
+``sensor_timeout``, like a silent one.
+"""
+from __future__ import annotations
+
+import dataclasses
+import sys
+
+import numpy as np
+import rclpy
+from diagnostic_msgs.msg import DiagnosticArray
+from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+from sensor_msgs.msg import FluidPressure, Imu, JointState
+from std_msgs.msg import String
+
+from glider_sim import ros_convert as rc
+from glider_sim.frames import body_vector_from_ros, check_convention, quat_from_ros
+from glider_sim.params import ConfigError, GliderParams
+
+from .controller import Controller
+from .mission import RUNTIME_KEYS, MissionConfig
+
+RELIABLE = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
+VEHICLE_FIELDS = tuple(GliderParams().flat())
+MISSION_FIELDS = tuple(f.name for f in dataclasses.fields(MissionConfig))
+
+
+class ControllerNode(Node):
+    """Feeds the core controller from the sensor topics and publishes its set-points and state."""
+
+    def __init__(self, **kwargs):
+        super().__init__("controller", **kwargs)
+        defaults = {**GliderParams().flat(), **dataclasses.asdict(MissionConfig()), "frame_convention": "enu"}
+        defaults["heading_schedule"] = list(defaults["heading_schedule"])
+        for name, default in defaults.items():
+            kind = "mission set-point (run-time)" if name in RUNTIME_KEYS else \
+                "mission parameter" if name in MISSION_FIELDS else \
+                "frame convention of the received messages: enu or ned" if name == "frame_convention" else \
+                "nominal vehicle parameter (config/glider.yaml)"
+            self.declare_parameter(name, default, ParameterDescriptor(
+                description=kind, dynamic_typing=not isinstance(default, (bool, str, int))))
+        values = {name: self.get_parameter(name).value for name in defaults}
+        self.convention = check_convention(values["frame_convention"])
+        self.params = GliderParams().replace({n: values[n] for n in VEHICLE_FIELDS})
+        self.core = Controller(self.params, MissionConfig.from_mapping({n: values[n] for n in MISSION_FIELDS}))
+
+        self._cmd_pub = self.create_publisher(JointState, "actuator_cmd", RELIABLE)
+        self._state_pub = self.create_publisher(String, "mission_state", RELIABLE)
+        self._diag_pub = self.create_publisher(DiagnosticArray, "/diagnostics", RELIABLE)
+        self.create_subscription(Imu, "imu", self._on_imu, RELIABLE)
+        self.create_subscription(FluidPressure, "pressure", self._on_pressure, RELIABLE)
+        self.create_subscription(JointState, "actuator_states", self._on_actuators, RELIABLE)
+        self.create_timer(1.0 / self.core.config.control_rate, self._on_control)
+        self.create_timer(1.0, self._on_report)
+        self.add_on_set_parameters_callback(self._on_set_parameters)
+        self._published_state = None
+
+    def _now(self) -> float:
+        return self.get_clock().now().nanoseconds * 1e-9
+
+    # ------------------------------------------------------------ inputs
+
+    def _on_imu(self, msg: Imu) -> None:
+        o, w = msg.orientation, msg.angular_velocity
+        q = quat_from_ros(np.array([o.w, o.x, o.y, o.z]), self.convention)
+        self.core.on_imu(self._now(), q, body_vector_from_ros(np.array([w.x, w.y, w.z]), self.convention))
+
+    def _on_pressure(self, msg: FluidPressure) -> None:
+        self.core.on_pressure(self._now(), msg.fluid_pressure)
+
+    def _on_actuators(self, msg: JointState) -> None:
+        """All three joints by name (others ignored); velocity optional (zero); ballast + m_b0."""
+        names = list(msg.name)
+        ok = all(n in names for n in rc.JOINT_NAMES) and len(msg.position) == len(names) \
+            and len(set(names)) == len(names) and len(msg.velocity) in (0, len(names))
+        if not ok:
+            self.core.on_actuators(self._now(), None, None)
+            return
+        index = [names.index(n) for n in rc.JOINT_NAMES]
+        positions = np.array([msg.position[i] for i in index]) + [0.0, 0.0, self.params.vehicle.m_b0]
+        rates = np.array([msg.velocity[i] for i in index]) if len(msg.velocity) else np.zeros(3)
+        self.core.on_actuators(self._now(), positions, rates)
+
+    # ------------------------------------------------------------ outputs
+
+    def _on_control(self) -> None:
+        t = self._now()
+        setpoint = self.core.command(t)
+        self._cmd_pub.publish(rc.joint_state_cmd(t, setpoint, self.params.vehicle.m_b0))
+        if self.core.state != self._published_state:
+            self.get_logger().info(f"mission state {self._published_state} -> {self.core.state}: "
+                                   f"{self.core.mission.reason}")
+            self._publish_state()
+
+    def _publish_state(self) -> None:
+        self._published_state = self.core.state
+        self._state_pub.publish(String(data=self.core.state))
+
+    def _on_report(self) -> None:
+        self._publish_state()
+        status = self.core.status()
+        level = "ERROR" if status["state"] == "ABORT" else "WARN" if status["saturated"] else "OK"
+        self._diag_pub.publish(rc.diagnostics_msg(self._now(), "controller", level,
+                                                  f"{status['state']}: {status['reason']}", status))
+
+    # ------------------------------------------------------------ run-time parameters
+
+    def _on_set_parameters(self, parameters) -> SetParametersResult:
+        changes = {}
+        for p in parameters:
+            if p.name in RUNTIME_KEYS:
+                changes[p.name] = p.value
+            elif p.name in VEHICLE_FIELDS or p.name in MISSION_FIELDS or p.name == "frame_convention":
+                return SetParametersResult(successful=False, reason=f"{p.name}: fixed at start-up "
+                                           f"(run-time changeable: {', '.join(RUNTIME_KEYS)})")
+        if changes:
+            try:
+                self.core.set_setpoint(**changes)
+            except ConfigError as e:
+                return SetParametersResult(successful=False, reason=str(e))
+            self.get_logger().info(f"set-points changed: {changes}")
+        return SetParametersResult(successful=True)
+
+
+def main(argv=None) -> int:
+    rclpy.init(args=argv)
+    try:
+        node = ControllerNode()
+    except ConfigError as e:
+        print(f"controller: error: {e}", file=sys.stderr)
+        rclpy.try_shutdown()
+        return 2
+    try:
+        rclpy.spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

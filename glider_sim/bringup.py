@@ -1,0 +1,259 @@
+"""``bringup [SCENARIO.yaml] [--out DIR] [--duration S]``: a scenario end to end through the ROS graph.
+
+One process, one single-threaded executor: the simulator, the controller (when
+``glider_control.node`` exists and the scenario's actuators mode is
+``controller``; otherwise a set-point schedule publishes the scenario's held or
+scheduled set-points on ``actuator_cmd``), the estimator (when
+``glider_estimation.node`` exists) and the recorder, all under ``/glider``, as
+fast as the loop allows. Lock-step keeps the closed loop causal and
+deterministic at any speed and load: after each physics step the simulator
+publishes ``/clock`` and then the sensors and truth at the new time t, and the
+executor runs rounds of callbacks until none is left, each round starting only
+once every reliable message published so far has been acknowledged by its
+readers (so each round sees the same messages on every run). Each node's
+clock subscription comes first among its subscriptions, so its clock reads t
+before its sensor callbacks run (checked after the first round). Only then does
+the simulator step again: every node has handled everything stamped up to t
+before the physics moves past t, and the controller's set-point at t holds over
+the step from t, as in the headless loop.
+
+The bag goes to ``DIR/bag/`` (replaced if it holds an earlier bag), the figures
+to ``DIR/``. Exit code 0 at the scenario's end, 1 if the simulation stopped on a
+non-finite state, 2 for a bad scenario or option.
+"""
+from __future__ import annotations
+
+import argparse
+import importlib
+import importlib.util
+import inspect
+import shutil
+import sys
+import time
+from pathlib import Path
+from typing import Mapping
+
+import numpy as np
+import rclpy
+from rclpy.duration import Duration
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor, TimeoutException
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from rclpy.qos import ReliabilityPolicy
+from sensor_msgs.msg import JointState
+
+from . import ros_convert as rc
+from .node import RELIABLE, Simulator
+from .params import ConfigError
+from .recorder import Recorder
+from .scenario import Scenario, default_scenario_path, load_scenario
+
+NAMESPACE = "/glider"
+RECORDED_GLOBALS = ("/clock", "/diagnostics")
+SETTLE_TIMEOUT = 30.0      # s (wall) a reliable message may take to be acknowledged
+MAX_ROUNDS = 1000          # rounds of callbacks one stage may take (a loop between nodes otherwise)
+LEAN = {"start_parameter_services": False}   # bringup is a batch run: no parameter services
+
+
+def node_parameters(scn: Scenario, flow: str = "") -> dict[str, dict[str, object]]:
+    """ROS parameters of the simulator, controller and estimator for a scenario (also used by the launch
+    file): the simulator reads the scenario itself; the other two get the nominal vehicle
+    (``model_params``), the mission or the estimator settings, and their rates."""
+    nominal = scn.model_params.flat()
+    return {"simulator": {"scenario": str(scn.path), "flow": flow},
+            "controller": {**nominal, **scn.mission, "control_rate": scn.control_rate},
+            "estimator": {**nominal, **(scn.estimator or {}), "estimator_rate": scn.estimator_rate}}
+
+
+def overrides(values: Mapping[str, object], use_sim_time: bool) -> list[Parameter]:
+    """rclpy parameter overrides (lists as float arrays, as the vehicle file holds them), without the
+    type-description service (a batch run answers no queries)."""
+    out = [Parameter("use_sim_time", value=use_sim_time), Parameter("start_type_description_service", value=False)]
+    for name, value in values.items():
+        if isinstance(value, (list, tuple)):
+            value = [float(v) for v in value]
+        out.append(Parameter(name, value=value))
+    return out
+
+
+def optional_node(module_name: str, parameters: Mapping[str, object]) -> Node | None:
+    """The node of ``module_name`` if that module exists: its ``create_node(namespace, parameter_overrides)``
+    or else its one Node subclass, built with those keywords. Errors inside the module are not hidden."""
+    if importlib.util.find_spec(module_name) is None:
+        return None
+    module = importlib.import_module(module_name)
+    factory = getattr(module, "create_node", None)
+    if factory is None:
+        classes = [c for c in vars(module).values()
+                   if isinstance(c, type) and issubclass(c, Node) and c.__module__ == module.__name__]
+        if len(classes) != 1:
+            raise RuntimeError(f"{module_name}: expected create_node() or one Node subclass, found {classes}")
+        factory = classes[0]
+    accepted = inspect.signature(factory).parameters
+    lean = LEAN if any(p.kind == p.VAR_KEYWORD or p.name in LEAN for p in accepted.values()) else {}
+    return factory(namespace=NAMESPACE, parameter_overrides=overrides(parameters, use_sim_time=True), **lean)
+
+
+class SetpointSchedule(Node):
+    """Publishes a scenario's held or scheduled set-points on ``actuator_cmd`` (on change and at t = 0)."""
+
+    def __init__(self, scn: Scenario, **kwargs):
+        super().__init__("setpoint_schedule", **kwargs)
+        self._scn = scn
+        self._last = None
+        self._pub = self.create_publisher(JointState, "actuator_cmd", RELIABLE)
+
+    def publish_at(self, t: float) -> None:
+        setpoint = self._scn.setpoint_at(t)
+        if self._last is None or not np.array_equal(setpoint, self._last):
+            self._pub.publish(rc.joint_state_cmd(t, setpoint, self._scn.params.vehicle.m_b0))
+            self._last = setpoint
+
+
+class LockStep:
+    """A single-threaded executor over ``nodes`` that runs a stage to completion (see the module doc).
+
+    A round runs the callbacks ready at one wait of the executor. Only the nodes that can have work
+    take part in the next round: the active nodes of this round that may publish from a callback, and
+    the subscribers of what those publish. ``passive`` nodes (the simulator, the recorder) never
+    publish from a callback, so a round that ran only them ends the stage.
+    """
+
+    def __init__(self, nodes: list[Node], passive: list[Node]):
+        self.nodes = nodes
+        self.passive = set(passive)
+        self.executor = SingleThreadedExecutor()
+        for node in nodes:
+            self.executor.add_node(node)
+        self.clocked = [n for n in nodes if n.get_parameter("use_sim_time").value]
+        subscribers: dict[str, set[Node]] = {}
+        for node in nodes:
+            for sub in node.subscriptions:
+                subscribers.setdefault(sub.topic_name, set()).add(node)
+        self.woken = {node: {node} | {s for p in node.publishers for s in subscribers.get(p.topic_name, ())}
+                      for node in nodes if node not in self.passive}
+        self.reliable = [p for n in nodes for p in n.publishers
+                         if p.qos_profile.reliability == ReliabilityPolicy.RELIABLE]
+
+    def settle(self, t: float) -> None:
+        """Handle everything published so far at sim time t: first round over every node, which must leave
+        every clock at t (else /clock was not delivered with the data), then rounds until none is left."""
+        nodes, ns = self.nodes, round(t * 1e9)
+        for round_index in range(MAX_ROUNDS):
+            for pub in self.reliable:
+                if not pub.wait_for_all_acked(Duration(seconds=SETTLE_TIMEOUT)):
+                    raise RuntimeError(f"lock-step: {pub.topic_name} not acknowledged within {SETTLE_TIMEOUT} s")
+            active = self._spin_round(nodes)
+            if round_index == 0 and any(n.get_clock().now().nanoseconds != ns for n in self.clocked):
+                raise RuntimeError(f"lock-step: /clock at t = {t} s did not arrive with the data stamped t")
+            nodes = [n for n in self.nodes if any(n in self.woken[a] for a in active if a in self.woken)]
+            if not nodes:
+                return
+        raise RuntimeError(f"lock-step: the nodes still had work after {MAX_ROUNDS} rounds at t = {t} s")
+
+    def _spin_round(self, nodes: list[Node]) -> set[Node]:
+        """Run the callbacks of ``nodes`` ready at one wait; the nodes that ran one."""
+        active = set()
+        while True:
+            try:
+                handler, _, node = self.executor.wait_for_ready_callbacks(0.0, nodes)
+            except TimeoutException:
+                return active
+            handler()
+            handler.result()          # re-raises an exception of the callback
+            active.add(node)
+
+
+def run(scn: Scenario, out: Path, duration: float, storage: str = "mcap", progress=print) -> dict:
+    """Fly ``scn`` for ``duration`` s through the ROS graph, recording to ``out/bag``; returns a summary."""
+    params = node_parameters(scn)
+    sim = Simulator(paced=False, namespace=NAMESPACE, **LEAN, parameter_overrides=overrides(
+        {**params["simulator"], "real_time_factor": 0.0, "publish_clock": True}, use_sim_time=False))
+    nodes: list[Node] = [sim]
+    controller = optional_node("glider_control.node", params["controller"]) \
+        if scn.actuator_mode == "controller" else None
+    schedule = SetpointSchedule(scn, namespace=NAMESPACE, **LEAN, parameter_overrides=overrides(
+        {}, use_sim_time=False)) if controller is None else None
+    estimator = optional_node("glider_estimation.node", params["estimator"])
+    nodes += [n for n in (controller, schedule, estimator) if n is not None]
+    topics = {p.topic_name: (p.msg_type, p.qos_profile) for n in nodes for p in n.publishers
+              if p.topic_name.startswith(NAMESPACE + "/") or p.topic_name in RECORDED_GLOBALS}
+    bag = out / "bag"
+    if bag.exists():
+        if not (bag / "metadata.yaml").is_file():
+            raise ConfigError("--out", f"{bag} exists and is not a bag; not replacing it")
+        shutil.rmtree(bag)
+    out.mkdir(parents=True, exist_ok=True)
+    recorder = Recorder(topics, namespace=NAMESPACE, **LEAN, parameter_overrides=overrides(
+        {"output": str(bag), "storage": storage}, use_sim_time=True))
+    lock = LockStep(nodes + [recorder], passive=[sim, recorder])
+    n_steps = int(round(duration / sim.sim.dt))
+    report_every = max(1, n_steps // 10)
+    names = [n.get_name() for n in lock.nodes]
+    wall0 = time.perf_counter()
+    try:
+        for k in range(n_steps + 1):
+            if k:
+                sim.advance()
+                if sim.failure is not None:
+                    break
+            t = sim.now()
+            sim.publish_clock()
+            sim.publish_outputs()
+            if schedule is not None:
+                schedule.publish_at(t)
+            lock.settle(t)
+            if k and k % report_every == 0:
+                progress(f"bringup: t = {t:.0f} s of {duration:g} s, "
+                         f"{t / (time.perf_counter() - wall0):.0f}x real time")
+    finally:
+        wall = time.perf_counter() - wall0
+        recorder.close()
+        counts = dict(recorder.counts)
+        for node in lock.nodes:
+            lock.executor.remove_node(node)
+            node.destroy_node()
+    return {"simulated_s": sim.now(), "wall_s": wall, "real_time_factor": sim.now() / wall,
+            "failure": sim.failure, "bag": bag, "counts": counts,
+            "nodes": names}
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(prog="bringup", description=__doc__.split("\n")[0].split(": ", 1)[-1])
+    parser.add_argument("scenario", nargs="?", default=None, help=f"scenario YAML (default {default_scenario_path()})")
+    parser.add_argument("--out", default="out", type=Path, help="output folder (default out/)")
+    parser.add_argument("--duration", type=float, help="simulated seconds (default: the scenario's)")
+    parser.add_argument("--storage", choices=("mcap", "sqlite3"), default="mcap")
+    parser.add_argument("--no-plots", action="store_true", help="record the bag only")
+    args = parser.parse_args(argv)
+    try:
+        scn = load_scenario(args.scenario or default_scenario_path())
+        duration = scn.duration if args.duration is None else args.duration
+        if not duration > 0:
+            raise ConfigError("--duration", f"must be > 0 s, got {duration}")
+        rclpy.init()
+        try:
+            summary = run(scn, args.out, duration, args.storage)
+        finally:
+            rclpy.try_shutdown()
+    except ConfigError as e:
+        print(f"bringup: error: {e}", file=sys.stderr)
+        return 2
+    except (KeyboardInterrupt, ExternalShutdownException):
+        print("bringup: interrupted; the bag is closed", file=sys.stderr)
+        return 130
+    print(f"bringup: {', '.join(summary['nodes'])}: simulated {summary['simulated_s']:.1f} s in "
+          f"{summary['wall_s']:.1f} s wall = {summary['real_time_factor']:.1f}x real time; "
+          f"bag {summary['bag']} ({sum(summary['counts'].values())} messages)")
+    if summary["failure"] is not None:
+        print(f"bringup: the simulation stopped: {summary['failure']}", file=sys.stderr)
+        return 1
+    if not args.no_plots:
+        from .plots import plot_bag
+        for path in plot_bag(summary["bag"], args.out):
+            print(f"bringup: wrote {path}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,119 @@
+"""Shared helpers for the tests that run real rclpy nodes over DDS.
+
+``test/conftest.py`` keeps DDS on this host and gives each pytest run its own
+``ROS_DOMAIN_ID``; subprocesses started here inherit both. Each test module
+uses its own namespace, so that nodes of one test never see another's.
+"""
+from __future__ import annotations
+
+import math
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import yaml
+
+REPO = Path(__file__).resolve().parent.parent
+
+
+def ros_env() -> dict[str, str]:
+    """The environment for a node subprocess: this run's domain, localhost only, the repo importable."""
+    env = dict(os.environ)
+    env["PYTHONPATH"] = os.pathsep.join([str(REPO), env.get("PYTHONPATH", "")]).rstrip(os.pathsep)
+    env["PYTHONUNBUFFERED"] = "1"
+    return env
+
+
+def start(module: str, *args: str, log: Path | None = None) -> subprocess.Popen:
+    """``python -m module args...`` in the background, output to ``log`` (or discarded)."""
+    out = open(log, "w") if log else subprocess.DEVNULL
+    return subprocess.Popen([sys.executable, "-m", module, *args], env=ros_env(), cwd=REPO,
+                            stdout=out, stderr=subprocess.STDOUT)
+
+
+def stop(process: subprocess.Popen, sig: int = signal.SIGINT, timeout: float = 20.0) -> int:
+    """Send ``sig`` and wait for the exit code (killed after ``timeout`` s)."""
+    if process.poll() is None:
+        process.send_signal(sig)
+        try:
+            process.wait(timeout)
+        except subprocess.TimeoutExpired:
+            process.kill()
+            process.wait()
+    return process.returncode
+
+
+def ros_args(namespace: str, **parameters) -> list[str]:
+    """``--ros-args -r __ns:=NS -p name:=value ...`` (values in YAML form)."""
+    args = ["--ros-args", "-r", f"__ns:={namespace}"]
+    for name, value in parameters.items():
+        text = yaml.safe_dump(value, default_flow_style=True).strip().removesuffix("\n...").strip()
+        args += ["-p", f"{name}:={text}"]
+    return args
+
+
+def spin_until(executor, condition, timeout: float, what: str) -> None:
+    """Spin until ``condition()`` holds; fail naming ``what`` after ``timeout`` s (a liveness bound,
+    not a timing check)."""
+    deadline = time.monotonic() + timeout
+    while not condition():
+        if time.monotonic() > deadline:
+            raise AssertionError(f"timed out after {timeout} s waiting for {what}")
+        executor.spin_once(timeout_sec=0.05)
+
+
+def spin_for(executor, seconds: float) -> None:
+    deadline = time.monotonic() + seconds
+    while time.monotonic() < deadline:
+        executor.spin_once(timeout_sec=0.05)
+
+
+def stamp_seconds(msg) -> float:
+    return msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec
+
+
+def finite_numbers(msg) -> list[float]:
+    """Every float in a message, recursively (fields, sequences, arrays)."""
+    out = []
+
+    def walk(value):
+        if isinstance(value, float):
+            out.append(value)
+        elif isinstance(value, (str, bytes, bool, int)) or value is None:
+            return
+        elif hasattr(value, "get_fields_and_field_types"):
+            for name in value.get_fields_and_field_types():
+                walk(getattr(value, name))
+        else:                                   # a sequence, array.array or numpy array
+            for item in value:
+                walk(item if isinstance(item, (str, bytes)) or hasattr(item, "get_fields_and_field_types")
+                     else float(item))
+
+    walk(msg)
+    return out
+
+
+def all_finite(msg) -> bool:
+    return all(math.isfinite(v) for v in finite_numbers(msg))
+
+
+def write_scenario(path: Path, **changes) -> Path:
+    """A small scenario file: a 25 deg dive from near the surface in a sheared current, overridable."""
+    doc = {
+        "description": "test scenario",
+        "vehicle": str(REPO / "config" / "glider.yaml"),
+        "flow": {"type": "linear", "V0": [0.05, 0.1, 0.0], "G": [[0, 0, 0.002], [0, 0, 0], [0, 0, 0]]},
+        "initial": {"position": [0.0, 0.0, 0.2], "euler_deg": [0.0, -20.0, 0.0], "velocity": [0.3, 0.0, 0.0],
+                    "velocity_frame": "relative_to_flow",
+                    "actuators": {"r_px": 0.0103, "mu": 0.0, "m_b": 1.25}},
+        "actuators": {"mode": "hold"},
+        "duration": 600.0,
+        "dt": 0.1,
+        "seed": 7,
+    }
+    doc.update(changes)
+    path.write_text(yaml.safe_dump(doc))
+    return path

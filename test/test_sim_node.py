@@ -1,0 +1,383 @@
+"""The simulator node: over DDS from a separate process (topics, types, rates, frames, commands, fuzz),
+and in process (parameter checks, services, a blow-up), plus the message conversions of ros_convert."""
+import math
+import time
+
+import numpy as np
+import pytest
+import rclpy
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
+from geometry_msgs.msg import TwistStamped
+from nav_msgs.msg import Odometry
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.parameter import Parameter
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import BatteryState, FluidPressure, Imu, JointState, NavSatFix
+from std_msgs.msg import Float64MultiArray
+from std_srvs.srv import SetBool, Trigger
+
+from glider_sim import frames, ros_convert as rc
+from glider_sim.model import N_STATE, OMEGA, POS, QUAT, VEL
+from glider_sim.node import Simulator
+from glider_sim.params import ConfigError, GliderParams
+from ros_helpers import all_finite, ros_args, spin_for, spin_until, stamp_seconds, start, stop, write_scenario
+
+NS = "/sim_test"
+RELIABLE = QoSProfile(depth=200, reliability=ReliabilityPolicy.RELIABLE)
+BEST_EFFORT = QoSProfile(depth=200, reliability=ReliabilityPolicy.BEST_EFFORT)
+TOPICS = {  # topic: (type, Hz in sim time, header frame_id)
+    "imu": (Imu, 10.0, "base_link"),
+    "pressure": (FluidPressure, 10.0, "base_link"),
+    "actuator_states": (JointState, 10.0, "base_link"),
+    "gps": (NavSatFix, 1.0, "base_link"),
+    "battery": (BatteryState, 1.0, "base_link"),
+    "ground_truth/odom": (Odometry, 10.0, "map"),
+    "ground_truth/current": (TwistStamped, 10.0, "map"),
+    "ground_truth/flow_gradient": (Float64MultiArray, 10.0, None),
+    "/diagnostics": (DiagnosticArray, 1.0, None),
+    "/clock": (Clock, 10.0, None),
+}
+P = GliderParams()
+MU_TARGET = 0.5   # rad, the commanded roll of the moving mass
+MALFORMED = [     # (names, positions): every kind of bad actuator_cmd
+    (["moving_mass_roll"], [math.nan]),
+    (["moving_mass_position"], [math.inf]),
+    (["ballast_mass"], [-math.inf]),
+    (["rudder", "elevator"], [0.1, 0.2]),
+    (["moving_mass_roll", "moving_mass_position"], [0.1]),
+    (["moving_mass_roll"], []),
+    (["moving_mass_roll", "moving_mass_roll"], [0.1, 0.2]),
+    ([], [0.3, 0.4]),
+    (["moving_mass_roll"], [100.0]),            # out of range: clamped to mu_max
+    (["ballast_mass", "moving_mass_position"], [1e308, -1e308]),
+]
+
+
+class Probe:
+    """A node that records every simulator topic, with the order of arrival."""
+
+    def __init__(self, node):
+        self.node = node
+        self.msgs = {topic: [] for topic in TOPICS}
+        for topic, (kind, _, _) in TOPICS.items():
+            qos = BEST_EFFORT if topic == "/clock" else RELIABLE
+            name = topic if topic.startswith("/") else f"{NS}/{topic}"
+            node.create_subscription(kind, name, lambda m, t=topic: self.msgs[t].append(m), qos)
+        self.cmd = node.create_publisher(JointState, f"{NS}/actuator_cmd", RELIABLE)
+
+    def count(self, topic):
+        return len(self.msgs[topic])
+
+
+@pytest.fixture(scope="module")
+def ros():
+    rclpy.init()
+    yield
+    rclpy.shutdown()
+
+
+@pytest.fixture(scope="module")
+def live(ros, tmp_path_factory):
+    """A simulator subprocess at 10x real time, probed for ~15 s of sim time, then commanded, then fuzzed.
+    GPS fixes down to 50 m, so that the dive gives a steady 1 Hz of them."""
+    tmp = tmp_path_factory.mktemp("sim")
+    scenario = write_scenario(tmp / "scenario.yaml")
+    process = start("glider_sim.node", *ros_args(NS, scenario=str(scenario), real_time_factor=10.0,
+                                                 gps_max_depth=50.0), log=tmp / "simulator.log")
+    node = rclpy.create_node("probe", namespace=NS)
+    probe = Probe(node)
+    executor = SingleThreadedExecutor()
+    executor.add_node(node)
+    try:
+        spin_until(executor, lambda: probe.count("imu") >= 150 and probe.count("/diagnostics") >= 10,
+                   60.0, "15 s of simulator output")
+        spin_until(executor, lambda: probe.cmd.get_subscription_count() > 0, 20.0, "the actuator_cmd subscriber")
+        commanded_at = probe.count("actuator_states")
+        probe.cmd.publish(JointState(name=["moving_mass_roll"], position=[MU_TARGET]))
+        spin_until(executor, lambda: probe.count("actuator_states") > commanded_at + 100, 30.0, "10 s after the command")
+        fuzzed_at = {topic: probe.count(topic) for topic in TOPICS}
+        for names, positions in MALFORMED:
+            probe.cmd.publish(JointState(name=names, position=positions))
+        spin_until(executor, lambda: probe.count("imu") > fuzzed_at["imu"] + 100, 30.0, "10 s after the fuzz")
+        probe.cmd.publish(JointState(name=["moving_mass_roll"], position=[0.0]))   # a good command still works
+        back_at = probe.count("actuator_states")
+        spin_until(executor, lambda: probe.count("actuator_states") > back_at + 120, 30.0, "12 s after the last command")
+        exit_code = stop(process)
+        yield {"msgs": probe.msgs, "commanded_at": commanded_at, "fuzzed_at": fuzzed_at, "back_at": back_at,
+               "exit_code": exit_code, "log": (tmp / "simulator.log")}
+    finally:
+        stop(process)
+        executor.remove_node(node)
+        node.destroy_node()
+
+
+def test_every_topic_has_its_type_rate_and_frame(live):
+    for topic, (kind, rate, frame) in TOPICS.items():
+        msgs = live["msgs"][topic]
+        assert msgs, f"nothing received on {topic}"
+        assert all(isinstance(m, kind) for m in msgs), topic
+        if topic == "/clock":
+            times = np.array([m.clock.sec + 1e-9 * m.clock.nanosec for m in msgs])
+        elif topic == "ground_truth/flow_gradient":
+            continue              # no header; its count must match the odometry's
+        else:
+            times = np.array([stamp_seconds(m) for m in msgs])
+        measured = (len(times) - 1) / (times[-1] - times[0])     # messages per simulated second
+        assert measured == pytest.approx(rate, rel=0.1), f"{topic}: {measured:.3f} Hz in sim time, want {rate}"
+        if frame is not None:
+            assert {m.header.frame_id for m in msgs} == {frame}, topic
+    assert {m.child_frame_id for m in live["msgs"]["ground_truth/odom"]} == {"base_link"}
+    gradients, odoms = live["msgs"]["ground_truth/flow_gradient"], live["msgs"]["ground_truth/odom"]
+    assert abs(len(gradients) - len(odoms)) <= 2
+    assert [(d.label, d.size, d.stride) for d in gradients[0].layout.dim] == [("row", 3, 9), ("col", 3, 3)]
+
+
+def test_stamps_increase_in_sim_time(live):
+    for topic in TOPICS:
+        msgs = live["msgs"][topic]
+        if topic == "/clock":
+            times = [m.clock.sec + 1e-9 * m.clock.nanosec for m in msgs]
+        elif topic == "ground_truth/flow_gradient":
+            continue
+        else:
+            times = [stamp_seconds(m) for m in msgs]
+        assert all(b > a for a, b in zip(times, times[1:])), f"{topic}: stamps not strictly increasing"
+    gps = [stamp_seconds(m) for m in live["msgs"]["gps"]]
+    assert np.allclose(np.diff(gps), 1.0), "GPS fixes every second while shallow enough"
+
+
+def test_values_are_finite_and_covariances_set(live):
+    for topic, msgs in live["msgs"].items():
+        assert all(all_finite(m) for m in msgs), f"{topic}: a non-finite number was published"
+    s = P.sensors
+    imu = live["msgs"]["imu"][-1]
+    assert np.allclose(imu.orientation_covariance, np.diag([s.attitude_noise ** 2] * 3).ravel())
+    assert np.allclose(imu.angular_velocity_covariance, np.diag([s.gyro_noise ** 2] * 3).ravel())
+    assert np.allclose(imu.linear_acceleration_covariance, np.diag([s.accel_noise ** 2] * 3).ravel())
+    rho_g = P.vehicle.rho * P.vehicle.g
+    assert live["msgs"]["pressure"][-1].variance == pytest.approx((rho_g * s.depth_noise) ** 2)
+    fix = live["msgs"]["gps"][0]
+    assert fix.position_covariance_type == NavSatFix.COVARIANCE_TYPE_DIAGONAL_KNOWN
+    assert np.allclose(np.diag(np.reshape(fix.position_covariance, (3, 3))), s.gps_noise ** 2)
+    # In a steady glide the accelerometer reads the reaction to gravity, g along the body's "up" as the
+    # published attitude gives it (REP-145: +g up at rest in FLU); attitude noise 0.2 deg per axis.
+    angles = []
+    for m in live["msgs"]["imu"][:live["commanded_at"]]:
+        o, f = m.orientation, m.linear_acceleration
+        up_in_body = frames.quat_to_rot(np.array([o.w, o.x, o.y, o.z])).T @ [0.0, 0.0, 1.0]
+        f = np.array([f.x, f.y, f.z])
+        assert np.linalg.norm(f) == pytest.approx(P.vehicle.g, rel=0.01)
+        angles.append(math.degrees(math.acos(np.clip(f @ up_in_body / np.linalg.norm(f), -1, 1))))
+    assert np.mean(angles) < 0.5 and np.max(angles) < 1.5, (np.mean(angles), np.max(angles))
+
+
+def test_commanded_setpoint_moves_the_actuator_within_the_servo_limits(live):
+    states = live["msgs"]["actuator_states"][live["commanded_at"]:live["fuzzed_at"]["actuator_states"]]
+    i = states[0].name.index("moving_mass_roll")
+    mu = np.array([m.position[i] for m in states])
+    mudot = np.array([m.velocity[i] for m in states])
+    t = np.array([stamp_seconds(m) for m in states])
+    a = P.actuators
+    assert mu[-1] == pytest.approx(MU_TARGET, abs=1e-3), "the roll drive reaches its set-point"
+    assert np.all(np.diff(mu) >= -1e-9), "no overshoot back from the set-point"
+    assert np.all(np.abs(mudot) <= a.mu_rate_max * (1 + 1e-9))
+    assert np.all(np.abs(np.diff(mudot) / np.diff(t)) <= a.mu_accel_max * (1 + 1e-6))
+    assert np.max(mudot) == pytest.approx(a.mu_rate_max, rel=1e-3), "a 0.5 rad move reaches the rate limit"
+
+
+def test_malformed_commands_are_refused_and_the_node_keeps_publishing(live):
+    assert live["exit_code"] == 0, live["log"].read_text()[-3000:]
+    msgs = live["msgs"]
+    for topic in ("imu", "actuator_states", "ground_truth/odom"):
+        assert len(msgs[topic]) > live["fuzzed_at"][topic] + 100, f"{topic} stopped after the fuzz"
+    i = msgs["actuator_states"][0].name.index("moving_mass_roll")
+    after = [m.position[i] for m in msgs["actuator_states"][live["fuzzed_at"]["actuator_states"]:live["back_at"]]]
+    assert max(after) <= P.actuators.mu_max + 1e-9, "the out-of-range roll is clamped to the travel limit"
+    assert max(after) == pytest.approx(P.actuators.mu_max, abs=1e-3), "and the clamped set-point is held"
+    final = [m.position[i] for m in msgs["actuator_states"][-5:]]
+    assert np.allclose(final, 0.0, atol=1e-3), "a good command after the fuzz is obeyed"
+    warned = [s for m in msgs["/diagnostics"] for s in m.status if s.level == DiagnosticStatus.WARN]
+    assert any("actuator_cmd" in s.message for s in warned), "the refusals are reported on /diagnostics"
+    rtf = [float(kv.value) for m in msgs["/diagnostics"] for kv in m.status[0].values
+           if kv.key == "real_time_factor achieved (wall clock)"]
+    assert rtf and all(math.isfinite(r) for r in rtf)
+
+
+# ---------------------------------------------------------------- in process
+
+def make_sim(**parameters) -> Simulator:
+    return Simulator(paced=False, namespace="/sim_inproc",
+                     parameter_overrides=[Parameter(k, value=v) for k, v in parameters.items()])
+
+
+@pytest.mark.parametrize("parameters, field", [
+    ({"m_p": -1.0}, "m_p"),
+    ({"mu_min": 1.2}, "mu_min/mu_max"),
+    ({"M_f": [1.0, 0.0, 0.0, 0.0, -2.0, 0.0, 0.0, 0.0, 1.0]}, "M_f"),
+    ({"imu_rate": 3.0}, "imu_rate"),
+    ({"physics_rate": 0.0}, "physics_rate"),
+    ({"real_time_factor": -1.0}, "real_time_factor"),
+    ({"frame_convention": "xyz"}, "frame_convention"),
+    ({"flow": "{type: whirlpool}"}, "flow.type"),
+    ({"flow": "no_such_flow"}, "flow"),
+    ({"initial_actuators": [0.0, 0.0, 5.0]}, "initial_actuators"),
+    ({"seed": -3}, "seed"),
+])
+def test_invalid_parameters_are_refused_at_start_up(ros, parameters, field):
+    with pytest.raises(ConfigError) as error:
+        make_sim(**parameters)
+    assert error.value.field == field
+
+
+def test_invalid_parameter_change_is_refused_at_run_time(ros):
+    sim = make_sim()
+    try:
+        result = sim.set_parameters([Parameter("mbar", value=-52.0)])[0]
+        assert not result.successful and "mbar" in result.reason
+        result = sim.set_parameters([Parameter("gps_rate", value=7.0)])[0]
+        assert not result.successful and "gps_rate" in result.reason
+        assert sim.get_parameter("mbar").value == P.vehicle.mbar
+        assert sim.set_parameters([Parameter("truth_rate", value=5.0)])[0].successful
+        assert sim.config.every["ground_truth"] == 2
+    finally:
+        sim.destroy_node()
+
+
+def test_flow_parameter_takes_names_files_and_inline_specs(ros, tmp_path):
+    sim = make_sim(flow="shear")
+    assert np.allclose(sim.sim.flow_sample().G[0][0, 2], 0.002)
+    sim.destroy_node()
+    sim = make_sim(flow='{"type": "uniform", "V": [0.3, 0.0, 0.0]}')
+    assert np.allclose(sim.sim.flow_sample().V[0], [0.3, 0.0, 0.0])
+    sim.destroy_node()
+
+
+def test_pause_and_reset_services(ros):
+    sim = Simulator(paced=True, namespace="/sim_services", parameter_overrides=[
+        Parameter("real_time_factor", value=0.0), Parameter("initial_position", value=[0.0, 0.0, 5.0])])
+    client_node = rclpy.create_node("client", namespace="/sim_services")
+    pause = client_node.create_client(SetBool, "simulator/pause")
+    reset = client_node.create_client(Trigger, "simulator/reset")
+    executor = SingleThreadedExecutor()
+    executor.add_node(sim)
+    executor.add_node(client_node)
+
+    def call(client, request):
+        future = client.call_async(request)
+        spin_until(executor, future.done, 20.0, f"{client.srv_name}")
+        return future.result()
+
+    try:
+        spin_until(executor, lambda: sim.sim.t > 2.0, 30.0, "2 s of simulation")
+        assert call(pause, SetBool.Request(data=True)).success
+        t_paused = sim.now()
+        spin_for(executor, 0.3)
+        assert sim.now() == t_paused, "no stepping while paused"
+        assert call(pause, SetBool.Request(data=False)).success
+        spin_until(executor, lambda: sim.now() > t_paused + 1.0, 30.0, "stepping again")
+        assert call(pause, SetBool.Request(data=True)).success
+        before = sim.now()
+        assert call(reset, Trigger.Request()).success
+        assert sim.sim.t == 0.0 and np.array_equal(sim.sim.x, sim.config.x0), "back to the initial state"
+        assert sim.now() > before, "sim time (and /clock) keeps increasing across a reset"
+        assert call(pause, SetBool.Request(data=False)).success
+        spin_until(executor, lambda: sim.sim.t > 0.5, 30.0, "stepping after the reset")
+    finally:
+        for node in (sim, client_node):
+            executor.remove_node(node)
+            node.destroy_node()
+
+
+def test_a_blow_up_stops_stepping_and_reports_error(ros):
+    sim = make_sim(initial_velocity=[1e200, 0.0, 0.0])
+    node = rclpy.create_node("blowup_probe", namespace="/sim_inproc")
+    seen = []
+    for topic, (kind, _, _) in TOPICS.items():
+        if not topic.startswith("/"):
+            node.create_subscription(kind, f"/sim_inproc/{topic}", seen.append, RELIABLE)
+    diagnostics = []
+    node.create_subscription(DiagnosticArray, "/diagnostics", diagnostics.append, RELIABLE)
+    executor = SingleThreadedExecutor()
+    executor.add_node(sim)
+    executor.add_node(node)
+    try:
+        sim.advance()
+        assert sim.failure is not None and "non-finite" in sim.failure
+        t = sim.now()
+        sim.advance()
+        assert sim.now() == t, "no more steps after a blow-up"
+        time.sleep(1.0)
+        sim.publish()                          # stopped: diagnostics only (1 Hz wall)
+        spin_until(executor, lambda: diagnostics, 10.0, "diagnostics")
+        assert diagnostics[-1].status[0].level == DiagnosticStatus.ERROR
+        assert all(all_finite(m) for m in seen)
+    finally:
+        for n in (sim, node):
+            executor.remove_node(n)
+            n.destroy_node()
+
+
+# ---------------------------------------------------------------- message conversions
+
+def known_state() -> np.ndarray:
+    """Rolled 20 deg to starboard, pitched 30 deg nose down, heading east; moving forward and sinking."""
+    x = np.zeros(N_STATE)
+    x[POS] = [100.0, 50.0, 20.0]                       # 100 m north, 50 m east, 20 m deep
+    x[QUAT] = frames.euler_to_quat(math.radians(20.0), math.radians(-30.0), math.radians(90.0))
+    x[VEL] = [0.3, 0.01, 0.02]
+    x[OMEGA] = [0.01, -0.02, 0.03]
+    return x
+
+
+def test_odometry_in_enu_flu_on_a_known_attitude():
+    x = known_state()
+    msg = rc.odometry_msg(12.5, x, "enu")
+    assert (msg.header.frame_id, msg.child_frame_id) == ("map", "base_link")
+    p = msg.pose.pose.position
+    assert [p.x, p.y, p.z] == [50.0, 100.0, -20.0]
+    o = msg.pose.pose.orientation
+    R_ros = frames.quat_to_rot(np.array([o.w, o.x, o.y, o.z]))
+    T, S = np.array([[0, 1, 0], [1, 0, 0], [0, 0, -1]]), np.diag([1, -1, -1])
+    assert np.allclose(R_ros, T @ frames.quat_to_rot(x[QUAT]) @ S, atol=1e-12)
+    nose = R_ros @ [1.0, 0.0, 0.0]                     # FLU forward axis in ENU: east and down 30 deg
+    assert np.allclose(nose, [math.cos(math.radians(30)), 0.0, -math.sin(math.radians(30))], atol=1e-12)
+    left = R_ros @ [0.0, 1.0, 0.0]                     # left wing up 20 deg (roll to starboard), pointing north
+    assert left[2] == pytest.approx(math.cos(math.radians(30)) * math.sin(math.radians(20)), abs=1e-12)
+    v, w = msg.twist.twist.linear, msg.twist.twist.angular
+    assert [v.x, v.y, v.z] == [0.3, -0.01, -0.02]
+    assert [w.x, w.y, w.z] == [0.01, 0.02, -0.03]
+    assert msg.header.stamp.sec == 12 and msg.header.stamp.nanosec == 500_000_000
+
+
+def test_ned_convention_passes_values_through():
+    x = known_state()
+    msg = rc.odometry_msg(0.0, x, "ned")
+    assert (msg.header.frame_id, msg.child_frame_id) == ("map_ned", "base_link_frd")
+    o = msg.pose.pose.orientation
+    assert np.allclose([o.w, o.x, o.y, o.z], x[QUAT])
+    assert [msg.pose.pose.position.x, msg.pose.pose.position.y, msg.pose.pose.position.z] == list(x[POS])
+
+
+def test_current_and_gradient_in_map_axes():
+    G = np.array([[0.0, 0.0, 0.002], [0.0, 0.0, 0.0], [0.0, 0.0, 0.0]])   # dV_north/d(depth)
+    msg = rc.gradient_msg(G, "enu")
+    assert np.allclose(rc.gradient_from_msg(msg), [[0, 0, 0], [0, 0, -0.002], [0, 0, 0]])
+    vortex = np.array([[0.0, -0.1, 0.0], [0.1, 0.0, 0.0], [0.0, 0.0, 0.0]])  # clockwise seen from above in NED
+    twist = rc.current_msg(0.0, np.array([0.2, 0.1, 0.0]), vortex, "enu").twist
+    assert [twist.linear.x, twist.linear.y, twist.linear.z] == [0.1, 0.2, 0.0]
+    # NED half vorticity [0, 0, 0.1] (about down) is [0, 0, -0.1] about up in ENU
+    assert [twist.angular.x, twist.angular.y, twist.angular.z] == pytest.approx([0.0, 0.0, -0.1])
+
+
+def test_setpoints_from_joint_states():
+    current = np.array([0.01, 0.1, 1.2])
+    m_b0 = 1.0
+    sp, problems = rc.setpoint_from_joint_state(JointState(name=["ballast_mass"], position=[-0.2]), current, m_b0)
+    assert np.allclose(sp, [0.01, 0.1, 0.8]) and problems == []
+    sp, problems = rc.setpoint_from_joint_state(
+        JointState(name=["rudder", "moving_mass_position"], position=[1.0, -0.02]), current, m_b0)
+    assert np.allclose(sp, [-0.02, 0.1, 1.2]) and "rudder" in problems[0]
+    for names, positions in MALFORMED[:3] + MALFORMED[4:8]:
+        sp, problems = rc.setpoint_from_joint_state(JointState(name=names, position=positions), current, m_b0)
+        assert sp is None and "refused" in problems[-1], (names, positions)
