@@ -2,41 +2,52 @@
 
 It uses only what the vehicle measures: the AHRS attitude ``q`` and gyro
 ``omega`` (imu), the depth from the pressure, and the actuator read-outs
-(``actuator_states``); never the true state. Each leg (dive, climb) has a
-trim (glider_control.trim) and an LQR gain about it (glider_control.feedback);
-the set-point is
+(``actuator_states``); never the true state.
 
-    sp = clip(sp_trim - K dx, travel limits)
+Feedforward: each leg (dive, climb) has the wings-level trim of the set-point
+(``speed``, +-``glide_angle_deg``) and turn trims up to ``max_turn_rate_deg``
+(capped at 90 % of the feasible turn rate); the heading loop commands the
+turn rate ``wrap(heading_ref - psi) / heading_time_constant`` (clipped), and
+the reference (attitude, velocity, rates, actuator positions and set-point)
+is interpolated between the turn trims at that rate (glider_control.trim).
 
-with ``dx`` the deviation of the measured/estimated state from the trim and
-the heading error clipped to ``heading_error_limit_deg``. Right after a leg
-starts (an inflection) the vehicle is far from the new trim and slow, so the
-controller holds the feedforward ``sp_trim`` alone until the pitch is within
-``SETTLE_PITCH`` of the trim pitch and the vertical velocity has the new
-sign; the feedback then takes over.
+Feedback: ``sp = clip(sp_ref - K [dx, xi], travel limits)``. ``dx`` is the
+deviation of the measured/estimated state from the reference (roll, pitch,
+v, omega, actuators: feedback.REGULATED) and ``xi`` the integrals of the
+pitch error and of the depth-rate error (per leg, kept from one dive to the
+next; not integrated while a set-point is clipped: anti-windup). ``K`` is
+the discrete LQR gain about the leg's wings-level trim for the control
+period ``1 / control_rate`` (glider_control.feedback). The LQR finds from the
+model that the moving mass must go the other way for the same turn in a
+climb (MODEL.md section 2). Right after a leg starts (an inflection), the
+vehicle is far from the new trim and slow, so the feedforward acts alone
+until the estimated glide has the new sign and the pitch is within
+``SETTLE_PITCH`` of the trim (or ``FEEDFORWARD_MAX`` has passed).
 
-Not measured, hence estimated: the flow-relative velocity ``v`` (so ``V``,
-``alpha`` and ``gamma``). ``VelocityObserver`` integrates the still-water
-model's translational dynamics (M6-M12) driven by the measured attitude,
-rates and actuator states -- a stable system, as drag and lift damp it -- and
-corrects the result with the depth through a second-order complementary
-filter on the vertical velocity. In a uniform current the still-water model
-is exact for the flow-relative velocity (test T2), and without vertical
-current the depth rate is its vertical component; slowly varying currents
-(shear) make it approximate.
+Estimated, as not measured: the flow-relative velocity ``v`` (hence ``V``,
+``alpha``, ``gamma``) and a filtered attitude (``Observer``). The velocity is
+the still-water model's translational dynamics (M6-M12) integrated with the
+filtered attitude, the gyro rates and the actuator read-outs -- a stable
+system, as drag and lift damp it -- corrected by the depth through a
+second-order complementary filter on the vertical velocity. In a uniform
+current the still-water model is exact for the flow-relative velocity (test
+T2) and, without vertical current, the depth rate is its vertical
+component; a slowly varying current (shear) makes it approximate, and the
+integrals take up what remains.
 
-The dive and climb legs switch early by the depth the model says the vehicle
-travels before its vertical motion reverses (``trim.inflection``), so the
-inflections fall on the commanded depths. SURFACE and ABORT hold full
-buoyancy (``m_b`` at its minimum), the moving mass fully aft (``r_px`` at
-its minimum: nose up) and ``mu = 0``. ABORT (latched) when the imu,
-pressure or actuator read-out has had no valid sample for
-``sensor_timeout`` (samples with non-finite values, wrong sizes or a
-non-unit quaternion are rejected, so garbage input leads there too), when
-the depth passes ``max_depth``, or when the measured state is non-finite.
-Trims are solved when the controller is made and when a set-point changes;
-an infeasible set-point is refused (ConfigError with the reason) and the
-previous one kept. Frames NED/FRD, SI units.
+Mission (glider_control.mission): the dive and climb legs switch early by the
+depth the model says the vehicle travels before its vertical motion
+reverses (``trim.inflection``), so the inflections fall on the commanded
+depths. SURFACE and ABORT hold full buoyancy (``m_b`` at its minimum), the
+moving mass fully aft (``r_px`` at its minimum: nose up) and ``mu = 0``.
+ABORT (latched) when the imu, pressure or actuator read-out has had no valid
+sample for ``sensor_timeout`` (samples with non-finite values, wrong sizes
+or a non-unit quaternion are rejected, so a stream of garbage ends there
+too), when the depth passes ``max_depth``, or when the estimate goes
+non-finite. Trims are solved when the controller is made and when a
+set-point changes: an infeasible set-point is refused (ConfigError with the
+reason and the nearest feasible trim) and the previous one kept, so no trim
+can fail in flight. Frames NED/FRD, SI units.
 """
 from __future__ import annotations
 
@@ -61,9 +72,11 @@ from .trim import Trim, TrimInfeasible, glide_trim, inflection
 STATE_MAX = {"phi": math.radians(10.0), "theta": math.radians(2.0), "u": 0.05, "v": 0.05, "w": 0.02,
              "p": math.radians(2.0), "q": math.radians(1.0), "r": math.radians(2.0), "r_px": 0.02,
              "mu": 1.0, "rdot_px": 0.005, "mudot": 0.2, "m_b": 0.2}
+INTEGRAL_MAX = [math.radians(1.0) * 20.0, 0.5]     # of the pitch error (rad s) and the depth error (m)
 SETPOINT_MAX = [0.01, 0.5, 0.1]
 TURN_MARGIN = 0.9                     # fraction of the feasible turn rate used when max_turn_rate is beyond it
-SETTLE_PITCH = math.radians(3.0)      # feedback starts when the pitch is this close to the leg's trim
+SETTLE_PITCH = math.radians(3.0)      # feedback starts when the pitch is this close to the leg's trim...
+FEEDFORWARD_MAX = 60.0                # s: ...or this long after the leg started
 OBSERVER_BANDWIDTH = 0.05             # rad/s, depth correction of the velocity observer
 OBSERVER_STEP = 0.1                   # s, largest integration step of the observer
 ATTITUDE_TIME_CONSTANT = 10.0         # s, of the attitude complementary filter
@@ -82,7 +95,7 @@ class Leg:
     level: Trim               # the wings-level trim
     turn_rates: np.ndarray    # (n,) rad/s, increasing, the feasible range of the heading loop
     table: np.ndarray         # (n, 13) [phi, theta, v (3), omega (3), r_px, mu, rdot_px, mudot, m_b] per trim
-    K: np.ndarray             # (3, 13) on feedback.REGULATED
+    K: np.ndarray             # (3, 15) on feedback.REGULATED and the two integrals
     lead: float               # m, depth travelled after switching away from this leg
 
     def reference(self, turn_rate: float) -> np.ndarray:
@@ -123,8 +136,8 @@ def plan(params: GliderParams, config: MissionConfig) -> dict[MissionState, Leg]
             raise ConfigError("mission.max_turn_rate_deg", str(e)) from None
         trims.sort(key=lambda tr: tr.turn_rate)
         table = np.array([np.concatenate(([tr.phi, tr.theta], tr.state()[_REFERENCE])) for tr in trims])
-        K = regulator(params, level, [STATE_MAX[DEVIATION_NAMES[i]] for i in REGULATED], SETPOINT_MAX,
-                      1.0 / config.control_rate)
+        K = regulator(params, level, [STATE_MAX[DEVIATION_NAMES[i]] for i in REGULATED], INTEGRAL_MAX,
+                      SETPOINT_MAX, 1.0 / config.control_rate)
         legs[state] = Leg(level, np.array([tr.turn_rate for tr in trims]), table, K,
                           inflection(params, level, levels[other]).overshoot)
     return legs
@@ -153,6 +166,7 @@ class Observer:
         self.q: np.ndarray | None = None
         self.v = np.zeros(3)
         self.depth = 0.0
+        self.depth_rate = 0.0                  # m/s, mean rate of the depth estimate over the last update
 
     def update(self, dt: float, q: np.ndarray, omega: np.ndarray, actuators: np.ndarray,
                rates: np.ndarray, depth: float) -> None:
@@ -166,12 +180,15 @@ class Observer:
         down = quat_to_rot(self.q)[2]                      # k = R^T e3, body components of down
         n = max(1, int(math.ceil(dt / OBSERVER_STEP)))
         h = dt / n
+        depth_before = self.depth
         for _ in range(n):
             x[VEL] = self.v
             vdot = derivative(x, np.zeros(N_INPUT), _STILL, self.params)[VEL]        # M6
             e = depth - self.depth
             self.depth += h * (down @ self.v + self.l1 * e)
             self.v = self.v + h * (vdot + self.l2 * e * down)
+        if dt > 0:
+            self.depth_rate = (self.depth - depth_before) / dt
         q_pred = quat_multiply(self.q, _small_rotation(dt * omega))                 # M3
         error = quat_multiply(quat_conjugate(q_pred), q)                          # body-frame AHRS - prediction
         gain = min(1.0, dt / ATTITUDE_TIME_CONSTANT)
@@ -226,9 +243,11 @@ class Controller:
         self.setpoint = self.safe_setpoint.copy()
         self.settled = False
         self.saturated = np.zeros(3, dtype=bool)
+        self.integrals = {state: np.zeros(2) for state in self.legs}    # per leg, kept from one to the next
         self._t0: float | None = None
         self._t_last: float | None = None
         self._t_observer: float | None = None     # time of the first observer update
+        self._t_leg: float | None = None          # start of the current leg
         self._leg_state = self.mission.state
 
     @property
@@ -276,10 +295,10 @@ class Controller:
         if stale:
             self.mission.abort(t, "; ".join(f"{i.name}: no valid sample for {i.age(t, self._t0):.1f} s "
                                             f"({i.rejected} rejected)" for i in stale))
-        if self.mission.state is MissionState.ABORT or any(i.value is None for i in (self.imu, self.pressure,
-                                                                                     self.actuators)):
-            return self._hold(self.safe_setpoint if self.mission.state is MissionState.ABORT else
-                              self.legs[MissionState.DIVE].level.setpoint)
+        if self.mission.state not in self.legs:
+            return self._hold(self.safe_setpoint)
+        if any(i.value is None for i in (self.imu, self.pressure, self.actuators)):     # waiting for data
+            return self._hold(self.legs[self.mission.state].level.setpoint)
         (q, omega), (depth,), (act, rates) = self.imu.value, self.pressure.value, self.actuators.value
         self.observer.update(dt, q, omega, act, rates, depth)
         if self._t_observer is None:
@@ -289,8 +308,8 @@ class Controller:
         state = self.mission.update(t, depth)
         if state in (MissionState.SURFACE, MissionState.ABORT):
             return self._hold(self.safe_setpoint)
-        if state is not self._leg_state:
-            self._leg_state, self.settled = state, False
+        if state is not self._leg_state or self._t_leg is None:
+            self._leg_state, self._t_leg, self.settled = state, t, False
         leg = self.legs[state]
         euler = quat_to_euler(self.observer.q)
         turn_rate = np.clip(wrap(self.mission.heading_ref - euler[2]) / self.config.heading_time_constant,
@@ -300,10 +319,14 @@ class Controller:
         dx = measured - ref                                        # feedback.REGULATED deviations
         if not self.settled:
             _, _, gamma = self.observer.glide()
-            self.settled = abs(dx[1]) < SETTLE_PITCH and gamma * leg.level.gamma > 0 and \
-                t - self._t_observer >= OBSERVER_WARMUP
-        sp = ref[_SETPOINT] - (leg.K @ dx if self.settled else 0.0)
-        return self._hold(sp)
+            self.settled = gamma * leg.level.gamma > 0 and t - self._t_observer >= OBSERVER_WARMUP and \
+                (abs(dx[1]) < SETTLE_PITCH or t - self._t_leg >= FEEDFORWARD_MAX)
+            if not self.settled:
+                return self._hold(ref[_SETPOINT])
+        xi = self.integrals[state]
+        if not self.saturated.any():                              # anti-windup: conditional integration
+            xi += dt * np.array([dx[1], self.observer.depth_rate - leg.level.V * math.sin(leg.level.gamma)])
+        return self._hold(ref[_SETPOINT] - leg.K @ np.concatenate((dx, xi)))
 
     def _hold(self, sp: np.ndarray) -> np.ndarray:
         clipped = clamp_setpoint(sp, self.params.actuators, self.params.vehicle)

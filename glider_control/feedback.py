@@ -15,12 +15,18 @@ deviation ``dsp = [dr_px, dmu, dm_b]`` acting through the servo
 ``linearise`` differentiates the plant (model + servo, still water)
 numerically by central differences: ``d(dx)/dt = A dx + B dsp``.
 
-The LQR gain ``K`` minimises the integral of ``dx^T Q dx + dsp^T R dsp``
-(continuous algebraic Riccati equation); the command is
-``sp = sp_trim - K dx``. Longitudinal and lateral motions decouple about a
-wings-level trim (pitch and speed through ``r_px`` and ``m_b``, roll and
-heading through ``mu``), and the LQR finds the sign of the heading loop,
-which flips between dive and climb (MODEL.md section 2), from the model.
+The heading is a symmetry (its column of ``A`` is zero): the LQR regulates
+the other 13 deviations (``REGULATED``) and an outer loop steers the heading
+through the turn-rate reference. ``integral_model`` appends two integral
+states, of the pitch error and of the depth-rate error (the depth error), so
+model errors leave no steady bias. ``lqr`` is the continuous design
+(``solve_continuous_are``), minimising the integral of
+``x^T Q x + u^T R u``; ``discrete_lqr`` the design for a control period with
+the input held between samples (``solve_discrete_are`` on the zero-order-hold
+model), which the controller uses. Weights by Bryson's rule (``bryson``).
+About a wings-level trim the longitudinal and lateral motions decouple:
+pitch, speed and the integrals act through ``r_px`` and ``m_b``, roll and
+sideslip through ``mu``.
 """
 from __future__ import annotations
 
@@ -30,7 +36,7 @@ import numpy as np
 from scipy.linalg import expm, solve_continuous_are, solve_discrete_are
 
 from glider_sim.flow import UniformFlow
-from glider_sim.frames import euler_to_quat
+from glider_sim.frames import euler_to_quat, quat_to_rot
 from glider_sim.integrate import Plant
 from glider_sim.model import M_B, MU, MUDOT, OMEGA, QUAT, R_PX, RDOT_PX, VEL
 from glider_sim.params import GliderParams
@@ -122,10 +128,28 @@ def discrete_lqr(A: np.ndarray, B: np.ndarray, Q: np.ndarray, R: np.ndarray, per
     return np.linalg.solve(R * period + Bd.T @ P @ Bd, Bd.T @ P @ Ad)
 
 
-def regulator(params: GliderParams, trim: Trim, state_max, setpoint_max, period: float) -> np.ndarray:
-    """LQR gain (3, 13) on the REGULATED deviations about ``trim`` for a control period (s), Bryson
-    weights from the largest acceptable deviations ``state_max`` (13, units of DEVIATION_NAMES) and
-    ``setpoint_max`` (3)."""
+def vertical_rate_row(trim: Trim) -> np.ndarray:
+    """d(zdot)/d(dx) (14,): the linearised depth rate (R v)_3 (M3) about the trim, by central differences."""
+    steps = np.diag(_STEP_X)
+    x = states_of(trim, np.concatenate((steps, -steps)))
+    zdot = np.einsum("nj,nj->n", quat_to_rot(x[:, QUAT])[:, 2], x[:, VEL])
+    return (zdot[:N_DEV] - zdot[N_DEV:]) / (2.0 * _STEP_X)
+
+
+def integral_model(params: GliderParams, trim: Trim) -> tuple[np.ndarray, np.ndarray]:
+    """(A (15,15), B (15,3)) of the REGULATED deviations about ``trim`` and two integral states: of the
+    pitch error (rad s) and of the depth-rate error (the depth error, m)."""
     A, B = linearise(params, trim)
-    return discrete_lqr(A[np.ix_(REGULATED, REGULATED)], B[REGULATED], bryson(state_max),
+    n = len(REGULATED)
+    C = np.array([np.eye(N_DEV)[DEVIATION_NAMES.index("theta")], vertical_rate_row(trim)])[:, REGULATED]
+    Aa = np.block([[A[np.ix_(REGULATED, REGULATED)], np.zeros((n, 2))], [C, np.zeros((2, 2))]])
+    return Aa, np.vstack((B[REGULATED], np.zeros((2, 3))))
+
+
+def regulator(params: GliderParams, trim: Trim, state_max, integral_max, setpoint_max,
+              period: float) -> np.ndarray:
+    """LQR gain (3, 15) of ``integral_model`` for a control period (s), Bryson weights from the largest
+    acceptable values ``state_max`` (13, units of DEVIATION_NAMES), ``integral_max`` (2: rad s, m)
+    and ``setpoint_max`` (3)."""
+    return discrete_lqr(*integral_model(params, trim), bryson(list(state_max) + list(integral_max)),
                         bryson(setpoint_max), period)

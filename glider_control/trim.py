@@ -22,8 +22,10 @@ K_D), 15 deg)`` with the sign of ``gamma`` (MODEL.md section 7).
 ``glide_trim`` checks the result against the actuator travel and raises
 ``TrimInfeasible`` with the nearest feasible trim: each actuator beyond its
 travel is held at its limit and the set-point it mainly sets is released
-(``m_b`` sets the speed, ``r_px`` the glide angle, ``mu`` the turn rate).
-Results are cached per (parameters, set-point).
+(``m_b`` sets the speed, ``r_px`` the glide angle, ``mu`` the turn rate; a
+glide too shallow for the small-alpha branch holds ``alpha`` at its bound and
+releases the glide angle). Results are cached per (parameters, set-point).
+``inflection`` simulates the passage from one leg's glide to the other's.
 """
 from __future__ import annotations
 
@@ -43,7 +45,6 @@ from glider_sim.model import M_B, MU, N_INPUT, N_STATE, OMEGA, POS, QUAT, R_PX, 
 from glider_sim.params import GliderParams
 
 TRIM_VARIABLES = ("phi", "theta", "alpha", "beta", "r_px", "mu", "m_b", "V", "gamma", "turn_rate")
-SETPOINT_VARIABLES = ("V", "gamma", "turn_rate")
 # each actuator (and alpha) and the set-point variable it mainly sets (released when it is at a stop)
 _RELEASES = {"m_b": "V", "r_px": "gamma", "mu": "turn_rate", "alpha": "gamma"}
 # typical magnitudes (solver scaling): rad, m, kg, m/s, rad/s

@@ -37,20 +37,22 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
+from pathlib import Path
 from typing import Any, Mapping
 
 import numpy as np
+import yaml
 from scipy.stats import chi2
 
 from glider_sim import model
 from glider_sim.flow import FlowSample
 from glider_sim.frames import quat_multiply, quat_to_euler, quat_to_rot
-from glider_sim.params import ConfigError, GliderParams, as_float
+from glider_sim.params import ConfigError, GliderParams, as_float, ros_parameters
 from glider_sim.simulation import Measurement
 
 from .flow_models import FlowModel, make_flow_model
-from .ukf import FilterDivergence, UnscentedKalmanFilter
+from .ukf import FilterDivergence, UnscentedKalmanFilter, cholesky
 
 NUISANCE = ("pitch_bias", "mu_offset", "net_mass_error")   # rad, rad, kg
 N_MEAS = 7                                                 # roll, pitch, yaw, omega (3), depth
@@ -78,19 +80,20 @@ class EstimatorConfig:
     attitude_initial_std: float = math.radians(1.0)        # rad, per axis
     omega_initial_std: float = math.radians(0.5)           # rad/s
     v_r_initial_std: float = 0.1                            # m/s
-    depth_initial_std: float = 0.2                          # m
+    depth_initial_std: float = 0.1                          # m
     initial_speed: float = 0.3                              # m/s, forward flow-relative speed at start
-    attitude_process_noise: float = 1e-5                    # rad per sqrt(s)
-    omega_process_noise: float = 2e-4                       # rad/s per sqrt(s)
-    v_r_process_noise: float = 2e-4                         # m/s per sqrt(s)
+    attitude_process_noise: float = 1e-6                    # rad per sqrt(s)
+    omega_process_noise: float = 2e-6                       # rad/s per sqrt(s)
+    v_r_process_noise: float = 2e-6                         # m/s per sqrt(s)
     depth_process_noise: float = 1e-3                       # m per sqrt(s)
-    ukf_alpha: float = 1.0
+    ukf_alpha: float = 0.6
     ukf_beta: float = 2.0
     ukf_kappa: float = 0.0
     measurements_per_update: int = 1         # odd N: one filter step per N measurements (see FlowEstimator)
     input_tolerance: float = 1e-3            # actuator-acceleration change (fraction of its limit) that splits a step
     max_step: float = 0.1                    # s, longest RK4 step of the prediction
-    max_gap: float = 5.0                     # s, a longer gap between measurements resets the filter
+    max_gap: float = 5.0                     # s, a longer gap between measurements restarts the vehicle states
+    min_depth: float = 1.0                   # m, the filter pauses shallower than this (surface)
     gps_gap: float = 30.0                    # s, fixes further apart than this close a dive cycle
     current_prior_std: float = 1.0           # m/s, std of the current before a cycle closed
     nis_window: int = 100                    # measurements in the NIS average
@@ -135,6 +138,16 @@ class EstimatorConfig:
             if key not in known:
                 raise ConfigError(f"estimator.{key}", f"unknown parameter (known: {', '.join(sorted(known))})")
         return cls(**values)
+
+    @classmethod
+    def from_file(cls, path: str | Path, overrides: Mapping[str, Any] | None = None) -> "EstimatorConfig":
+        """From a ROS 2 parameter file (``/**/estimator: ros__parameters: {...}``) plus overrides."""
+        path = Path(path)
+        try:
+            doc = yaml.safe_load(path.read_text())
+        except (OSError, yaml.YAMLError) as e:
+            raise ConfigError(str(path), f"cannot read estimator file: {e}") from None
+        return cls.from_dict({**ros_parameters(doc, str(path)), **(overrides or {})})
 
     @property
     def nuisance(self) -> tuple[str, ...]:
@@ -365,7 +378,7 @@ class DepthAveragedCurrent:
 class Diagnostics:
     """Filter health: counts, innovation consistency (NIS), covariance condition."""
 
-    initialized: bool
+    running: bool                       # False before the first submerged measurement and at the surface
     n_updates: int
     n_dropped_nonfinite: int
     n_dropped_out_of_order: int
@@ -392,8 +405,12 @@ class FlowEstimate:
     flow_cov: np.ndarray                # (k,k)
     current: np.ndarray                 # (3,) current at the vehicle, m/s
     current_cov: np.ndarray             # (3,3)
+    omega_f: np.ndarray                 # (3,) half vorticity of G (fluid rotation rate, M4), rad/s
+    omega_f_cov: np.ndarray             # (3,3)
     q: np.ndarray                       # (4,) attitude NED <- FRD
+    attitude_cov: np.ndarray            # (3,3) of the attitude error, body rotation vector, rad^2
     omega: np.ndarray                   # (3,) rad/s
+    omega_cov: np.ndarray               # (3,3)
     v_r: np.ndarray                     # (3,) flow-relative velocity, body, m/s
     v_r_cov: np.ndarray                 # (3,3)
     depth: float                        # m
@@ -420,7 +437,9 @@ class FlowEstimator:
         a = model_params.actuators
         self._input_tolerance = config.input_tolerance * np.array([a.r_px_accel_max, a.mu_accel_max, a.mdot_b_max])
         self.ukf: UnscentedKalmanFilter | None = None
-        self._track: list[Measurement] = []
+        self._t = math.nan                          # time of the estimate, s
+        self.running = False                        # False before the start and at the surface
+        self._last: Measurement | None = None
         self._nis = np.full(config.nis_window, np.nan)
         self._nu2 = np.full((config.nis_window, N_MEAS), np.nan)
         self.current = DepthAveragedCurrent(s.gps_noise, config.gps_gap, config.current_prior_std)
@@ -444,50 +463,83 @@ class FlowEstimator:
         step at the time of the middle one: attitude and depth averaged over the N
         (noise variance / N), the gyro rates of the middle one (they are precise and
         change too fast to average), and the prediction through all N actuator readings.
+        Shallower than ``min_depth`` (at the surface, where the hull leaves the water:
+        M13) the filter pauses: the flow and nuisance parameters are held, the track is
+        dead-reckoned with the last flow-relative velocity, and the vehicle states restart
+        from the measurements on the next dive. A gap longer than ``max_gap`` restarts the
+        vehicle states too; a covariance that is no longer positive definite resets
+        everything to the priors. Both are counted, with the reason.
         """
         if not _finite(m):
             self.n_dropped_nonfinite += 1
             return
-        if self._track and not m.t > self._track[-1].t:
+        previous = self._last
+        if previous is not None and not m.t > previous.t:
             self.n_dropped_out_of_order += 1
+            return
+        self._last = m
+        if m.gps is not None:
+            self.current.fix(m.t, np.array(m.gps))
+        if m.depth < self.config.min_depth:
+            if self.ukf is not None and previous is not None:
+                self._dead_reckon(m.t - previous.t, m.q)
+            self.running = False
             return
         if self.ukf is None:
             self._start(m)
-            return
-        gap = m.t - self._track[-1].t
-        if gap > self.config.max_gap:
-            self.reset(f"gap of {gap:.1f} s in the measurements (max_gap {self.config.max_gap} s)")
-            self._start(m)
-            return
-        self._track.append(m)
-        self._window.append(m)
-        if len(self._window) < self.config.measurements_per_update:
-            return
-        try:
-            self._step()
-        except FilterDivergence as e:
-            self.reset(f"filter diverged at t = {m.t:.1f} s: {e}")
-            self._start(m)
+        elif not self.running:
+            self._restart(m)
+        elif m.t - previous.t > self.config.max_gap:
+            self._log_reset(f"gap of {m.t - previous.t:.1f} s in the measurements (max_gap "
+                            f"{self.config.max_gap} s): vehicle states restarted")
+            self._restart(m)
+        else:
+            self._track.append(m)
+            self._window.append(m)
+            if len(self._window) == self.config.measurements_per_update:
+                try:
+                    self._step()
+                except FilterDivergence as e:
+                    self._log_reset(f"filter diverged at t = {m.t:.1f} s: {e}; reset to the priors")
+                    self._start(m)
 
-    def reset(self, reason: str) -> None:
-        """Forget the state (the next measurement restarts the filter); the reason is kept."""
-        self.ukf = None
+    def _log_reset(self, reason: str) -> None:
         self.n_resets += 1
         self.last_reset_reason = reason
 
+    def _prior_std(self) -> np.ndarray:
+        c = self.config
+        return self._tangent_vector(c.attitude_initial_std, c.omega_initial_std, c.v_r_initial_std,
+                                    c.depth_initial_std, c.local_flow_initial_std, c.flow_initial_std,
+                                    {n: getattr(c, f"{n}_initial_std") for n in NUISANCE})
+
+    def _prior(self) -> tuple[np.ndarray, np.ndarray]:
+        """Prior state (level attitude, at rest, forward speed initial_speed, parameters zero) and covariance."""
+        x = np.zeros(self.layout.n + 1)
+        x[self.layout.q] = [1.0, 0.0, 0.0, 0.0]
+        x[self.layout.v_r] = [self.config.initial_speed, 0.0, 0.0]
+        return x, np.diag(self._prior_std() ** 2)
+
     def _start(self, m: Measurement) -> None:
-        """Initialise from one measurement: measured attitude, rates, depth; forward speed; priors."""
-        c, L = self.config, self.layout
-        x = np.zeros(L.n + 1)
+        """Everything from the priors, then the vehicle states from the measurement."""
+        c = self.config
+        self.ukf = UnscentedKalmanFilter(*self._prior(), c.ukf_alpha, c.ukf_beta, c.ukf_kappa,
+                                         self.layout.add, self.layout.diff)
+        self._restart(m)
+
+    def _restart(self, m: Measurement) -> None:
+        """Vehicle states (attitude, rates, depth) from the measurement, the last v_r kept, their priors;
+        the flow and nuisance parameters and their covariance kept."""
+        L, x, P = self.layout, self.ukf.x.copy(), self.ukf.P.copy()
         x[L.q] = m.q / np.linalg.norm(m.q)
         x[L.omega] = m.omega
-        x[L.v_r] = [c.initial_speed, 0.0, 0.0]
         x[L.depth] = m.depth
-        std = self._tangent_vector(c.attitude_initial_std, c.omega_initial_std, c.v_r_initial_std,
-                                   c.depth_initial_std, c.local_flow_initial_std, c.flow_initial_std,
-                                   {n: getattr(c, f"{n}_initial_std") for n in NUISANCE})
-        self.ukf = UnscentedKalmanFilter(x, np.diag(std ** 2), c.ukf_alpha, c.ukf_beta, c.ukf_kappa,
-                                         L.add, L.diff)
+        vehicle = slice(0, L.t_depth + 1)
+        P[vehicle, :] = 0.0
+        P[:, vehicle] = 0.0
+        P[vehicle, vehicle] = np.diag(self._prior_std()[vehicle] ** 2)
+        self.ukf.x, self.ukf.P, self.ukf.L = x, P, cholesky(P)
+        self.running = True
         self._track = [m]           # actuator readings from the filter time on
         self._window = []           # measurements for the next filter step
         self._t = m.t
@@ -495,8 +547,8 @@ class FlowEstimator:
     def _step(self) -> None:
         """One filter step at the middle measurement of the window."""
         L, window, N = self.layout, self._window, self.config.measurements_per_update
-        mid = window[N // 2]
-        k = self._track.index(mid)
+        k = len(self._track) - 1 - N // 2         # the window is the end of the track
+        mid = self._track[k]
         segments = input_segments(self._track[:k + 1], self._input_tolerance)
         dt = mid.t - self._t
 
@@ -517,35 +569,33 @@ class FlowEstimator:
         self._t = mid.t
         self._track = self._track[k:]
         self._window = []
-        self._dead_reckon(dt)
-        for m in window:
-            if m.gps is not None:
-                self.current.fix(m.t, np.array(m.gps))
+        self._dead_reckon(dt, self.ukf.x[L.q])
 
-    def _dead_reckon(self, dt: float) -> None:
-        """Advance the flow-relative track with the current estimate (horizontal NED)."""
+    def _dead_reckon(self, dt: float, q: np.ndarray) -> None:
+        """Advance the flow-relative track over dt (s) with the estimated v_r at attitude q (horizontal NED)."""
         x, P, L = self.ukf.x, self.ukf.P, self.layout
-        R = quat_to_rot(x[L.q])
+        R = quat_to_rot(q)
         v_ned_cov = R @ P[L.t_v_r, L.t_v_r] @ R.T
         self.current.advance(dt, (R @ x[L.v_r])[:2], math.sqrt(v_ned_cov[0, 0] + v_ned_cov[1, 1]), x[L.depth])
 
     # ------------------------------------------------------------ output
 
     def estimate(self) -> FlowEstimate:
-        """The current estimate; before the first measurement, the priors (attitude level)."""
-        if self.ukf is None:
-            return self._prior_estimate()
-        x, P, L, fm = self.ukf.x, self.ukf.P, self.layout, self.flow_model
+        """The current estimate; before the first submerged measurement, the priors (attitude level)."""
+        x, P = (self.ukf.x, self.ukf.P) if self.ukf is not None else self._prior()
+        L, fm = self.layout, self.flow_model
         theta, theta_cov = x[L.theta], P[L.t_theta, L.t_theta]
-        G = fm.gradient(theta)
         shear, shear_cov = _depth_column(fm, theta, theta_cov)
         current, current_cov = self.current.current_at(x[L.depth], shear, shear_cov)
+        A = np.array([_half_vorticity(fm.gradient(e)) for e in np.eye(fm.n_params)]).T    # omega_f = A theta
         eig = np.linalg.eigvalsh(P)
         return FlowEstimate(
-            t=self._t, G=G, G_std=fm.gradient_std(theta_cov), flow_param_names=fm.param_names,
+            t=self._t, G=fm.gradient(theta), G_std=fm.gradient_std(theta_cov), flow_param_names=fm.param_names,
             flow_params=theta.copy(), flow_cov=theta_cov.copy(), current=current, current_cov=current_cov,
-            q=x[L.q].copy(), omega=x[L.omega].copy(), v_r=x[L.v_r].copy(), v_r_cov=P[L.t_v_r, L.t_v_r].copy(),
-            depth=float(x[L.depth]),
+            omega_f=A @ theta, omega_f_cov=A @ theta_cov @ A.T,
+            q=x[L.q].copy(), attitude_cov=P[L.t_att, L.t_att].copy(),
+            omega=x[L.omega].copy(), omega_cov=P[L.t_omega, L.t_omega].copy(),
+            v_r=x[L.v_r].copy(), v_r_cov=P[L.t_v_r, L.t_v_r].copy(), depth=float(x[L.depth]),
             nuisance={n: float(x[i]) for n, i in L.i_nuisance.items()},
             nuisance_std={n: math.sqrt(P[i, i]) for n, i in L.t_nuisance.items()},
             diagnostics=self._diagnostics(eig[0], eig[-1] / eig[0]))
@@ -554,7 +604,7 @@ class FlowEstimator:
         w = min(self.n_updates, self.config.nis_window)
         dof = N_MEAS * max(w, 1)
         return Diagnostics(
-            initialized=self.ukf is not None, n_updates=self.n_updates,
+            running=self.running, n_updates=self.n_updates,
             n_dropped_nonfinite=self.n_dropped_nonfinite, n_dropped_out_of_order=self.n_dropped_out_of_order,
             n_resets=self.n_resets, last_reset_reason=self.last_reset_reason,
             nis=float(self._nis[(self.n_updates - 1) % self.config.nis_window]) if w else math.nan,
@@ -563,18 +613,10 @@ class FlowEstimator:
             innovation_rms=np.sqrt(np.nanmean(self._nu2, axis=0)) if w else np.full(N_MEAS, math.nan),
             cov_min_eig=float(min_eig), cov_condition=float(condition), gps_cycles=self.current.cycles)
 
-    def _prior_estimate(self) -> FlowEstimate:
-        c, fm = self.config, self.flow_model
-        theta_cov = c.flow_initial_std ** 2 * np.eye(fm.n_params)
-        current, current_cov = self.current.current_at(0.0, np.zeros(2), np.zeros((2, 2)))
-        return FlowEstimate(
-            t=math.nan, G=np.zeros((3, 3)), G_std=fm.gradient_std(theta_cov), flow_param_names=fm.param_names,
-            flow_params=np.zeros(fm.n_params), flow_cov=theta_cov, current=current, current_cov=current_cov,
-            q=np.array([1.0, 0.0, 0.0, 0.0]), omega=np.zeros(3), v_r=np.array([c.initial_speed, 0.0, 0.0]),
-            v_r_cov=c.v_r_initial_std ** 2 * np.eye(3), depth=0.0,
-            nuisance={n: 0.0 for n in c.nuisance},
-            nuisance_std={n: getattr(c, f"{n}_initial_std") for n in c.nuisance},
-            diagnostics=self._diagnostics(math.nan, math.nan))
+
+def _half_vorticity(G: np.ndarray) -> np.ndarray:
+    """omega_f = vee((G - G^T) / 2), the fluid rotation rate (M4), in the axes of G."""
+    return 0.5 * np.array([G[2, 1] - G[1, 2], G[0, 2] - G[2, 0], G[1, 0] - G[0, 1]])
 
 
 def _depth_column(fm: FlowModel, theta: np.ndarray, cov: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

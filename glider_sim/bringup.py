@@ -36,6 +36,7 @@ from typing import Mapping
 import numpy as np
 import rclpy
 from rclpy.duration import Duration
+from rclpy.event_handler import EventHandler
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor, TimeoutException
 from rclpy.node import Node
 from rclpy.parameter import Parameter
@@ -123,7 +124,12 @@ class LockStep:
         self.nodes = nodes
         self.passive = set(passive)
         self.executor = SingleThreadedExecutor()
-        for node in nodes:
+        # QoS event handlers only warn of incompatible QoS, which cannot arise between these nodes, and
+        # each costs a slot in every wait: set aside while stepping (``close`` puts them back)
+        self._set_aside = {node: [w for w in node.waitables if isinstance(w, EventHandler)] for node in nodes}
+        for node, handlers in self._set_aside.items():
+            for handler in handlers:
+                node.remove_waitable(handler)
             self.executor.add_node(node)
         self.clocked = [n for n in nodes if n.get_parameter("use_sim_time").value]
         subscribers: dict[str, set[Node]] = {}
@@ -151,6 +157,14 @@ class LockStep:
                 return
         raise RuntimeError(f"lock-step: the nodes still had work after {MAX_ROUNDS} rounds at t = {t} s")
 
+    def close(self) -> None:
+        """Give the nodes back their event handlers and destroy them."""
+        for node, handlers in self._set_aside.items():
+            self.executor.remove_node(node)
+            for handler in handlers:
+                node.add_waitable(handler)
+            node.destroy_node()
+
     def _spin_round(self, nodes: list[Node]) -> set[Node]:
         """Run the callbacks of ``nodes`` ready at one wait; the nodes that ran one."""
         active = set()
@@ -164,7 +178,11 @@ class LockStep:
             active.add(node)
 
 
-def run(scn: Scenario, out: Path, duration: float, storage: str = "mcap", progress=print) -> dict:
+def _say(line: str) -> None:
+    print(line, flush=True)
+
+
+def run(scn: Scenario, out: Path, duration: float, storage: str = "mcap", progress=_say) -> dict:
     """Fly ``scn`` for ``duration`` s through the ROS graph, recording to ``out/bag``; returns a summary."""
     params = node_parameters(scn)
     sim = Simulator(paced=False, namespace=NAMESPACE, **LEAN, parameter_overrides=overrides(
@@ -210,9 +228,7 @@ def run(scn: Scenario, out: Path, duration: float, storage: str = "mcap", progre
         wall = time.perf_counter() - wall0
         recorder.close()
         counts = dict(recorder.counts)
-        for node in lock.nodes:
-            lock.executor.remove_node(node)
-            node.destroy_node()
+        lock.close()
     return {"simulated_s": sim.now(), "wall_s": wall, "real_time_factor": sim.now() / wall,
             "failure": sim.failure, "bag": bag, "counts": counts,
             "nodes": names}

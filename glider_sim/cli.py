@@ -30,7 +30,7 @@ def make_controller(scn: Scenario):
         return None
     from glider_control.controller import Controller
     from glider_control.mission import MissionConfig
-    return Controller(scn.model_params, MissionConfig.from_mapping(scn.mission))
+    return Controller(scn.model_params, MissionConfig.from_mapping({**scn.mission, "control_rate": scn.control_rate}))
 
 
 def run_full(scn: Scenario) -> np.ndarray:

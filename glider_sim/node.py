@@ -1,13 +1,14 @@
 """``simulator`` node: steps ``glider_sim.simulation.Simulation`` and publishes sensors, truth and clock.
 
 Topics, frames, QoS and parameters are those of INTERFACES.md (docs/ros.md lists
-them all). Every physics step advances sim time by ``1 / physics_rate``; each
-topic is published every N steps (N = physics_rate / its rate), stamped with
-sim time. Stand-alone, a steady-clock timer paces the steps by
-``real_time_factor``; ``bringup`` instead calls ``advance()``, ``publish_clock()``
-and ``publish_outputs()`` itself, in lock-step with the other nodes. ``~/reset`` restarts from the initial
-state with the current parameters, sim time continuing one step later (so
-/clock never runs backwards).
+them all); messages are built in ``ros_convert``. Every physics step advances
+sim time by ``1 / physics_rate``; each topic is published every N steps
+(N = physics_rate / its rate), stamped with sim time. Stand-alone, a
+steady-clock timer paces the steps by ``real_time_factor``; ``bringup`` calls
+``advance()``, ``publish_clock()`` and ``publish_outputs()`` itself, in
+lock-step with the other nodes. ``~/reset`` restarts from the initial state
+with the current parameters, sim time going on one step later (/clock never
+runs backwards).
 """
 from __future__ import annotations
 
@@ -149,7 +150,7 @@ class Simulator(Node):
         self._repace()
 
     def _repace(self) -> None:
-        if self._timer is not None:
+        if self._timer is not None:       # paced by our timer (not by bringup)
             self._set_pace()
 
     def publish(self) -> None:
@@ -170,16 +171,11 @@ class Simulator(Node):
         c, sim, t = self.config, self.sim, self.now()
         due = {topic: k % n == 0 for topic, n in c.every.items()}
         x, m_b0 = sim.x, sim.params.vehicle.m_b0
-        try:
-            m = sim.measure() if due["imu"] or due["pressure"] or due["actuator_states"] or due["gps"] else None
-            terms = sim.terms() if due["actuator_states"] or due["battery"] else None
-            fs = sim.flow_sample() if due["ground_truth"] else None
-        except np.linalg.LinAlgError:
-            m = terms = fs = None
-            x = np.array([np.nan])
-        if not _finite(x, m, terms, fs):
+        sample = self._sample(due)
+        if sample is None:
             self._stop(f"non-finite sensor, model or flow value at t = {t:.3f} s")
             return
+        m, terms, fs = sample
         sensors = sim.sensors
         if due["imu"]:
             self._pub["imu"].publish(rc.imu_msg(t, m.q, m.omega, m.specific_force, sensors.imu_covariances(),
@@ -202,27 +198,24 @@ class Simulator(Node):
         if due["diagnostics"]:
             self._publish_diagnostics()
 
+    def _sample(self, due: dict):
+        """(measurement, model terms, flow sample), each only if a topic due needs it; None unless all finite."""
+        sim = self.sim
+        try:
+            m = sim.measure() if due["imu"] or due["pressure"] or due["actuator_states"] or due["gps"] else None
+            terms = sim.terms() if due["actuator_states"] or due["battery"] else None
+            fs = sim.flow_sample() if due["ground_truth"] else None
+        except np.linalg.LinAlgError:
+            return None
+        return (m, terms, fs) if rc.publishable(sim.x, m, terms, fs) else None
+
     def _publish_diagnostics(self) -> None:
         wall, t = time.monotonic(), self.now()
         achieved = (t - self._diag_wall[1]) / max(wall - self._diag_wall[0], 1e-9)
         self._diag_wall = (wall, t)
         problems, self._cmd_problems = self._cmd_problems, []
-        level, message = "OK", "running"
-        if self.failure is not None:
-            level, message = "ERROR", f"stopped: {self.failure}"
-        elif problems:
-            level, message = "WARN", f"{len(problems)} actuator_cmd problem(s): {problems[-1]}"
-        elif self.paused:
-            message = "paused"
-        sp = self.sim.setpoint
-        self._diag_pub.publish(rc.diagnostics_msg(t, "simulator: physics", level, message, {
-            "sim_time (s)": t, "physics_rate (Hz)": 1.0 / self.sim.dt,
-            "real_time_factor target": self.config.real_time_factor,
-            "real_time_factor achieved (wall clock)": achieved,
-            "setpoint moving_mass_position (m)": sp[0], "setpoint moving_mass_roll (rad)": sp[1],
-            "setpoint ballast_mass (kg)": sp[2] - self.sim.params.vehicle.m_b0,
-            "actuator_cmd problems": len(problems),
-            "gps_origin_lat (deg)": self.config.gps_origin[0], "gps_origin_lon (deg)": self.config.gps_origin[1]}))
+        state = f"stopped: {self.failure}" if self.failure else "paused" if self.paused else "running"
+        self._diag_pub.publish(rc.simulator_diagnostics(t, state, problems, achieved, self.config, self.sim))
 
     # ------------------------------------------------------------ inputs
 
@@ -232,11 +225,8 @@ class Simulator(Node):
         setpoint, problems = rc.setpoint_from_joint_state(msg, self.sim.setpoint, m_b0)
         if setpoint is not None:
             applied = self.sim.set_setpoint(setpoint)
-            lo, hi = travel_limits(self.sim.params.actuators, self.sim.params.vehicle)
-            for i in np.flatnonzero(applied != setpoint):
-                offset = m_b0 if i == 2 else 0.0
-                problems.append(f"{rc.JOINT_NAMES[i]} = {setpoint[i] - offset:g} clamped to "
-                                f"[{lo[i] - offset:g}, {hi[i] - offset:g}]")
+            problems += rc.clamp_report(setpoint, applied, travel_limits(self.sim.params.actuators,
+                                                                         self.sim.params.vehicle), m_b0)
         if problems:
             self._cmd_problems += problems
             self.get_logger().warning("actuator_cmd: " + "; ".join(problems), throttle_duration_sec=WARN_EVERY)
@@ -256,19 +246,6 @@ class Simulator(Node):
         self._repace()
         response.success, response.message = True, "paused" if self.paused else "running"
         return response
-
-
-def _finite(x, m, terms, fs) -> bool:
-    """Every number about to be published is finite (the state, and the measurement, model terms and
-    flow sample when given)."""
-    values = [x]
-    if m is not None:
-        values += [m.q, m.omega, m.specific_force, [m.pressure], m.actuators, m.actuator_rates, m.gps or ()]
-    if terms is not None:
-        values += [terms.u_px, terms.u_mu, terms.power]
-    if fs is not None:
-        values += [fs.V.ravel(), fs.G.ravel()]
-    return bool(np.isfinite(np.concatenate(values)).all())
 
 
 def _pump_power(sim: Simulation, mdot_b: float) -> float:

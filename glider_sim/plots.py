@@ -32,6 +32,7 @@ DENSE = ("ground_truth/odom", "ground_truth/current", "actuator_states", "batter
 SPARSE = ("actuator_cmd", "gps", "mission_state")
 PHASE_COLOURS = {"DIVE": "#dbe9f6", "CLIMB": "#fde9d2", "SURFACE": "#e3f1dc", "ABORT": "#f7d4d4"}
 DEG = 180.0 / np.pi
+MIN_GLIDE_SPEED = 0.05     # m/s through the water below which no glide path angle is drawn
 
 
 def read_bag(bag: Path, rate: float = 1.0) -> dict[str, list[tuple[float, object]]]:
@@ -146,14 +147,15 @@ def plot_attitude(tr, out: Path) -> Path:
     fig = Figure(figsize=(10, 7), layout="constrained")
     axes = fig.subplots(3, 1, sharex=True)
     tm = _minutes(tr["t"])
-    roll, pitch, yaw = (tr["euler"][:, i] * DEG for i in range(3))
-    for ax, y, label in zip(axes, (pitch, roll, np.mod(yaw, 360.0)),
-                            ("pitch (deg, + nose up)", "roll (deg, + starboard down)", "heading (deg from north)")):
+    roll, pitch = tr["euler"][:, 0] * DEG, tr["euler"][:, 1] * DEG
+    heading = np.degrees(np.unwrap(tr["euler"][:, 2]))         # continuous through north
+    heading -= 360.0 * np.round(np.median(heading) / 360.0)
+    for ax, y, label in zip(axes, (pitch, roll, heading),
+                            ("pitch (deg, + nose up)", "roll (deg, + starboard down)",
+                             "heading (deg from north,\nclockwise, unwrapped)")):
         ax.plot(tm, y, lw=1.2)
         ax.set_ylabel(label)
         ax.grid(alpha=0.3)
-    axes[2].set_ylim(-5, 365)
-    axes[2].set_yticks([0, 90, 180, 270, 360])
     axes[0].set_title("Attitude (truth)")
     axes[-1].set_xlabel("time (min)")
     return _save(fig, out / "attitude.png")
@@ -166,12 +168,14 @@ def plot_glide(tr, cur, out: Path) -> Path:
     v_r = tr["v"] - V_f
     horizontal = np.hypot(v_r[:, 0], v_r[:, 1])
     gamma = np.arctan2(-v_r[:, 2], horizontal) * DEG
+    gamma[np.linalg.norm(v_r, axis=1) < MIN_GLIDE_SPEED] = np.nan     # no glide path when drifting
     fig = Figure(figsize=(10, 6), layout="constrained")
     ax1, ax2 = fig.subplots(2, 1, sharex=True)
     tm = _minutes(tr["t"])
     ax1.plot(tm, gamma, lw=1.2)
     ax1.axhline(0.0, color="k", lw=0.6)
-    ax1.set(ylabel="glide path angle (deg, + climbing)", title="Glide, relative to the water")
+    ax1.set(ylabel="glide path angle (deg, + climbing)",
+            title=f"Glide, relative to the water (angle not drawn below {MIN_GLIDE_SPEED} m/s)")
     ax2.plot(tm, np.linalg.norm(v_r, axis=1), lw=1.2, label="through the water")
     ax2.plot(tm, np.hypot(tr["v"][:, 0], tr["v"][:, 1]), lw=1.0, alpha=0.8, label="horizontal, over ground")
     ax2.set(ylabel="speed (m/s)", xlabel="time (min)")
@@ -226,7 +230,7 @@ def plot_track(tr, cur, data, out: Path) -> Path:
     if data.get("gps") and origin is not None:
         fixes = np.array([[m.latitude, m.longitude] for _, m in data["gps"]])
         n_gps, e_gps = local_from_geodetic(fixes[:, 0], fixes[:, 1], *origin)
-        ax.plot(e_gps, n_gps, "k+", ms=7, label="GPS fixes")
+        ax.plot(e_gps, n_gps, ".", color="k", ms=2, alpha=0.4, label="GPS fixes")
     ax.set(xlabel="east (m)", ylabel="north (m)", title="Track, plan view")
     ax.set_aspect("equal", adjustable="datalim")
     ax.grid(alpha=0.3)
@@ -273,7 +277,7 @@ def plot_flow_gradient(data, convention: str, out: Path) -> Path | None:
     truth_records = data.get("ground_truth/flow_gradient", [])
     t_true = np.array([tb for tb, _ in truth_records])
     G_true = np.array([np.asarray(m.data, dtype=float).reshape(3, 3) for _, m in truth_records])
-    axis = ("x", "y", "z") if convention == "ned" else ("E", "N", "U")
+    component = ("N", "E", "D") if convention == "ned" else ("E", "N", "U")
     fig = Figure(figsize=(10, 2.6 * len(entries) + 0.6), layout="constrained")
     axes = np.atleast_1d(fig.subplots(len(entries), 1, sharex=True))
     for ax, (i, j) in zip(axes, entries):
@@ -283,10 +287,11 @@ def plot_flow_gradient(data, convention: str, out: Path) -> Path | None:
         ax.plot(_minutes(t[known]), m, color="tab:orange", lw=1.3, label="estimate")
         if len(t_true):
             ax.plot(_minutes(t_true), G_true[:, i, j] * 1e3, "k--", lw=1.2, label="truth")
-        ax.set_ylabel(f"dV_{axis[i]}/d{axis[j].lower()} (1e-3 1/s)")
+        ax.set_ylabel(f"dV_{component[i]}/d{'xyz'[j]} (1e-3 1/s)")
         ax.grid(alpha=0.3)
     axes[0].legend(fontsize=8, loc="upper right")
-    axes[0].set_title("Flow gradient: estimate against truth")
+    frame = "x north, y east, z down" if convention == "ned" else "x east, y north, z up"
+    axes[0].set_title(f"Flow gradient: estimate against truth (map axes: {frame})")
     axes[-1].set_xlabel("time (min)")
     return _save(fig, out / "flow_gradient.png")
 

@@ -181,7 +181,9 @@ def recover(bag: Path) -> int:
     count = 0
     with Reader(mcap) as reader, Writer(rebuilt, version=Writer.VERSION_LATEST,
                                         storage_plugin=StoragePlugin.MCAP) as writer:
-        out = {c.id: writer.add_connection(c.topic, c.msgtype, msgdef=c.msgdef.data, rihs01=c.digest,
+        # a bare MCAP file keeps the message definitions but not their hashes: the typestore has them
+        out = {c.id: writer.add_connection(c.topic, c.msgtype, msgdef=c.msgdef.data,
+                                           rihs01=c.digest or TYPESTORE.hash_rihs01(c.msgtype),
                                            offered_qos_profiles=c.ext.offered_qos_profiles)
                for c in reader.connections}
         for connection, timestamp, raw in reader.messages():

@@ -192,6 +192,23 @@ def diagnostics_msg(t: float, name: str, level: str, message: str, values: Mappi
     return msg
 
 
+def simulator_diagnostics(t: float, state: str, problems: Sequence[str], achieved_rtf: float,
+                          config: "SimConfig", sim) -> DiagnosticArray:
+    """The simulator's status: ERROR when stopped, WARN after actuator_cmd problems, else OK. Keys
+    ending in ``(wall clock)`` are wall-clock measurements (the only values that differ between two
+    runs of the same scenario)."""
+    level = "ERROR" if state.startswith("stopped") else "WARN" if problems else "OK"
+    message = f"{len(problems)} actuator_cmd problem(s): {problems[-1]}" if level == "WARN" else state
+    sp, m_b0 = sim.setpoint, sim.params.vehicle.m_b0
+    return diagnostics_msg(t, "simulator: physics", level, message, {
+        "sim_time (s)": t, "state": state, "physics_rate (Hz)": 1.0 / sim.dt,
+        "real_time_factor target": config.real_time_factor,
+        "real_time_factor achieved (wall clock)": achieved_rtf,
+        "setpoint moving_mass_position (m)": sp[0], "setpoint moving_mass_roll (rad)": sp[1],
+        "setpoint ballast_mass (kg)": sp[2] - m_b0, "actuator_cmd problems": len(problems),
+        "gps_origin_lat (deg)": config.gps_origin[0], "gps_origin_lon (deg)": config.gps_origin[1]})
+
+
 # ---------------------------------------------------------------- actuator_cmd
 
 def setpoint_from_joint_state(msg: JointState, current: np.ndarray, m_b0: float
@@ -217,6 +234,30 @@ def setpoint_from_joint_state(msg: JointState, current: np.ndarray, m_b0: float
             i = JOINT_NAMES.index(name)
             setpoint[i] = value + (m_b0 if i == 2 else 0.0)
     return setpoint, problems
+
+
+def clamp_report(requested: np.ndarray, applied: np.ndarray, limits: tuple[np.ndarray, np.ndarray],
+                 m_b0: float) -> list[str]:
+    """One line per set-point entry clamped to its travel limits, in the joint names and units."""
+    lo, hi = limits
+    lines = []
+    for i in np.flatnonzero(applied != requested):
+        offset = m_b0 if i == 2 else 0.0
+        lines.append(f"{JOINT_NAMES[i]} = {requested[i] - offset:g} clamped to [{lo[i] - offset:g}, {hi[i] - offset:g}]")
+    return lines
+
+
+def publishable(x: np.ndarray, m=None, terms=None, fs=None) -> bool:
+    """Every number the simulator would publish is finite: the state, and the measurement, the
+    model terms and the flow sample when given (no topic ever carries NaN or inf)."""
+    values = [x]
+    if m is not None:
+        values += [m.q, m.omega, m.specific_force, [m.pressure], m.actuators, m.actuator_rates, m.gps or ()]
+    if terms is not None:
+        values += [terms.u_px, terms.u_mu, terms.power]
+    if fs is not None:
+        values += [fs.V.ravel(), fs.G.ravel()]
+    return bool(np.isfinite(np.concatenate(values)).all())
 
 
 def joint_state_cmd(t: float, setpoint: np.ndarray, m_b0: float) -> JointState:

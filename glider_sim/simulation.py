@@ -87,9 +87,10 @@ class Simulation:
     def measure(self) -> Measurement:
         """Sample every sensor once at the current time."""
         x = self.x
-        q, omega, f = self.sensors.imu(x[QUAT], x[OMEGA], self.terms().specific_force[0])
+        terms = self.terms()
+        q, omega, f = self.sensors.imu(x[QUAT], x[OMEGA], terms.specific_force[0])
         p = float(self.sensors.pressure(x[2]))
-        xdot_mb = self.plant.rhs(self.t, x, self.setpoint)[M_B]
+        xdot_mb = terms.xdot[0, M_B]
         return Measurement(t=self.t, q=q, omega=omega, specific_force=f, pressure=p,
                            depth=float(self.sensors.depth_from_pressure(p)),
                            actuators=x[[R_PX, MU, M_B]] + self.params.sensors.actuator_bias,

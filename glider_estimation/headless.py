@@ -1,0 +1,105 @@
+"""The estimator without ROS: run it on a scenario's simulated sensors and write estimate and truth.
+
+    glider-sim estimate SCENARIO.yaml --out est.csv [--config config/estimator.yaml]
+
+The scenario is flown headless (glider_sim.scenario.run_scenario, closed loop
+when the scenario says so); the filter sees only the measurements (seeded
+sensor noise from the vehicle file). The estimator settings are the config
+file's (default ``config/estimator.yaml``), overridden by the scenario's
+``estimator:`` block. One CSV row per output step, estimate next to truth
+(NED, SI, angles in rad):
+
+    t, depth, depth_est, running,
+    <flow param>, <flow param>_std, <flow param>_true        (e.g. dU_dz; the true gradient entry)
+    <nuisance>, <nuisance>_std, <nuisance>_true              (pitch_bias, mu_offset, net_mass_error)
+    current_N/E/D, current_N/E/D_std, current_N/E/D_true     (current at the vehicle)
+    u_r, v_r, w_r, u_r_true, v_r_true, w_r_true              (flow-relative velocity, body)
+    nis_mean, n_resets
+"""
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+
+from glider_sim.cli import make_controller
+from glider_sim.integrate import Plant
+from glider_sim.params import GliderParams
+from glider_sim.scenario import Scenario, load_scenario, run_scenario, write_csv
+from glider_sim.share import share_dir
+
+from .estimator import EstimatorConfig, FlowEstimator
+
+
+def default_config_path() -> Path:
+    return share_dir() / "config" / "estimator.yaml"
+
+
+def nuisance_truth(truth: GliderParams, model: GliderParams) -> dict[str, float]:
+    """The values the nuisance parameters should converge to, from the true and the nominal vehicle."""
+    def net(p: GliderParams) -> float:
+        return p.vehicle.m_rb + p.vehicle.m_p - p.vehicle.mbar
+    return {"pitch_bias": float(truth.sensors.attitude_bias[1]),
+            "mu_offset": float(truth.sensors.actuator_bias[1]),
+            "net_mass_error": net(truth) - net(model) - float(truth.sensors.actuator_bias[2])}
+
+
+def run(scenario: str | Path | Scenario, out_csv: str | Path | None = None,
+        config: EstimatorConfig | None = None) -> tuple[list[str], np.ndarray]:
+    """Fly the scenario with the estimator; returns (columns, table) and writes the CSV if asked."""
+    scn = scenario if isinstance(scenario, Scenario) else load_scenario(scenario)
+    if config is None:
+        config = EstimatorConfig.from_file(default_config_path(), scn.estimator or {})
+    estimator = FlowEstimator(scn.model_params, config)
+    result = run_scenario(scn, controller=make_controller(scn), estimator=estimator)
+    plant = Plant(scn.params, scn.flow)
+    fm, nuisance = estimator.flow_model, config.nuisance
+    nuisance_true = nuisance_truth(scn.params, scn.model_params)
+    columns = ["t", "depth", "depth_est", "running"]
+    for name in fm.param_names + nuisance:
+        columns += [name, f"{name}_std", f"{name}_true"]
+    columns += [f"current_{a}{s}" for s in ("", "_std", "_true") for a in "NED"]
+    columns += ["u_r", "v_r", "w_r", "u_r_true", "v_r_true", "w_r_true", "nis_mean", "n_resets"]
+    rows = []
+    for t, x, sp, e in zip(result.times, result.states, result.setpoints, result.estimates):
+        terms = plant.terms(t, x, sp)
+        sample = scn.flow.sample(x[None, :3], t)
+        row = [t, x[2], e.depth, float(e.diagnostics.running)]
+        for k, i in enumerate(fm.entries):
+            row += [e.flow_params[k], math.sqrt(e.flow_cov[k, k]), sample.G[0].reshape(9)[i]]
+        for name in nuisance:
+            row += [e.nuisance[name], e.nuisance_std[name], nuisance_true[name]]
+        row += [*e.current, *np.sqrt(np.diag(e.current_cov)), *sample.V[0]]
+        row += [*e.v_r, *terms.v_r[0], e.diagnostics.nis_mean, e.diagnostics.n_resets]
+        rows.append(row)
+    table = np.array(rows, dtype=float)
+    if out_csv is not None:
+        write_csv(out_csv, table, columns)
+    return columns, table
+
+
+def summary(columns: list[str], table: np.ndarray) -> str:
+    """One line per estimated quantity: final estimate +- std against truth."""
+    last = dict(zip(columns, table[-1]))
+    names = [c[:-5] for c in columns if c.endswith("_true") and f"{c[:-5]}_std" in last]
+    return "\n".join(f"  {n}: {last[n]:+.3g} +- {last[n + '_std']:.2g} (truth {last[n + '_true']:+.3g})"
+                     for n in names)
+
+
+def add_arguments(parser) -> None:
+    """Arguments of ``glider-sim estimate``."""
+    parser.add_argument("scenario", help="scenario YAML file")
+    parser.add_argument("--out", default="est.csv", help="CSV file for estimate and truth (default est.csv)")
+    parser.add_argument("--config", default=None,
+                        help="estimator parameter file (default config/estimator.yaml); the scenario's "
+                             "estimator: block overrides it")
+
+
+def main(args) -> int:
+    scn = load_scenario(args.scenario)
+    config = EstimatorConfig.from_file(args.config or default_config_path(), scn.estimator or {})
+    columns, table = run(scn, args.out, config)
+    print(f"estimate: {scn.duration:g} s simulated, {len(table)} rows -> {args.out}; final values:")
+    print(summary(columns, table))
+    return 0
