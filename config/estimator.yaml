@@ -35,7 +35,6 @@
     ukf_kappa: 0.0
     # --- timing
     measurements_per_update: 1      # odd N: one filter step per N measurements (attitude, depth averaged)
-    input_tolerance: 1.0e-3         # actuator-acceleration change (fraction of its limit) that splits a step
     max_step: 0.1                   # s, longest RK4 step
     max_gap: 5.0                    # s, a longer gap restarts the vehicle states
     min_depth: 1.0                  # m, the filter pauses shallower than this

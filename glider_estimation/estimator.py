@@ -20,9 +20,10 @@ RK4 over the interval between measurements, in a frame moving with the water
 at the vehicle at the start of each step (flow ``V = V_c + G (X - X_0)`` over
 the step, so the relative dynamics see the gradient exactly; see
 flow_models for why the horizontal current itself drops out). The moving
-mass and ballast are known inputs from the measured actuator states, with
-constant accelerations between two readings; ``mu_true = mu_measured -
-mu_offset`` and ``m_b_true = m_b_measured + net_mass_error``.
+mass and ballast are known inputs: the measured actuator read-outs (positions
+and rates) joined by cubic Hermite pieces, evaluated at every RK4 stage;
+``mu_true = mu_measured - mu_offset`` and ``m_b_true = m_b_measured +
+net_mass_error``.
 
 Measurement model: ``[roll, pitch + pitch_bias, yaw]`` (ZYX Euler angles,
 wrap-aware residuals, the AHRS noise is on these angles), ``omega``, ``zeta``;
@@ -52,7 +53,7 @@ from glider_sim.params import ConfigError, GliderParams, as_float, ros_parameter
 from glider_sim.simulation import Measurement
 
 from .flow_models import FlowModel, make_flow_model
-from .ukf import FilterDivergence, UnscentedKalmanFilter, cholesky
+from .ukf import FilterDivergence, UnscentedKalmanFilter
 
 NUISANCE = ("pitch_bias", "mu_offset", "net_mass_error")   # rad, rad, kg
 N_MEAS = 7                                                 # roll, pitch, yaw, omega (3), depth
@@ -90,7 +91,6 @@ class EstimatorConfig:
     ukf_beta: float = 2.0
     ukf_kappa: float = 0.0
     measurements_per_update: int = 1         # odd N: one filter step per N measurements (see FlowEstimator)
-    input_tolerance: float = 1e-3            # actuator-acceleration change (fraction of its limit) that splits a step
     max_step: float = 0.1                    # s, longest RK4 step of the prediction
     max_gap: float = 5.0                     # s, a longer gap between measurements restarts the vehicle states
     min_depth: float = 1.0                   # m, the filter pauses shallower than this (surface)
@@ -120,15 +120,14 @@ class EstimatorConfig:
                               f"must be odd (1, 3, 5, ...), got {self.measurements_per_update}")
         if not 0 < self.ukf_alpha <= 1:
             raise ConfigError("estimator.ukf_alpha", f"must be in (0, 1], got {self.ukf_alpha}")
-        try:
-            entries = tuple(int(e) for e in self.linear_entries if float(e) == int(e))
-        except (TypeError, ValueError):
-            entries = ()
-        if len(entries) != len(np.atleast_1d(self.linear_entries)):
-            raise ConfigError("estimator.linear_entries", "must be a list of integers 0..8 (row-major 3 i + j), "
-                              f"got {self.linear_entries!r}")
-        object.__setattr__(self, "linear_entries", entries)
-        make_flow_model(self.flow_model, entries)      # validates flow_model and the entries
+        entries = np.atleast_1d(np.array(self.linear_entries, dtype=object))
+        if (entries.ndim != 1 or not len(entries) or len(set(entries.tolist())) != len(entries)
+                or not all(isinstance(e, (int, np.integer)) and not isinstance(e, bool) and 0 <= e <= 8
+                           for e in entries)):
+            raise ConfigError("estimator.linear_entries", "must be a non-empty list of distinct integers 0..8 "
+                              f"(row-major indices 3 i + j of G), got {self.linear_entries!r}")
+        object.__setattr__(self, "linear_entries", tuple(int(e) for e in entries))
+        make_flow_model(self.flow_model, self.linear_entries)      # validates flow_model
 
     @classmethod
     def from_dict(cls, values: Mapping[str, Any]) -> "EstimatorConfig":
@@ -235,69 +234,70 @@ def measurement_diff(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 # ---------------------------------------------------------------- process and measurement models
 
 
-@dataclass(frozen=True)
-class InputSegment:
-    """Known actuator inputs over ``duration`` (s): measured [r_px, mu, m_b] (m, rad, kg) and
-    [rdot_px, mudot, mdot_b] at its start, and the constant u = [rddot_px, muddot, mdot_b] over it."""
+class ActuatorTrack:
+    """The measured actuator read-outs as known inputs: [r_px, mu, m_b] (m, rad, kg) and their rates
+    at the sample times, joined by cubic Hermite pieces (positions and rates match every sample).
 
-    duration: float
-    actuators: np.ndarray
-    rates: np.ndarray
-    u: np.ndarray
-
-
-def input_segments(samples: list[Measurement], tolerance: np.ndarray) -> list[InputSegment]:
-    """Segments of constant actuator acceleration between consecutive measured samples.
-
-    Over each sample interval the moving-mass accelerations are the change of the
-    measured rates over the interval and the pump rate the change of the ballast;
-    consecutive intervals whose inputs agree within ``tolerance`` (3,) merge into one segment.
+    ``at(t)`` gives positions, rates and the model input u = [rddot_px, muddot, mdot_b] at time t,
+    so the propagation sees the actuators where they were, at every RK4 stage, however long the step.
     """
-    segments = []
-    for a, b in zip(samples[:-1], samples[1:]):
-        dt = b.t - a.t
-        u = np.array([(b.actuator_rates[0] - a.actuator_rates[0]) / dt,
-                      (b.actuator_rates[1] - a.actuator_rates[1]) / dt,
-                      (b.actuators[2] - a.actuators[2]) / dt])
-        last = segments[-1] if segments else None
-        if last is not None and np.all(np.abs(u - last.u) <= tolerance):
-            segments[-1] = dataclasses.replace(last, duration=last.duration + dt)
-        else:
-            segments.append(InputSegment(dt, a.actuators, a.actuator_rates, u))
-    return segments
+
+    def __init__(self, samples: list[Measurement]):
+        self.t = np.array([m.t for m in samples])
+        self.p = np.array([m.actuators for m in samples])
+        self.v = np.array([m.actuator_rates for m in samples])
+
+    def at(self, t) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Positions, rates and u at time(s) t: each (3,) for a scalar t, (M, 3) for M times."""
+        t = np.asarray(t, dtype=float)
+        j = np.clip(np.searchsorted(self.t, t, side="right") - 1, 0, len(self.t) - 2)
+        h = (self.t[j + 1] - self.t[j])[..., None]
+        s = (t - self.t[j])[..., None]
+        s = s / h
+        p0, p1, m0, m1 = self.p[j], self.p[j + 1], h * self.v[j], h * self.v[j + 1]
+        position = ((2 * s**3 - 3 * s**2 + 1) * p0 + (s**3 - 2 * s**2 + s) * m0
+                    + (-2 * s**3 + 3 * s**2) * p1 + (s**3 - s**2) * m1)
+        rate = ((6 * s**2 - 6 * s) * p0 + (3 * s**2 - 4 * s + 1) * m0
+                + (-6 * s**2 + 6 * s) * p1 + (3 * s**2 - 2 * s) * m1) / h
+        accel = ((12 * s - 6) * p0 + (6 * s - 4) * m0 + (-12 * s + 6) * p1 + (6 * s - 2) * m1) / h**2
+        return position, rate, np.concatenate((accel[..., :2], rate[..., 2:]), axis=-1)
 
 
-def propagate(X: np.ndarray, segment: InputSegment, n_steps: int, layout: Layout, p: GliderParams) -> np.ndarray:
-    """Filter states X (N, n+1) advanced over one input segment through glider_sim.model, n_steps RK4 steps."""
+def propagate(X: np.ndarray, track: ActuatorTrack, t0: float, t1: float, n_steps: int, layout: Layout,
+              p: GliderParams) -> np.ndarray:
+    """Filter states X (N, n+1) advanced from t0 to t1 (s) through glider_sim.model, n_steps RK4 steps,
+    the moving mass and ballast following the measured track (the mu offset and net-mass error applied)."""
     N = X.shape[0]
     fm = layout.flow_model
     q = X[:, layout.q]
     V_c = X[:, layout.local] if fm.local_flow else np.zeros((N, 3))
     G = fm.gradient(X[:, layout.theta])
-    a0, r0, u = segment.actuators, segment.rates, segment.u
+    mu_offset, net_mass_error = layout.nuisance_of(X, "mu_offset"), layout.nuisance_of(X, "net_mass_error")
     s = np.zeros((N, model.N_STATE))
     s[:, 2] = X[:, layout.depth]
     s[:, model.QUAT] = q
     s[:, model.VEL] = X[:, layout.v_r] + np.einsum("nji,nj->ni", quat_to_rot(q), V_c)    # v = v_r + R^T V_f (M4)
     s[:, model.OMEGA] = X[:, layout.omega]
-    s[:, model.R_PX] = a0[0]
-    s[:, model.MU] = a0[1] - layout.nuisance_of(X, "mu_offset")
-    s[:, model.RDOT_PX] = r0[0]
-    s[:, model.MUDOT] = r0[1]
-    s[:, model.M_B] = a0[2] + layout.nuisance_of(X, "net_mass_error")
     X0 = s[:, model.POS].copy()
     zeros = np.zeros((N, 3))
 
-    def f(state):
+    def f(state, inputs):
+        position, rate, u = inputs
+        state = state.copy()
+        state[:, model.R_PX], state[:, model.RDOT_PX] = position[0], rate[0]
+        state[:, model.MU], state[:, model.MUDOT] = position[1] - mu_offset, rate[1]
+        state[:, model.M_B] = position[2] + net_mass_error
         V = V_c + np.einsum("nij,nj->ni", G, state[:, model.POS] - X0)      # linear flow about X0
         return model.derivative(state, u, FlowSample(V, zeros, G), p)
 
-    h = segment.duration / n_steps
-    for _ in range(n_steps):
-        k1 = f(s)
-        k2 = f(s + 0.5 * h * k1)
-        k3 = f(s + 0.5 * h * k2)
-        k4 = f(s + h * k3)
+    h = (t1 - t0) / n_steps
+    inputs = track.at(t0 + h * np.arange(0.0, n_steps + 0.25, 0.5))     # at every step's start, middle, end
+    for i in range(n_steps):
+        start, middle, end = ([a[2 * i + k] for a in inputs] for k in (0, 1, 2))
+        k1 = f(s, start)
+        k2 = f(s + 0.5 * h * k1, middle)
+        k3 = f(s + 0.5 * h * k2, middle)
+        k4 = f(s + h * k3, end)
         s = s + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
     q1 = s[:, model.QUAT] / np.linalg.norm(s[:, model.QUAT], axis=1, keepdims=True)
     V_f = V_c + np.einsum("nij,nj->ni", G, s[:, model.POS] - X0)
@@ -426,6 +426,12 @@ class FlowEstimator:
         self.params, self.config = model_params, config
         self.flow_model = make_flow_model(config.flow_model, config.linear_entries)
         self.layout = Layout(self.flow_model, config.nuisance)
+        n = self.layout.n
+        lam = config.ukf_alpha ** 2 * (n + config.ukf_kappa) - n
+        if not (n + lam > 0 and lam / (n + lam) + 1.0 - config.ukf_alpha ** 2 + config.ukf_beta >= 0.0):
+            raise ConfigError("estimator.ukf_alpha", "with ukf_beta and ukf_kappa must give n + lambda > 0 and a "
+                              "non-negative central covariance weight (kappa = 0: alpha^2 + 1/alpha^2 <= 2 + beta), "
+                              f"got alpha {config.ukf_alpha}, beta {config.ukf_beta}, kappa {config.ukf_kappa}, n {n}")
         s = model_params.sensors
         N = config.measurements_per_update         # attitude and depth are averaged over N readings
         self.R = np.diag([s.attitude_noise ** 2 / N] * 3 + [s.gyro_noise ** 2] * 3 + [s.depth_noise ** 2 / N])
@@ -434,8 +440,6 @@ class FlowEstimator:
                                             config.local_flow_random_walk, config.flow_random_walk, 0.0) ** 2
         self.n_dropped_nonfinite = self.n_dropped_out_of_order = self.n_resets = self.n_updates = 0
         self.last_reset_reason = ""
-        a = model_params.actuators
-        self._input_tolerance = config.input_tolerance * np.array([a.r_px_accel_max, a.mu_accel_max, a.mdot_b_max])
         self.ukf: UnscentedKalmanFilter | None = None
         self._t = math.nan                          # time of the estimate, s
         self.running = False                        # False before the start and at the surface
@@ -481,8 +485,8 @@ class FlowEstimator:
         if m.gps is not None:
             self.current.fix(m.t, np.array(m.gps))
         if m.depth < self.config.min_depth:
-            if self.ukf is not None and previous is not None:
-                self._dead_reckon(m.t - previous.t, m.q)
+            if previous is not None:
+                self._dead_reckon(m.t - previous.t, m.q, m.depth)
             self.running = False
             return
         if self.ukf is None:
@@ -538,7 +542,7 @@ class FlowEstimator:
         P[vehicle, :] = 0.0
         P[:, vehicle] = 0.0
         P[vehicle, vehicle] = np.diag(self._prior_std()[vehicle] ** 2)
-        self.ukf.x, self.ukf.P, self.ukf.L = x, P, cholesky(P)
+        self.ukf.x, self.ukf.P = x, P
         self.running = True
         self._track = [m]           # actuator readings from the filter time on
         self._window = []           # measurements for the next filter step
@@ -549,15 +553,11 @@ class FlowEstimator:
         L, window, N = self.layout, self._window, self.config.measurements_per_update
         k = len(self._track) - 1 - N // 2         # the window is the end of the track
         mid = self._track[k]
-        segments = input_segments(self._track[:k + 1], self._input_tolerance)
+        track = ActuatorTrack(self._track[:k + 1])
         dt = mid.t - self._t
-
-        def fx(X):
-            for seg in segments:
-                X = propagate(X, seg, max(1, math.ceil(seg.duration / self.config.max_step - 1e-9)), L, self.params)
-            return X
-
-        self.ukf.predict(fx, np.diag(self._Q_rate * dt))
+        n_steps = max(1, math.ceil(dt / self.config.max_step - 1e-9))
+        self.ukf.predict(lambda X: propagate(X, track, self._t, mid.t, n_steps, L, self.params),
+                         np.diag(self._Q_rate * dt))
         euler = np.array([quat_to_euler(m.q) for m in window])
         euler = euler[0] + wrap(euler - euler[0])              # unwrapped about the first
         z = np.concatenate((euler.mean(axis=0), mid.omega, [np.mean([m.depth for m in window])]))
@@ -569,14 +569,15 @@ class FlowEstimator:
         self._t = mid.t
         self._track = self._track[k:]
         self._window = []
-        self._dead_reckon(dt, self.ukf.x[L.q])
+        self._dead_reckon(dt, self.ukf.x[L.q], self.ukf.x[L.depth])
 
-    def _dead_reckon(self, dt: float, q: np.ndarray) -> None:
-        """Advance the flow-relative track over dt (s) with the estimated v_r at attitude q (horizontal NED)."""
-        x, P, L = self.ukf.x, self.ukf.P, self.layout
+    def _dead_reckon(self, dt: float, q: np.ndarray, depth: float) -> None:
+        """Advance the flow-relative track over dt (s) with the estimated (or prior) v_r at attitude q."""
+        x, P = (self.ukf.x, self.ukf.P) if self.ukf is not None else self._prior()
+        L = self.layout
         R = quat_to_rot(q)
         v_ned_cov = R @ P[L.t_v_r, L.t_v_r] @ R.T
-        self.current.advance(dt, (R @ x[L.v_r])[:2], math.sqrt(v_ned_cov[0, 0] + v_ned_cov[1, 1]), x[L.depth])
+        self.current.advance(dt, (R @ x[L.v_r])[:2], math.sqrt(v_ned_cov[0, 0] + v_ned_cov[1, 1]), depth)
 
     # ------------------------------------------------------------ output
 
@@ -631,14 +632,13 @@ def _depth_column(fm: FlowModel, theta: np.ndarray, cov: np.ndarray) -> tuple[np
 
 
 def _finite(m: Measurement) -> bool:
-    """All fields finite, the quaternion of (nearly) unit norm, GPS finite when present."""
+    """All fields finite and of the right size, the quaternion of (nearly) unit norm, GPS finite when present."""
     try:
-        arrays = [np.asarray(a, dtype=float) for a in (m.t, m.q, m.omega, m.depth, m.actuators, m.actuator_rates)]
-        if m.gps is not None:
-            arrays.append(np.asarray(m.gps, dtype=float))
+        q = np.asarray(m.q, dtype=float)
+        parts = [np.ravel(np.asarray(a, dtype=float)) for a in (m.q, m.omega, m.actuators, m.actuator_rates)]
+        values = np.concatenate(parts + [np.array([m.t, m.depth], dtype=float)]
+                                + ([np.asarray(m.gps, dtype=float)] if m.gps is not None else []))
     except (TypeError, ValueError):
         return False
-    shapes_ok = (arrays[1].shape == (4,) and arrays[2].shape == (3,) and arrays[4].shape == (3,)
-                 and arrays[5].shape == (3,) and (m.gps is None or arrays[6].shape == (2,)))
-    return (shapes_ok and all(np.all(np.isfinite(a)) for a in arrays)
-            and abs(np.linalg.norm(arrays[1]) - 1.0) < 1e-3)
+    sizes_ok = [len(a) for a in parts] == [4, 3, 3, 3] and (m.gps is None or len(m.gps) == 2)
+    return sizes_ok and bool(np.all(np.isfinite(values))) and abs(np.sqrt(q @ q) - 1.0) < 1e-3

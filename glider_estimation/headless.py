@@ -1,6 +1,7 @@
 """The estimator without ROS: run it on a scenario's simulated sensors and write estimate and truth.
 
     glider-sim estimate SCENARIO.yaml --out est.csv [--config config/estimator.yaml]
+    glider-sim estimate SCENARIO.yaml --bench        (wall time per filter step, printed)
 
 The scenario is flown headless (glider_sim.scenario.run_scenario, closed loop
 when the scenario says so); the filter sees only the measurements (seeded
@@ -18,7 +19,9 @@ file's (default ``config/estimator.yaml``), overridden by the scenario's
 """
 from __future__ import annotations
 
+import dataclasses
 import math
+import time
 from pathlib import Path
 
 import numpy as np
@@ -34,6 +37,19 @@ from .estimator import EstimatorConfig, FlowEstimator
 
 def default_config_path() -> Path:
     return share_dir() / "config" / "estimator.yaml"
+
+
+class Recorder:
+    """Stands in for the estimator in the headless loop and keeps the measurement stream."""
+
+    def __init__(self):
+        self.measurements = []
+
+    def update(self, m) -> None:
+        self.measurements.append(m)
+
+    def estimate(self) -> None:
+        return None
 
 
 def nuisance_truth(truth: GliderParams, model: GliderParams) -> dict[str, float]:
@@ -87,6 +103,27 @@ def summary(columns: list[str], table: np.ndarray) -> str:
                      for n in names)
 
 
+def benchmark(scn: Scenario, config: EstimatorConfig, duration: float = 120.0) -> dict[str, float]:
+    """Wall time per filter step (ms) over the first ``duration`` s of the scenario, for the given
+    setting and for one step per 5 measurements; measured on the recorded sensor stream."""
+    scn = dataclasses.replace(scn, duration=min(duration, scn.duration))
+    recorder = Recorder()
+    run_scenario(scn, controller=make_controller(scn), estimator=recorder)
+    stream, out = recorder.measurements, {}
+    for name, cfg in (("configured", config),
+                      ("every 5 measurements", dataclasses.replace(config, measurements_per_update=5,
+                                                                   max_step=5 * config.max_step))):
+        estimator = FlowEstimator(scn.model_params, cfg)
+        start = time.perf_counter()
+        for m in stream:
+            estimator.update(m)
+        elapsed = time.perf_counter() - start
+        steps = max(estimator.n_updates, 1)
+        out[f"{name}: ms per filter step"] = 1e3 * elapsed / steps
+        out[f"{name}: ms per second of data"] = 1e3 * elapsed / (stream[-1].t - stream[0].t)
+    return out
+
+
 def add_arguments(parser) -> None:
     """Arguments of ``glider-sim estimate``."""
     parser.add_argument("scenario", help="scenario YAML file")
@@ -94,11 +131,17 @@ def add_arguments(parser) -> None:
     parser.add_argument("--config", default=None,
                         help="estimator parameter file (default config/estimator.yaml); the scenario's "
                              "estimator: block overrides it")
+    parser.add_argument("--bench", action="store_true",
+                        help="print the wall time per filter step on the scenario's first 120 s instead")
 
 
 def main(args) -> int:
     scn = load_scenario(args.scenario)
     config = EstimatorConfig.from_file(args.config or default_config_path(), scn.estimator or {})
+    if args.bench:
+        for name, value in benchmark(scn, config).items():
+            print(f"{name}: {value:.3f}")
+        return 0
     columns, table = run(scn, args.out, config)
     print(f"estimate: {scn.duration:g} s simulated, {len(table)} rows -> {args.out}; final values:")
     print(summary(columns, table))

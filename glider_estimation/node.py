@@ -3,9 +3,10 @@
 Subscribes ``imu`` (sensor_msgs/Imu), ``pressure`` (sensor_msgs/FluidPressure),
 ``actuator_states`` (sensor_msgs/JointState, ballast relative to neutral) and
 ``gps`` (sensor_msgs/NavSatFix, turned into north/east metres about
-``gps_origin_lat``/``gps_origin_lon``). Every ``1 / estimator_rate`` s, when a
-new imu sample has come in, the latest sample of each input makes one
-measurement for the filter, and the node publishes
+``gps_origin_lat``/``gps_origin_lon``). An imu sample, at most one per
+``1 / estimator_rate`` s, makes one measurement for the filter with the latest
+pressure and actuator read-out once both are at least as recent (by their
+header stamps: the time of the measurement), and the node then publishes
 
     flow_gradient    std_msgs/Float64MultiArray, shape (2, 3, 3), dims field, row, col:
                      field 0 the gradient dV/dX (1/s) in the world frame, field 1 its standard
@@ -17,8 +18,8 @@ measurement for the filter, and the node publishes
 
 and ``/diagnostics`` at 1 Hz. Parameters: the vehicle file's (the nominal vehicle),
 the estimator's (config/estimator.yaml), ``estimator_rate``, ``frame_convention``
-and the GPS origin; all fixed at start-up. Inputs are stamped with the node clock
-on arrival (sim time with ``use_sim_time``); malformed ones are counted and ignored.
+and the GPS origin; all fixed at start-up. Malformed inputs are counted and ignored;
+out-of-order or non-finite measurements are dropped (and counted) by the core.
 """
 from __future__ import annotations
 
@@ -84,7 +85,7 @@ class EstimatorNode(Node):
         self.sensors = SensorSuite(self.params.sensors, v.rho, v.g)
         self.latest = {"imu": None, "pressure": None, "actuator_states": None, "gps": None}
         self.rejected = dict.fromkeys(self.latest, 0)
-        self._used_imu = None
+        self._used_imu, self._t_used = None, -math.inf
         self._resets = 0
 
         self._gradient_pub = self.create_publisher(Float64MultiArray, "flow_gradient", RELIABLE)
@@ -95,7 +96,6 @@ class EstimatorNode(Node):
                                    ("actuator_states", JointState, self._parse_actuators),
                                    ("gps", NavSatFix, self._parse_gps)):
             self.create_subscription(kind, topic, lambda msg, t=topic, f=parse: self._on_input(t, f, msg), RELIABLE)
-        self.create_timer(1.0 / self.rate, self._on_tick)
         self.create_timer(1.0, self._on_report)
         self.add_on_set_parameters_callback(
             lambda ps: SetParametersResult(successful=False, reason=f"{ps[0].name}: fixed at start-up"))
@@ -106,15 +106,16 @@ class EstimatorNode(Node):
     # ------------------------------------------------------------ inputs
 
     def _on_input(self, topic: str, parse, msg) -> None:
-        """Keep (arrival time, parsed value) of a valid message; count an invalid one."""
+        """Keep (stamp, parsed value) of a valid message, count an invalid one; then try a measurement."""
         try:
             value = parse(msg)
         except (TypeError, ValueError, IndexError):
             value = None
         if value is None:
             self.rejected[topic] += 1
-        else:
-            self.latest[topic] = (self._now(), value)
+            return
+        self.latest[topic] = (rc.seconds(msg.header.stamp), value)
+        self._measure()
 
     def _parse_imu(self, msg: Imu):
         o, w, a = msg.orientation, msg.angular_velocity, msg.linear_acceleration
@@ -149,15 +150,18 @@ class EstimatorNode(Node):
 
     # ------------------------------------------------------------ filter and outputs
 
-    def _on_tick(self) -> None:
-        """One measurement from the latest inputs when a new imu sample came, then publish."""
+    def _measure(self) -> None:
+        """One filter update when a new imu sample is due and pressure and actuators have caught up."""
         imu, pressure, actuators, gps = (self.latest[k] for k in ("imu", "pressure", "actuator_states", "gps"))
         if imu is None or pressure is None or actuators is None or imu is self._used_imu:
             return
-        self._used_imu = imu
         t, (q, omega, f) = imu
+        tolerance = 0.5 / self.rate
+        if pressure[0] < t - tolerance or actuators[0] < t - tolerance or t < self._t_used + 2 * tolerance:
+            return
+        self._used_imu, self._t_used = imu, t
         p = pressure[1]
-        fix = gps[1] if gps is not None and gps[0] > t - 1.0 / self.rate else None
+        fix = gps[1] if gps is not None and abs(gps[0] - t) <= tolerance else None
         self.core.update(Measurement(t=t, q=q, omega=omega, specific_force=f, pressure=p,
                                      depth=float(self.sensors.depth_from_pressure(p)), actuators=actuators[1][0],
                                      actuator_rates=actuators[1][1], gps=fix))

@@ -87,15 +87,15 @@ class UnscentedKalmanFilter:
         self.Wc = self.Wm.copy()
         self.Wm[0] = lam / (n + lam)
         self.Wc[0] = lam / (n + lam) + 1.0 - alpha ** 2 + beta
-        self.L = cholesky(self.P)
+        cholesky(self.P)
 
     @property
     def n(self) -> int:
         return self.P.shape[0]
 
-    def sigma_points(self) -> np.ndarray:
-        """The 2n+1 sigma points of (x, P), stacked along axis 0."""
-        offsets = self.gamma * np.concatenate((np.zeros((1, self.n)), self.L.T, -self.L.T))
+    def sigma_points(self, L: np.ndarray) -> np.ndarray:
+        """The 2n+1 sigma points of (x, P = L L^T), stacked along axis 0."""
+        offsets = self.gamma * np.concatenate((np.zeros((1, self.n)), L.T, -L.T))
         return self.add(np.broadcast_to(self.x, (2 * self.n + 1,) + self.x.shape), offsets)
 
     def _mean(self, points: np.ndarray, add: Add, diff: Diff, iterations: int) -> tuple[np.ndarray, np.ndarray]:
@@ -105,16 +105,17 @@ class UnscentedKalmanFilter:
             mean = add(mean, self.Wm @ diff(points, mean))
         return mean, diff(points, mean)
 
-    def predict(self, fx: Callable[[np.ndarray], np.ndarray], Q: np.ndarray, iterations: int = 2) -> None:
+    def predict(self, fx: Callable[[np.ndarray], np.ndarray], Q: np.ndarray, iterations: int = 1) -> None:
         """Time update: x, P <- mean and covariance of fx(sigma points) plus additive noise Q (tangent)."""
-        points = fx(self.sigma_points())
+        points = fx(self.sigma_points(cholesky(self.P)))
         x, dX = self._mean(points, self.add, self.diff, iterations)
         self._set(x, (self.Wc[:, None] * dX).T @ dX + Q)
 
     def update(self, z: np.ndarray, hx: Callable[[np.ndarray], np.ndarray], R: np.ndarray,
                z_diff: Diff = vector_diff) -> Innovation:
         """Measurement update with z = hx(x) + noise of covariance R; returns the innovation."""
-        X = self.sigma_points()
+        L = cholesky(self.P)
+        X = self.sigma_points(L)
         Z = hx(X)
         z_hat, dZ = self._mean(Z, vector_add, z_diff, 1)
         dX = self.diff(X, self.x)
@@ -124,7 +125,7 @@ class UnscentedKalmanFilter:
         nu = z_diff(z, z_hat)
         S_factor = (cholesky(S), True)
         K = scipy.linalg.cho_solve(S_factor, Pxz.T).T                  # K = Pxz S^-1
-        H = scipy.linalg.cho_solve((self.L, True), Pxz).T              # H = Pxz^T P^-1
+        H = scipy.linalg.cho_solve((L, True), Pxz).T                   # H = Pxz^T P^-1
         R_eff = S - H @ self.P @ H.T
         I_KH = np.eye(self.n) - K @ H
         self._set(self.add(self.x, K @ nu), I_KH @ self.P @ I_KH.T + K @ (0.5 * (R_eff + R_eff.T)) @ K.T)
@@ -135,5 +136,5 @@ class UnscentedKalmanFilter:
         if not np.all(np.isfinite(x)):
             raise FilterDivergence("state has non-finite entries")
         P = 0.5 * (P + P.T)
-        self.L = cholesky(P)
+        cholesky(P)
         self.x, self.P = x, P

@@ -19,7 +19,8 @@ the step from t, as in the headless loop.
 
 The bag goes to ``DIR/bag/`` (replaced if it holds an earlier bag), the figures
 to ``DIR/``. Exit code 0 at the scenario's end, 1 if the simulation stopped on a
-non-finite state, 2 for a bad scenario or option.
+non-finite state, 2 for a bad scenario or option, 130 after SIGINT or SIGTERM
+(which stop the run between two steps, with the bag closed).
 """
 from __future__ import annotations
 
@@ -28,6 +29,7 @@ import importlib
 import importlib.util
 import inspect
 import shutil
+import signal
 import sys
 import time
 from pathlib import Path
@@ -37,10 +39,11 @@ import numpy as np
 import rclpy
 from rclpy.duration import Duration
 from rclpy.event_handler import EventHandler
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor, TimeoutException
+from rclpy.executors import SingleThreadedExecutor, TimeoutException
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import ReliabilityPolicy
+from rclpy.signals import SignalHandlerOptions
 from sensor_msgs.msg import JointState
 
 from . import ros_convert as rc
@@ -182,8 +185,10 @@ def _say(line: str) -> None:
     print(line, flush=True)
 
 
-def run(scn: Scenario, out: Path, duration: float, storage: str = "mcap", progress=_say) -> dict:
-    """Fly ``scn`` for ``duration`` s through the ROS graph, recording to ``out/bag``; returns a summary."""
+def run(scn: Scenario, out: Path, duration: float, storage: str = "mcap", estimator: bool = True,
+        progress=_say) -> dict:
+    """Fly ``scn`` for ``duration`` s through the ROS graph, recording to ``out/bag``; returns a summary.
+    ``estimator=False`` leaves the estimator out even when it exists."""
     params = node_parameters(scn)
     sim = Simulator(paced=False, namespace=NAMESPACE, **LEAN, parameter_overrides=overrides(
         {**params["simulator"], "real_time_factor": 0.0, "publish_clock": True}, use_sim_time=False))
@@ -192,8 +197,8 @@ def run(scn: Scenario, out: Path, duration: float, storage: str = "mcap", progre
         if scn.actuator_mode == "controller" else None
     schedule = SetpointSchedule(scn, namespace=NAMESPACE, **LEAN, parameter_overrides=overrides(
         {}, use_sim_time=False)) if controller is None else None
-    estimator = optional_node("glider_estimation.node", params["estimator"])
-    nodes += [n for n in (controller, schedule, estimator) if n is not None]
+    estimation = optional_node("glider_estimation.node", params["estimator"]) if estimator else None
+    nodes += [n for n in (controller, schedule, estimation) if n is not None]
     topics = {p.topic_name: (p.msg_type, p.qos_profile) for n in nodes for p in n.publishers
               if p.topic_name.startswith(NAMESPACE + "/") or p.topic_name in RECORDED_GLOBALS}
     bag = out / "bag"
@@ -208,9 +213,13 @@ def run(scn: Scenario, out: Path, duration: float, storage: str = "mcap", progre
     n_steps = int(round(duration / sim.sim.dt))
     report_every = max(1, n_steps // 10)
     names = [n.get_name() for n in lock.nodes]
+    stop = []          # SIGINT/SIGTERM end the run between two steps, the bag closed
+    previous = {sig: signal.signal(sig, lambda *_: stop.append(sig)) for sig in (signal.SIGINT, signal.SIGTERM)}
     wall0 = time.perf_counter()
     try:
         for k in range(n_steps + 1):
+            if stop:
+                break
             if k:
                 sim.advance()
                 if sim.failure is not None:
@@ -226,12 +235,13 @@ def run(scn: Scenario, out: Path, duration: float, storage: str = "mcap", progre
                          f"{t / (time.perf_counter() - wall0):.0f}x real time")
     finally:
         wall = time.perf_counter() - wall0
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
         recorder.close()
         counts = dict(recorder.counts)
         lock.close()
     return {"simulated_s": sim.now(), "wall_s": wall, "real_time_factor": sim.now() / wall,
-            "failure": sim.failure, "bag": bag, "counts": counts,
-            "nodes": names}
+            "failure": sim.failure, "interrupted": bool(stop), "bag": bag, "counts": counts, "nodes": names}
 
 
 def main(argv=None) -> int:
@@ -241,26 +251,27 @@ def main(argv=None) -> int:
     parser.add_argument("--duration", type=float, help="simulated seconds (default: the scenario's)")
     parser.add_argument("--storage", choices=("mcap", "sqlite3"), default="mcap")
     parser.add_argument("--no-plots", action="store_true", help="record the bag only")
+    parser.add_argument("--no-estimator", action="store_true", help="leave the estimator out (faster)")
     args = parser.parse_args(argv)
     try:
         scn = load_scenario(args.scenario or default_scenario_path())
         duration = scn.duration if args.duration is None else args.duration
         if not duration > 0:
             raise ConfigError("--duration", f"must be > 0 s, got {duration}")
-        rclpy.init()
+        rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
         try:
-            summary = run(scn, args.out, duration, args.storage)
+            summary = run(scn, args.out, duration, args.storage, estimator=not args.no_estimator)
         finally:
             rclpy.try_shutdown()
     except ConfigError as e:
         print(f"bringup: error: {e}", file=sys.stderr)
         return 2
-    except (KeyboardInterrupt, ExternalShutdownException):
-        print("bringup: interrupted; the bag is closed", file=sys.stderr)
-        return 130
     print(f"bringup: {', '.join(summary['nodes'])}: simulated {summary['simulated_s']:.1f} s in "
           f"{summary['wall_s']:.1f} s wall = {summary['real_time_factor']:.1f}x real time; "
           f"bag {summary['bag']} ({sum(summary['counts'].values())} messages)")
+    if summary["interrupted"]:
+        print("bringup: interrupted; the bag is closed", file=sys.stderr)
+        return 130
     if summary["failure"] is not None:
         print(f"bringup: the simulation stopped: {summary['failure']}", file=sys.stderr)
         return 1

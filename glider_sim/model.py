@@ -146,7 +146,8 @@ A_V, A_ALPHA, A_BETA, A_UPX, A_UMU, A_POWER = 0, 1, 2, 3, 4, 5
 A_SPECIFIC_FORCE, A_V_R, A_OMEGA_R, A_V_F, A_OMEGA_F = slice(6, 9), slice(9, 12), slice(12, 15), \
     slice(15, 18), slice(18, 21)
 A_K, A_R_P, A_RHS = slice(21, 24), slice(24, 27), slice(27, 33)
-N_AUX = 33
+A_PUMP = 33
+N_AUX = 34
 
 
 @njit(cache=True)
@@ -238,8 +239,8 @@ def _kernel(x, u, V_fi, dVdt_i, G_i, c, xdot, aux):
     u_mu = e1xr[1] * F_int[1] + e1xr[2] * F_int[2]
     depth = x[2]
     pump = g * depth * -mdot_b if (mdot_b < 0.0 and depth > 0.0) else 0.0    # pumping out at depth
-    power = ((abs(u_px * rdot_px) + abs(u_mu * mudot)) / c.drive_efficiency
-             + pump / c.pump_efficiency + c.hotel_power)
+    pump_power = pump / c.pump_efficiency
+    power = (abs(u_px * rdot_px) + abs(u_mu * mudot)) / c.drive_efficiency + pump_power + c.hotel_power
     xdot[R_PX] = rdot_px
     xdot[MU] = mudot
     xdot[RDOT_PX] = rddot_px
@@ -248,7 +249,7 @@ def _kernel(x, u, V_fi, dVdt_i, G_i, c, xdot, aux):
     xdot[ENERGY] = power
 
     aux[A_V], aux[A_ALPHA], aux[A_BETA] = V, alpha, beta
-    aux[A_UPX], aux[A_UMU], aux[A_POWER] = u_px, u_mu, power
+    aux[A_UPX], aux[A_UMU], aux[A_POWER], aux[A_PUMP] = u_px, u_mu, power, pump_power
     aux[A_SPECIFIC_FORCE] = a - g * k
     aux[A_V_R] = v_r
     aux[A_OMEGA_R] = omega_r
@@ -275,7 +276,8 @@ class Terms(NamedTuple):
     beta: np.ndarray            # (N,) sideslip, rad
     u_px: np.ndarray            # (N,) lead-screw force, N (M10)
     u_mu: np.ndarray            # (N,) roll-drive torque, N m (M10)
-    power: np.ndarray           # (N,) electrical power, W
+    power: np.ndarray           # (N,) electrical power, W (drives, pump and hotel load)
+    pump_power: np.ndarray      # (N,) electrical power of the ballast pump, W
     specific_force: np.ndarray  # (N,3) a - g k at the CB (what an accelerometer there reads), m/s^2
     v_r: np.ndarray             # (N,3) flow-relative velocity, m/s
     omega_r: np.ndarray         # (N,3) flow-relative angular velocity, rad/s
@@ -312,7 +314,7 @@ def evaluate(x: np.ndarray, u: np.ndarray, flow: FlowSample, p: GliderParams) ->
     """All terms of M1-M12 for states x (19,)/(N,19), inputs u (3,)/(N,3), flow samples at the CB (N points)."""
     xdot, aux = _run(x, u, flow, p)
     return Terms(xdot, aux[:, A_V], aux[:, A_ALPHA], aux[:, A_BETA], aux[:, A_UPX], aux[:, A_UMU],
-                 aux[:, A_POWER], aux[:, A_SPECIFIC_FORCE], aux[:, A_V_R], aux[:, A_OMEGA_R],
+                 aux[:, A_POWER], aux[:, A_PUMP], aux[:, A_SPECIFIC_FORCE], aux[:, A_V_R], aux[:, A_OMEGA_R],
                  aux[:, A_V_F], aux[:, A_OMEGA_F], aux[:, A_K], aux[:, A_R_P], aux[:, A_RHS])
 
 

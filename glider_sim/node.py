@@ -15,16 +15,15 @@ from __future__ import annotations
 import sys
 import time
 
-import numpy as np
 import rclpy
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import TwistStamped
 from nav_msgs.msg import Odometry
 from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
 from rclpy.clock import Clock, ClockType
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
+from rclpy.signals import SignalHandlerOptions
 from rosgraph_msgs.msg import Clock as ClockMsg
 from sensor_msgs.msg import BatteryState, FluidPressure, Imu, JointState, NavSatFix
 from std_msgs.msg import Float64MultiArray
@@ -34,6 +33,7 @@ from . import ros_convert as rc
 from .actuators import travel_limits
 from .model import ENERGY
 from .params import ConfigError
+from .recorder import spin_until_signal
 from .scenario import load_scenario
 from .sensors import geodetic_from_local
 from .simulation import NonFiniteState, Simulation
@@ -54,13 +54,17 @@ class Simulator(Node):
         scenario = self.declare_parameter("scenario", "", ParameterDescriptor(
             description="scenario YAML: vehicle, flow, initial state, step and seed (defaults of the rest)",
             read_only=True)).value
-        self._scenario = load_scenario(scenario) if scenario else None
+        try:
+            self._scenario = load_scenario(scenario) if scenario else None
+        except ConfigError as e:
+            raise ConfigError("scenario", str(e)) from None
         defaults = rc.parameter_defaults(self._scenario)
         self._names = tuple(defaults)
         for name, default in defaults.items():
             description = rc.NODE_PARAMETERS.get(name, (None, "vehicle parameter (config/glider.yaml)"))[1]
             self.declare_parameter(name, default, ParameterDescriptor(
-                description=description, dynamic_typing=not isinstance(default, (bool, str))))
+                description=description, dynamic_typing=not isinstance(default, (bool, str)),
+                read_only=name == "physics_rate"))    # the topic rates are counted in its steps
         self.config = rc.sim_config(self._values(), self._scenario)
 
         self._pub = {name: self.create_publisher(kind, name, RELIABLE) for name, kind in TOPICS.items()}
@@ -87,7 +91,7 @@ class Simulator(Node):
 
     def _check_parameters(self, changes) -> SetParametersResult:
         """Refuse a change that makes the configuration invalid; pacing and publishing follow at once,
-        the vehicle, flow, initial state, seed and physics_rate from the next ~/reset."""
+        the vehicle, flow, initial state and seed from the next ~/reset."""
         try:
             config = rc.sim_config(self._values(changes), self._scenario)
         except ConfigError as e:
@@ -141,8 +145,6 @@ class Simulator(Node):
             self.sim.step()
         except NonFiniteState as e:
             self._stop(str(e))
-        except np.linalg.LinAlgError as e:         # the model's solve met a non-finite intermediate stage
-            self._stop(f"non-finite state in the step after t = {self.sim.t:.3f} s ({e})")
 
     def _stop(self, reason: str) -> None:
         self.failure = reason
@@ -183,7 +185,7 @@ class Simulator(Node):
         if due["pressure"]:
             self._pub["pressure"].publish(rc.pressure_msg(t, m.pressure, sensors.pressure_variance(), c.convention))
         if due["actuator_states"]:
-            effort = [terms.u_px[0], terms.u_mu[0], _pump_power(sim, m.actuator_rates[2])]
+            effort = [terms.u_px[0], terms.u_mu[0], terms.pump_power[0]]
             self._pub["actuator_states"].publish(rc.actuator_state_msg(
                 t, m.actuators, m.actuator_rates, effort, m_b0, c.convention))
         if due["gps"] and m.gps is not None:
@@ -201,12 +203,9 @@ class Simulator(Node):
     def _sample(self, due: dict):
         """(measurement, model terms, flow sample), each only if a topic due needs it; None unless all finite."""
         sim = self.sim
-        try:
-            m = sim.measure() if due["imu"] or due["pressure"] or due["actuator_states"] or due["gps"] else None
-            terms = sim.terms() if due["actuator_states"] or due["battery"] else None
-            fs = sim.flow_sample() if due["ground_truth"] else None
-        except np.linalg.LinAlgError:
-            return None
+        m = sim.measure() if due["imu"] or due["pressure"] or due["actuator_states"] or due["gps"] else None
+        terms = sim.terms() if due["actuator_states"] or due["battery"] else None
+        fs = sim.flow_sample() if due["ground_truth"] else None
         return (m, terms, fs) if rc.publishable(sim.x, m, terms, fs) else None
 
     def _publish_diagnostics(self) -> None:
@@ -248,16 +247,8 @@ class Simulator(Node):
         return response
 
 
-def _pump_power(sim: Simulation, mdot_b: float) -> float:
-    """Electrical pump power (W) pumping out at depth (MODEL.md section 6; pumping in is free)."""
-    depth = sim.x[2]
-    if mdot_b >= 0.0 or depth <= 0.0:
-        return 0.0
-    return sim.params.vehicle.g * depth * -mdot_b / sim.params.actuators.pump_efficiency
-
-
 def main(args=None) -> int:
-    rclpy.init(args=args)
+    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     try:
         node = Simulator()
     except ConfigError as e:
@@ -265,9 +256,7 @@ def main(args=None) -> int:
         rclpy.try_shutdown()
         return 2
     try:
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
+        spin_until_signal(node)
     finally:
         node.destroy_node()
         rclpy.try_shutdown()

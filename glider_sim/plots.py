@@ -23,7 +23,7 @@ from rosbags.highlevel import AnyReader
 from rosbags.typesys import Stores, get_typestore
 
 from .frames import FRAME_IDS, quat_from_ros, quat_to_euler, quat_to_rot, world_vector_from_ros
-from .ros_convert import JOINT_NAMES, battery_energy
+from .ros_convert import JOINT_NAMES, battery_energy, gradient_from_msg, seconds
 from .sensors import local_from_geodetic
 
 TYPESTORE = get_typestore(Stores.ROS2_JAZZY)
@@ -72,7 +72,7 @@ def truth(records) -> dict[str, np.ndarray]:
     """Time, NED position, FRD attitude (quaternion, Euler rad) and NED velocity from ground_truth/odom."""
     convention = _convention(records[0][1].header.frame_id)
     msgs = [m for _, m in records]
-    t = np.array([_stamp(m.header) for m in msgs])
+    t = np.array([seconds(m.header.stamp) for m in msgs])
     X = world_vector_from_ros(np.array([_xyz(m.pose.pose.position) for m in msgs]), convention)
     q_ros = np.array([[o.w, o.x, o.y, o.z] for o in (m.pose.pose.orientation for m in msgs)])
     q = quat_from_ros(q_ros, convention)
@@ -84,20 +84,16 @@ def truth(records) -> dict[str, np.ndarray]:
 
 def current(records, convention: str) -> tuple[np.ndarray, np.ndarray]:
     """Time and NED flow velocity at the vehicle from ground_truth/current."""
-    t = np.array([_stamp(m.header) for _, m in records])
+    t = np.array([seconds(m.header.stamp) for _, m in records])
     return t, world_vector_from_ros(np.array([_xyz(m.twist.linear) for _, m in records]), convention)
 
 
 def joints(records) -> tuple[np.ndarray, dict[str, np.ndarray]]:
     """Time and each named joint's position (NaN where a message leaves it out)."""
-    t = np.array([_stamp(m.header) if m.header.stamp.sec or m.header.stamp.nanosec else tb for tb, m in records])
+    t = np.array([seconds(m.header.stamp) if m.header.stamp.sec or m.header.stamp.nanosec else tb for tb, m in records])
     values = {name: np.array([m.position[list(m.name).index(name)] if name in m.name else np.nan
                               for _, m in records]) for name in JOINT_NAMES}
     return t, values
-
-
-def _stamp(header) -> float:
-    return header.stamp.sec + 1e-9 * header.stamp.nanosec
 
 
 def _minutes(t: np.ndarray) -> np.ndarray:
@@ -249,7 +245,7 @@ def _gps_origin(diagnostics) -> tuple[float, float] | None:
 
 
 def plot_energy(records, out: Path) -> Path:
-    t = np.array([_stamp(m.header) for _, m in records])
+    t = np.array([seconds(m.header.stamp) for _, m in records])
     energy = np.array([battery_energy(m) for _, m in records])
     power = np.array([-m.current * m.voltage for _, m in records])
     fig = Figure(figsize=(10, 5.5), layout="constrained")
@@ -269,14 +265,14 @@ def plot_flow_gradient(data, convention: str, out: Path) -> Path | None:
     if not est:
         return None
     t = np.array([tb for tb, _ in est])
-    arrays = np.array([np.asarray(m.data, dtype=float).reshape(2, 3, 3) for _, m in est])
+    arrays = np.array([gradient_from_msg(m) for _, m in est])          # (n, 2, 3, 3): field, row, col
     mean, std = arrays[:, 0], arrays[:, 1]
     entries = [(i, j) for i in range(3) for j in range(3) if (std[:, i, j] >= 0).any()]
     if not entries:
         return None
     truth_records = data.get("ground_truth/flow_gradient", [])
     t_true = np.array([tb for tb, _ in truth_records])
-    G_true = np.array([np.asarray(m.data, dtype=float).reshape(3, 3) for _, m in truth_records])
+    G_true = np.array([gradient_from_msg(m) for _, m in truth_records])
     component = ("N", "E", "D") if convention == "ned" else ("E", "N", "U")
     fig = Figure(figsize=(10, 2.6 * len(entries) + 0.6), layout="constrained")
     axes = np.atleast_1d(fig.subplots(len(entries), 1, sharex=True))
@@ -285,8 +281,15 @@ def plot_flow_gradient(data, convention: str, out: Path) -> Path | None:
         m, s = mean[known, i, j] * 1e3, std[known, i, j] * 1e3
         ax.fill_between(_minutes(t[known]), m - 2 * s, m + 2 * s, color="tab:orange", alpha=0.3, label="2 sigma")
         ax.plot(_minutes(t[known]), m, color="tab:orange", lw=1.3, label="estimate")
+        truth_ij = G_true[:, i, j] * 1e3 if len(t_true) else np.empty(0)
         if len(t_true):
-            ax.plot(_minutes(t_true), G_true[:, i, j] * 1e3, "k--", lw=1.2, label="truth")
+            ax.plot(_minutes(t_true), truth_ij, "k--", lw=1.2, label="truth")
+        # scale to the band after the first 5 % of the run, so the start-up transient does not flatten it
+        settled = slice(len(m) // 20, None)
+        shown = np.concatenate([m[settled] - 2 * s[settled], m[settled] + 2 * s[settled], truth_ij])
+        lo, hi = np.percentile(shown, [1, 99])
+        pad = 0.2 * max(hi - lo, 1e-3)
+        ax.set_ylim(lo - pad, hi + pad)
         ax.set_ylabel(f"dV_{component[i]}/d{'xyz'[j]} (1e-3 1/s)")
         ax.grid(alpha=0.3)
     axes[0].legend(fontsize=8, loc="upper right")

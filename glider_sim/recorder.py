@@ -22,6 +22,7 @@ from __future__ import annotations
 import argparse
 import importlib
 import shutil
+import signal
 import struct
 import sys
 import time
@@ -31,9 +32,10 @@ from typing import Mapping
 import rclpy
 from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.event_handler import SubscriptionEventCallbacks
-from rclpy.executors import ExternalShutdownException
+from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
+from rclpy.signals import SignalHandlerOptions
 from rosbags.interfaces import Qos, QosDurability, QosHistory, QosLiveliness, QosReliability, QosTime
 from rosbags.rosbag2 import Reader, StoragePlugin, Writer, WriterError
 from rosbags.typesys import Stores, get_typestore
@@ -144,8 +146,9 @@ class Recorder(Node):
         if self.writer is not None:
             self.writer.close()
             self.writer = None
-            total = sum(self.counts.values())
-            self.get_logger().info(f"bag {self.path} closed: {total} messages on {len(self.counts)} topics")
+            if self.context.ok():             # after a shutdown (SIGINT) the log has nowhere to go
+                total = sum(self.counts.values())
+                self.get_logger().info(f"bag {self.path} closed: {total} messages on {len(self.counts)} topics")
 
 
 # ---------------------------------------------------------------- recovering a killed recording
@@ -195,6 +198,22 @@ def recover(bag: Path) -> int:
     return count
 
 
+def spin_until_signal(node: Node) -> None:
+    """Spin ``node`` until SIGINT or SIGTERM. The signal only sets a flag, so the loop ends between
+    two callbacks: no exception lands in the middle of one (of a bag write, say)."""
+    stop = []
+    previous = {sig: signal.signal(sig, lambda *_: stop.append(True)) for sig in (signal.SIGINT, signal.SIGTERM)}
+    executor = SingleThreadedExecutor()
+    executor.add_node(node)
+    try:
+        while not stop and rclpy.ok():
+            executor.spin_once(timeout_sec=0.1)
+    finally:
+        executor.remove_node(node)
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
+
+
 def main(args=None) -> int:
     parser = argparse.ArgumentParser(prog="recorder", description="Record topics to a rosbag2 bag "
                                      "(ROS arguments after --ros-args), or repair a killed recording.")
@@ -205,13 +224,11 @@ def main(args=None) -> int:
     if options.recover:
         print(f"recorder: {options.recover}: {recover(Path(options.recover))} messages recovered")
         return 0
-    rclpy.init(args=[parser.prog, *argv])
+    rclpy.init(args=[parser.prog, *argv], signal_handler_options=SignalHandlerOptions.NO)
     node = None
     try:
         node = Recorder()
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
+        spin_until_signal(node)
     except (ValueError, WriterError) as e:
         print(f"recorder: {e}", file=sys.stderr)
         return 2

@@ -274,7 +274,7 @@ def joint_state_cmd(t: float, setpoint: np.ndarray, m_b0: float) -> JointState:
 # Node parameters besides the vehicle file's (GliderParams fields): name -> (default, description).
 # Vectors of the initial state are NED/FRD like the scenario files; ballast relative to m_b0.
 NODE_PARAMETERS = {
-    "physics_rate": (10.0, "Hz: RK4 steps per simulated second (sensor rates must divide it)"),
+    "physics_rate": (10.0, "Hz: RK4 steps per simulated second (sensor rates must divide it); read-only"),
     "real_time_factor": (1.0, "simulated s per wall s; 0 = as fast as possible"),
     "publish_clock": (True, "publish /clock (the other nodes then run with use_sim_time)"),
     "frame_convention": ("enu", "enu: map/base_link (ENU/FLU); ned: map_ned/base_link_frd"),

@@ -195,6 +195,8 @@ def parse_scenario(doc: Any, base: Path | None = None, path: Path | None = None)
     mission = dict(_mapping("mission", doc.get("mission")))
     if mission and mode != "controller":
         raise ConfigError("mission", "only used with actuators: {mode: controller}")
+    if "control_rate" in mission:
+        raise ConfigError("mission.control_rate", "set control_rate at the top level of the scenario")
     estimator = doc.get("estimator")
     estimator = None if estimator is None else dict(_mapping("estimator", estimator))
     return Scenario(path=path, params=params, model_params=model_params, flow=flow, x0=x0,

@@ -57,6 +57,7 @@ class Simulation:
         self.t = 0.0
         self.x = self._x0.copy()
         self.setpoint = self.x[[R_PX, MU, M_B]].copy()
+        self._terms = None
         self.sensors = SensorSuite(self.params.sensors, self.params.vehicle.rho, self.params.vehicle.g,
                                    seed=self.seed, zero_noise=self.zero_noise)
         self._steps = 0
@@ -65,20 +66,27 @@ class Simulation:
         """Hold a new set-point [r_px, mu, m_b]; returns it clipped to the travel limits."""
         self.setpoint = clamp_setpoint(np.asarray(setpoint, dtype=float), self.params.actuators,
                                        self.params.vehicle)
+        self._terms = None
         return self.setpoint
 
     def step(self) -> None:
         """Advance one RK4 step; raises NonFiniteState (and keeps the last good state) on a blow-up."""
-        x = self.plant.step(self.t, self.x, self.setpoint, self.dt)
+        try:
+            x = self.plant.step(self.t, self.x, self.setpoint, self.dt)
+        except np.linalg.LinAlgError as e:      # a non-finite RK4 stage makes the M6 solve fail
+            raise NonFiniteState(f"non-finite state in the step after t = {self.t:.3f} s ({e}); the simulation is stopped") from e
         if not np.all(np.isfinite(x)):
             raise NonFiniteState(f"non-finite state after t = {self.t:.3f} s; the simulation is stopped")
         self._steps += 1
         self.t = self._steps * self.dt
         self.x = x
+        self._terms = None
 
     def terms(self) -> Terms:
         """The model's terms at the current state (flow-relative speed, angles, loads, power...)."""
-        return self.plant.terms(self.t, self.x, self.setpoint)
+        if self._terms is None:
+            self._terms = self.plant.terms(self.t, self.x, self.setpoint)
+        return self._terms
 
     def flow_sample(self):
         """The flow at the CB now (inertial NED): velocity, time derivative, gradient."""

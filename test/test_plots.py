@@ -16,18 +16,20 @@ from glider_sim.scenario import load_scenario, run_scenario
 from ros_helpers import write_scenario
 
 TYPESTORE = get_typestore(Stores.ROS2_JAZZY)
+FIGURES = ("depth", "attitude", "glide", "actuators", "track", "energy")    # without an estimate
 SCHEDULE = [[0.0, {"r_px": 0.0103}], [40.0, {"mu": 0.4}], [80.0, {"m_b": 0.8, "r_px": -0.012}]]
 
 
 @pytest.fixture(scope="module")
 def flown(tmp_path_factory):
-    """(scenario, bag) of 120 s flown through the ROS graph in this process."""
+    """(scenario, bag) of 120 s flown through the ROS graph in this process (no estimator: the estimate
+    is made up below, so that these tests do not depend on it)."""
     tmp = tmp_path_factory.mktemp("plots")
     scn = load_scenario(write_scenario(tmp / "s.yaml", actuators={"mode": "schedule", "schedule": SCHEDULE},
                                        duration=120.0))
     rclpy.init()
     try:
-        summary = bringup.run(scn, tmp / "run", scn.duration, progress=lambda line: None)
+        summary = bringup.run(scn, tmp / "run", scn.duration, estimator=False, progress=lambda line: None)
     finally:
         rclpy.shutdown()
     assert summary["failure"] is None
@@ -51,13 +53,9 @@ def test_bag_reads_back_as_the_headless_trajectory(flown):
 def test_figures_are_written(flown, tmp_path):
     _, bag = flown
     paths = plots.plot_bag(bag, tmp_path)
-    assert sorted(p.name for p in paths) == sorted(f"{n}.png" for n in plots_without_estimate())
+    assert sorted(p.name for p in paths) == sorted(f"{n}.png" for n in FIGURES)
     for path in paths:
         assert path.stat().st_size > 10_000, path
-
-
-def plots_without_estimate():
-    return ("depth", "attitude", "glide", "actuators", "track", "energy")
 
 
 def test_flow_gradient_figure_when_the_bag_holds_an_estimate(flown, tmp_path):

@@ -33,10 +33,17 @@ def simulator(tmp_path_factory):
 
 
 def record(bag, seconds: float, sig: int, storage: str = "mcap") -> int:
-    """Run a recorder on NS (sim time) for ``seconds`` of wall time, then signal it; its exit code."""
+    """Run a recorder on NS (sim time) until it records every topic, ``seconds`` of wall time more, then
+    signal it; its exit code. (How much gets recorded does not matter: what is recorded is checked.)"""
+    log = bag.parent / f"{bag.name}.log"
     process = start("glider_sim.recorder", *ros_args(NS, output=str(bag), storage=storage, use_sim_time=True),
-                    log=bag.parent / f"{bag.name}.log")
-    time.sleep(seconds)                  # how much gets recorded does not matter; what is recorded is checked
+                    log=log)
+    deadline = time.monotonic() + 60.0
+    while log.read_text().count("recording ") < len(EXPECTED) + 1:       # + gps
+        assert process.poll() is None, log.read_text()
+        assert time.monotonic() < deadline, f"the recorder did not subscribe within 60 s:\n{log.read_text()}"
+        time.sleep(0.1)
+    time.sleep(seconds)
     return stop(process, sig)
 
 
@@ -53,7 +60,7 @@ def read(bag):
 
 def check_bag(topics):
     """Every topic, none missing a message between its first and last, stamps in sim time."""
-    assert set(topics) == EXPECTED, set(topics) ^ EXPECTED
+    assert set(topics) - {f"{NS}/gps"} == EXPECTED, set(topics) ^ EXPECTED   # gps: only near the surface
     sim_end = max(m.clock.sec + 1e-9 * m.clock.nanosec for m in topics["/clock"][1])
     for topic, rate in RATES.items():
         bag_times, msgs = topics[topic]
@@ -63,33 +70,34 @@ def check_bag(topics):
         assert len(msgs) == expected, f"{topic}: {len(msgs)} messages between its first and last, want {expected}"
         assert np.all(np.diff(bag_times) >= 0), f"{topic}: bag times go backwards"
         # stamped at receipt with the recorder's sim-time clock: sim time, not wall time
-        assert 0.0 <= bag_times[0] and bag_times[-1] <= sim_end + 1e-9, topic
+        assert 0.0 <= bag_times[0] and bag_times[-1] <= sim_end + 1.0, topic     # /clock is best effort
         assert np.median(np.abs(np.array(bag_times) - stamps)) < 1.0, f"{topic}: bag time is not sim time"
     clock_bag, clocks = topics["/clock"]
     clock_times = np.array([c.clock.sec + 1e-9 * c.clock.nanosec for c in clocks])
     assert np.all(np.diff(clock_times) > 0)
     # no header: published with the odometry, so as many (give or take the subscriptions' start-up)
     n_odom = len(topics[f"{NS}/ground_truth/odom"][1])
+    assert n_odom >= 200, f"only {n_odom} odometry messages: too short a recording to check"
     assert len(topics[f"{NS}/ground_truth/flow_gradient"][1]) == pytest.approx(n_odom, rel=0.1)
 
 
 def test_recorder_mcap_stopped_by_sigint(simulator, tmp_path):
     bag = tmp_path / "bag_mcap"
-    assert record(bag, 5.0, signal.SIGINT) == 0, (tmp_path / "bag_mcap.log").read_text()
+    assert record(bag, 3.0, signal.SIGINT) == 0, (tmp_path / "bag_mcap.log").read_text()
     assert (bag / "metadata.yaml").is_file() and (bag / "bag_mcap.mcap").is_file()
     check_bag(read(bag))
 
 
 def test_recorder_sqlite3_stopped_by_sigterm(simulator, tmp_path):
     bag = tmp_path / "bag_db3"
-    assert record(bag, 5.0, signal.SIGTERM, storage="sqlite3") == 0, (tmp_path / "bag_db3.log").read_text()
+    assert record(bag, 3.0, signal.SIGTERM, storage="sqlite3") == 0, (tmp_path / "bag_db3.log").read_text()
     assert (bag / "metadata.yaml").is_file() and (bag / "bag_db3.db3").is_file()
     check_bag(read(bag))
 
 
 def test_killed_recorder_leaves_a_bag_that_recover_repairs(simulator, tmp_path):
     bag = tmp_path / "bag_killed"
-    assert record(bag, 8.0, signal.SIGKILL) == -signal.SIGKILL
+    assert record(bag, 6.0, signal.SIGKILL) == -signal.SIGKILL
     assert not (bag / "metadata.yaml").exists(), "a killed recorder cannot have finished the bag"
     size = (bag / "bag_killed.mcap").stat().st_size
     assert size > 2 ** 20, f"only {size} bytes: not even one 1 MiB chunk was written"

@@ -1,0 +1,471 @@
+"""The flow-gradient estimator (glider_estimation): process model, input handling, and convergence on
+simulated closed-loop saw-tooth missions with truth.
+
+The missions (0-100 m at 25 deg, the real controller in the loop, default sensor noise, seeded) are
+flown once per module; the filter sees only the measurement stream (``Measurement``: attitude, rates,
+depth, actuator read-outs, GPS at the surface). To keep the suite fast the long runs use the
+filter's economical setting, one step per 5 measurements (``FAST``: attitude and depth averaged,
+one RK4 step of 0.5 s between actuator changes); ``test_fast_setting_matches_the_default_rate``
+checks it against the default 10 Hz filter on the first dive.
+"""
+import dataclasses
+import math
+import time
+
+import numpy as np
+import pytest
+from scipy.stats import chi2
+
+from glider_estimation.estimator import (ActuatorTrack, EstimatorConfig, FlowEstimator, Layout, measure,
+                                         propagate)
+from glider_estimation.flow_models import make_flow_model
+from glider_estimation.headless import Recorder, nuisance_truth, run
+from glider_sim.cli import make_controller
+from glider_sim.flow import LinearFlow, StagnationFlow
+from glider_sim.frames import euler_to_quat
+from glider_sim.integrate import Plant
+from glider_sim.model import M_B, MU, OMEGA, POS, QUAT, R_PX
+from glider_sim.params import ConfigError, GliderParams
+from glider_sim.scenario import parse_scenario, run_scenario
+from glider_sim.simulation import Measurement, Simulation
+
+DEG = math.pi / 180.0
+FAST = dict(measurements_per_update=5, max_step=0.5)
+CALIBRATED = dict(FAST, estimate_pitch_bias=False, estimate_mu_offset=False, estimate_net_mass_error=False)
+BIASES = {"attitude_bias": [0.0, 0.3 * DEG, 0.0], "actuator_bias": [0.0, 1.0 * DEG, 0.0],
+          "m_rb": 42.0 + 0.0025}                            # 0.3 deg pitch, 1 deg mu, 1 % of the 0.25 kg net mass
+
+
+def shear_flow(dU_dz, dV_dz):
+    return {"type": "linear", "V0": [0.1, 0.05, 0.0], "G": [[0, 0, dU_dz], [0, 0, dV_dz], [0, 0, 0]]}
+
+
+def mission(flow, duration, truth_overrides=None, seed=1):
+    """A closed-loop saw-tooth, 3-100 m at 25 deg heading north, from the surface, 2 cycles, then SURFACE."""
+    doc = {"vehicle": "config/glider.yaml", "flow": flow,
+           "initial": {"position": [0.0, 0.0, 0.3], "euler_deg": [0.0, -20.0, 0.0], "velocity": [0.3, 0.0, 0.0],
+                       "velocity_frame": "relative_to_flow", "actuators": {"r_px": 0.0103, "mu": 0.0, "m_b": 1.25}},
+           "actuators": {"mode": "controller"},
+           "mission": {"glide_angle_deg": 25, "speed": 0.35, "heading_deg": 0, "dive_depth": 100,
+                       "climb_depth": 3, "cycles": 2},
+           "duration": duration, "dt": 0.1, "output_rate": 1.0, "seed": seed}
+    if truth_overrides:
+        doc["truth_overrides"] = truth_overrides
+    return parse_scenario(doc)
+
+
+@dataclasses.dataclass
+class Flight:
+    scn: object
+    measurements: list
+    times: np.ndarray            # truth rows (1 Hz)
+    states: np.ndarray
+    modes: list
+
+    def cycle_end(self, k: int) -> float:
+        """Time of the k-th top inflection (k = 1, 2): the shallowest point after the k-th climb began."""
+        climbs = [t for t, a, b in zip(self.times[1:], self.modes, self.modes[1:]) if a != "CLIMB" and b == "CLIMB"]
+        t0 = climbs[k - 1]
+        window = (self.times >= t0) & (self.times <= t0 + 900.0)
+        return float(self.times[window][np.argmin(self.states[window, 2])])
+
+    def gradient(self) -> np.ndarray:
+        """True G along the track (rows of the truth), (M, 3, 3)."""
+        return np.array([self.scn.flow.sample(x[None, POS], t).G[0] for t, x in zip(self.times, self.states)])
+
+
+def fly(scn) -> Flight:
+    recorder = Recorder()
+    result = run_scenario(scn, controller=make_controller(scn), estimator=recorder)
+    return Flight(scn, recorder.measurements, result.times, result.states, result.mission_states)
+
+
+@dataclasses.dataclass
+class History:
+    t: np.ndarray
+    theta: np.ndarray            # (M, k)
+    std: np.ndarray              # (M, k)
+    nuisance: dict
+    nuisance_std: dict
+    nis: list
+    estimator: FlowEstimator
+
+
+def estimate(flight: Flight, **config) -> History:
+    """Feed the measurement stream to a fresh filter; the estimate at every 10th measurement (1 Hz)."""
+    est = FlowEstimator(flight.scn.model_params, EstimatorConfig(**config))
+    nis, rows = [], []
+    for i, m in enumerate(flight.measurements):
+        n = est.n_updates
+        est.update(m)
+        if est.n_updates > n:
+            nis.append(est._nis[n % est.config.nis_window])
+        if i % 10 == 0:
+            rows.append(est.estimate())
+    return History(np.array([m.t for m in flight.measurements[::10]]), np.array([e.flow_params for e in rows]),
+                   np.array([np.sqrt(np.diag(e.flow_cov)) for e in rows]),
+                   {k: np.array([e.nuisance[k] for e in rows]) for k in est.config.nuisance},
+                   {k: np.array([e.nuisance_std[k] for e in rows]) for k in est.config.nuisance}, nis, est)
+
+
+def relative_errors(h: History, truth: np.ndarray, t_from: float) -> np.ndarray:
+    """|estimate - truth| / |truth| of each parameter from t_from on, (M', k)."""
+    keep = h.t >= t_from
+    return np.abs(h.theta[keep] - truth) / np.abs(truth)
+
+
+# ---------------------------------------------------------------- flights (once per module)
+
+
+@pytest.fixture(scope="module")
+def sheared():
+    """dU/dz = 0.002 along the track, dV/dz = 0.005 across it; 2 cycles and the surfacing."""
+    return fly(mission(shear_flow(0.002, 0.005), 2750.0))
+
+
+@pytest.fixture(scope="module")
+def sheared_swapped():
+    """dU/dz = 0.005 along, dV/dz = 0.002 across; 1.25 cycles."""
+    return fly(mission(shear_flow(0.005, 0.002), 1700.0, seed=2))
+
+
+@pytest.fixture(scope="module")
+def biased():
+    """The first flow with a 0.3 deg pitch-sensor bias, a 1 deg mu read-out offset, +2.5 g net mass."""
+    return fly(mission(shear_flow(0.002, 0.005), 2750.0, truth_overrides=BIASES, seed=3))
+
+
+@pytest.fixture(scope="module")
+def still_biased():
+    """No shear (a uniform current) with the same biases; one cycle."""
+    return fly(mission(shear_flow(0.0, 0.0), 1360.0, truth_overrides=BIASES, seed=4))
+
+
+@pytest.fixture(scope="module")
+def sign_change(tmp_path_factory):
+    """dU/dz = +0.005 above 50 m, -0.005 below (a current maximum at mid-depth); a dive and most of a climb."""
+    zeta = np.array([-50.0, 50.0, 250.0])
+    U = 0.1 + 0.005 * np.minimum(zeta, 50.0) - 0.005 * np.maximum(zeta - 50.0, 0.0)
+    V = np.zeros((2, 2, 3, 3))
+    V[..., 0] = U
+    path = tmp_path_factory.mktemp("flow") / "jet.npz"
+    np.savez(path, xi=[-1e5, 1e5], eta=[-1e5, 1e5], zeta=zeta, V=V)
+    return fly(mission({"type": "grid", "file": str(path)}, 1200.0, seed=5))
+
+
+# the filter runs, once each: a calibrated vehicle (no nuisance parameters), and the default set
+@pytest.fixture(scope="module")
+def sheared_calibrated(sheared):
+    return estimate(sheared, **CALIBRATED)
+
+
+@pytest.fixture(scope="module")
+def swapped_calibrated(sheared_swapped):
+    return estimate(sheared_swapped, **CALIBRATED)
+
+
+@pytest.fixture(scope="module")
+def biased_estimate(biased):
+    return estimate(biased, **FAST)
+
+
+# ---------------------------------------------------------------- convergence with truth
+
+
+@pytest.mark.parametrize("name", ["sheared", "sheared_swapped"])
+def test_calibrated_vehicle_within_10_percent_after_the_first_cycle(name, request):
+    """Both magnitudes, along and across the track: within 10 % from the end of cycle 1 to the end."""
+    flight = request.getfixturevalue(name)
+    h = request.getfixturevalue({"sheared": "sheared_calibrated", "sheared_swapped": "swapped_calibrated"}[name])
+    truth = flight.gradient()[0].reshape(9)[[2, 5]]
+    t1 = flight.cycle_end(1)
+    errors = relative_errors(h, truth, t1)
+    print(f"\n{name}: truth {truth}, end of cycle 1 at {t1:.0f} s: estimate {h.theta[h.t >= t1][0]} "
+          f"+- {h.std[h.t >= t1][0]}; largest error after it {100 * errors.max(axis=0)} %")
+    assert np.all(errors < 0.10)
+    assert np.all(h.std[h.t >= t1] < 0.05 * np.abs(truth))          # and it knows it
+
+
+def test_biases_present_within_25_percent_after_two_cycles_and_recovered(biased, biased_estimate):
+    h = biased_estimate
+    truth = biased.gradient()[0].reshape(9)[[2, 5]]
+    t2 = biased.cycle_end(2)
+    errors = relative_errors(h, truth, t2)
+    end = h.t >= t2
+    print(f"\nbiased: end of cycle 2 at {t2:.0f} s: estimate {h.theta[end][0]} +- {h.std[end][0]} (truth {truth}); "
+          f"at the end of cycle 1 {h.theta[h.t >= biased.cycle_end(1)][0]}")
+    assert np.all(errors < 0.25)
+    nuisance = nuisance_truth(biased.scn.params, biased.scn.model_params)
+    for name, value in nuisance.items():
+        est, std = h.nuisance[name][end], h.nuisance_std[name][end]
+        print(f"  {name}: {est[0]:.4g} +- {std[0]:.2g} (truth {value:.4g})")
+        assert np.all(np.abs(est - value) < 0.25 * abs(value))
+        assert np.all(np.abs(est - value) < 3.0 * std)
+
+
+def test_zero_shear_stays_consistent_with_zero(still_biased):
+    """A uniform current and miscalibrated sensors: no shear is invented (after the first 100 s)."""
+    h = estimate(still_biased, **FAST)
+    late = h.t > 100.0
+    print(f"\nzero shear: largest |estimate| / std {np.abs(h.theta[late] / h.std[late]).max(axis=0)}, "
+          f"final {h.theta[-1]} +- {h.std[-1]}")
+    assert np.all(np.abs(h.theta[late]) < 3.0 * h.std[late])
+    assert np.all(h.std[-1] < 5e-4)
+
+
+def test_random_walk_follows_a_shear_that_changes_sign_at_mid_depth(sign_change):
+    h = estimate(sign_change, **CALIBRATED, flow_random_walk=3e-5)
+    depth = np.interp(h.t, sign_change.times, sign_change.states[:, 2])
+    t_bottom = sign_change.times[np.argmax(sign_change.states[:, 2])]
+    deep = depth > 70.0
+    shallow_again = (h.t > t_bottom) & (depth < 30.0)
+    print(f"\nsign change: below 70 m dU/dz {h.theta[deep, 0].min():.4f}..{h.theta[deep, 0].max():.4f}, "
+          f"above 30 m on the climb {h.theta[shallow_again, 0].min():.4f}..{h.theta[shallow_again, 0].max():.4f}")
+    assert shallow_again.sum() > 60
+    assert np.all(np.abs(h.theta[deep, 0] + 0.005) < 0.25 * 0.005)
+    assert np.all(np.abs(h.theta[shallow_again, 0] - 0.005) < 0.25 * 0.005)
+
+
+def test_consistency_nees_and_nis_within_chi_square_bounds(sheared, sheared_swapped, biased, sheared_calibrated,
+                                                            swapped_calibrated, biased_estimate):
+    """NEES of the shear at the end of each cycle, pooled over the runs, and the run-averaged NIS."""
+    nees = []
+    for flight, h, cycles in ((sheared, sheared_calibrated, (1, 2)), (sheared_swapped, swapped_calibrated, (1,)),
+                              (biased, biased_estimate, (1, 2))):
+        truth = flight.gradient()[0].reshape(9)[[2, 5]]
+        for k in cycles:
+            i = np.searchsorted(h.t, flight.cycle_end(k))
+            nees.append(np.sum(((h.theta[i] - truth) / h.std[i]) ** 2))
+        nis = np.array(h.nis)
+        n = len(nis)
+        lo, hi = chi2.ppf(0.025, 7 * n) / n, chi2.ppf(0.975, 7 * n) / n
+        print(f"\nNIS mean {nis.mean():.3f} over {n} updates (95 % bounds {lo:.3f}..{hi:.3f})")
+        assert lo < nis.mean() < hi
+    k = len(nees)
+    lo, hi = chi2.ppf(0.025, 2 * k) / k, chi2.ppf(0.975, 2 * k) / k
+    print(f"NEES mean {np.mean(nees):.2f} over {k} samples of 2 dof (95 % bounds {lo:.2f}..{hi:.2f})")
+    assert lo < np.mean(nees) < hi
+
+
+def test_depth_averaged_current_from_gps_and_dead_reckoning(sheared, sheared_calibrated):
+    est = sheared_calibrated.estimator
+    assert est.current.cycles == 1                              # fixes at the start and after surfacing
+    u_avg, var, z_mean = est.current.u_avg
+    t1, t2 = 1.0, min(m.t for m in sheared.measurements if m.gps is not None and m.t > 100.0)
+    rows = (sheared.times >= t1) & (sheared.times <= t2)
+    V = np.array([sheared.scn.flow.sample(x[None, POS], 0.0).V[0] for x in sheared.states[rows]])
+    truth = V[:, :2].mean(axis=0)
+    print(f"\ndepth-averaged current {u_avg} +- {np.sqrt(var):.4f} m/s, truth {truth}, mean depth {z_mean:.1f} m")
+    assert np.all(np.abs(u_avg - truth) < 3.0 * np.sqrt(var)) and np.sqrt(var) < 0.005
+    assert z_mean == pytest.approx(sheared.states[rows, 2].mean(), abs=1.0)
+
+
+def test_fast_setting_matches_the_default_rate(sheared, sheared_calibrated):
+    """One step per 5 measurements (averaged) against one per measurement, on the first 300 s."""
+    short = Flight(sheared.scn, sheared.measurements[:3000], sheared.times, sheared.states, sheared.modes)
+    start = time.perf_counter()
+    slow = estimate(short, **CALIBRATED, measurements_per_update=1, max_step=0.1)
+    print(f"\n10 Hz filter: {1e3 * (time.perf_counter() - start) / slow.estimator.n_updates:.2f} ms per step")
+    fast = sheared_calibrated
+    late = slow.t > 150.0
+    same = np.isin(fast.t, slow.t[late])
+    print(f"at 300 s: 10 Hz {slow.theta[-1]} +- {slow.std[-1]}, 2 Hz {fast.theta[same][-1]} +- {fast.std[same][-1]}")
+    assert np.all(np.abs(fast.theta[same] - slow.theta[late]) < 0.5 * slow.std[late])
+    np.testing.assert_allclose(fast.std[same], slow.std[late], rtol=0.2)
+
+
+# ---------------------------------------------------------------- process model and inputs
+
+
+def glide_state(p: GliderParams, depth: float) -> np.ndarray:
+    """Roughly the 25 deg dive of MODEL.md section 8 (flow-relative)."""
+    x = np.zeros(19)
+    x[QUAT] = euler_to_quat(0.0, -21.5 * DEG, 0.0)
+    x[7:10] = [0.372 * math.cos(3.5 * DEG), 0.0, 0.372 * math.sin(3.5 * DEG)]
+    x[2], x[R_PX], x[M_B] = depth, 0.0103, p.vehicle.m_b0 + 0.25
+    return x
+
+
+@pytest.mark.parametrize("flow_model, flow, every", [
+    ("depth_shear", LinearFlow([[0, 0, 0.004], [0, 0, -0.003], [0, 0, 0]], V0=[0.2, 0.1, 0.0]), 1),
+    ("depth_shear", LinearFlow([[0, 0, 0.004], [0, 0, -0.003], [0, 0, 0]], V0=[0.2, 0.1, 0.0]), 5),
+    ("linear", StagnationFlow(0.002), 1),
+])
+def test_process_model_reproduces_the_simulator(flow_model, flow, every):
+    """Propagated from the true state through the measured actuator track, the filter's flow-relative
+    model (glider_sim.model in a frame moving with the water) follows the simulator through an
+    inflection, in steps of one measurement (10 Hz) or one RK4 step per 5 measurements."""
+    p = GliderParams()
+    x0 = glide_state(p, 20.0)
+    x0[POS.start:POS.start + 2] = [30.0, -20.0]
+    x0[7:10] += Plant(p, flow).terms(0.0, x0, x0[[R_PX, MU, M_B]]).v_f[0]      # v = v_r + v_f
+    sim = Simulation(p, flow, x0, 0.1, zero_noise=True)
+    fm = make_flow_model(flow_model, (0, 4))
+    layout = Layout(fm, ())
+    x = np.zeros(layout.n + 1)
+    x[layout.q], x[layout.omega], x[layout.depth] = sim.x[QUAT], sim.x[OMEGA], sim.x[2]
+    x[layout.v_r] = sim.terms().v_r[0]
+    x[layout.theta] = sim.flow_sample().G[0].reshape(9)[list(fm.entries)]
+    if fm.local_flow:
+        x[layout.local] = sim.flow_sample().V[0]
+    measurements = [sim.measure()]
+    for k in range(1500):
+        if k == 300:                                  # pitch up, roll: r_px, mu and ballast move (an inflection)
+            sim.set_setpoint([-0.0103, 10 * DEG, p.vehicle.m_b0 - 0.25])
+        sim.step()
+        measurements.append(sim.measure())
+        if len(measurements) == every + 1:
+            track = ActuatorTrack(measurements)
+            x = propagate(x[None], track, measurements[0].t, measurements[-1].t, 1, layout, p)[0]
+            measurements = measurements[-1:]
+    # the approximations: the actuator motion between two 10 Hz read-outs is a cubic (the servo
+    # switches inside a step), and with 0.5 s steps RK4 meets those switches less often. Open loop over
+    # 150 s, the errors stay far below what the filter corrects at each step (0.2 deg, 0.01 deg/s, 0.05 m)
+    v_r_tol, omega_tol, q_tol, depth_tol = (1e-9, 1e-10, 1e-7, 1e-5) if every == 1 else (1e-6, 1e-7, 1e-4, 1e-4)
+    np.testing.assert_allclose(x[layout.v_r], sim.terms().v_r[0], rtol=0, atol=v_r_tol)
+    np.testing.assert_allclose(x[layout.omega], sim.x[OMEGA], rtol=0, atol=omega_tol)
+    np.testing.assert_allclose(x[layout.q] * np.sign(x[3] * sim.x[3]), sim.x[QUAT], rtol=0, atol=q_tol)
+    assert x[layout.depth] == pytest.approx(sim.x[2], abs=depth_tol)
+
+
+def test_measurement_model_applies_the_pitch_bias():
+    layout = Layout(make_flow_model("depth_shear"), ("pitch_bias",))
+    x = np.zeros(layout.n + 1)
+    x[layout.q] = euler_to_quat(0.1, -0.3, 3.0)
+    x[layout.omega], x[layout.depth], x[layout.i_nuisance["pitch_bias"]] = [0.01, 0.02, 0.03], 42.0, 0.005
+    z = measure(x[None], layout)[0]
+    np.testing.assert_allclose(z, [0.1, -0.295, 3.0, 0.01, 0.02, 0.03, 42.0], atol=1e-12)
+    dx = np.arange(1.0, layout.n + 1) * 1e-3
+    np.testing.assert_allclose(layout.diff(layout.add(x, dx), x), dx, atol=1e-12)
+
+
+def test_actuator_track_is_exact_for_a_constant_acceleration():
+    base = dict(q=np.array([1.0, 0, 0, 0]), omega=np.zeros(3), specific_force=np.zeros(3), pressure=0.0,
+                depth=10.0, gps=None)
+    a, mdot = np.array([0.01, -0.2]), 0.02                  # m/s^2, rad/s^2; kg/s
+    def sample(t):
+        return Measurement(t=t, actuators=np.array([*(0.5 * a * t ** 2 + [0.001, 0.1]), 1.0 + mdot * t]),
+                           actuator_rates=np.array([*(a * t), mdot]), **base)
+    track = ActuatorTrack([sample(0.1 * k) for k in range(6)])
+    for t in (0.0, 0.07, 0.25, 0.5):
+        position, rate, u = track.at(t)
+        np.testing.assert_allclose(position, sample(t).actuators, atol=1e-15)
+        np.testing.assert_allclose(rate, sample(t).actuator_rates, atol=1e-14)
+        np.testing.assert_allclose(u, [*a, mdot], atol=1e-12)
+
+
+# ---------------------------------------------------------------- robustness and configuration
+
+
+@pytest.fixture(scope="module")
+def dive():
+    """60 s of a steady dive at 20 m in a shear (measurements only)."""
+    p = GliderParams()
+    sim = Simulation(p, LinearFlow([[0, 0, 0.003], [0, 0, 0], [0, 0, 0]]), glide_state(p, 20.0), 0.1, seed=9)
+    out = []
+    for _ in range(600):
+        out.append(sim.measure())
+        sim.step()
+    return out
+
+
+def test_garbage_and_out_of_order_measurements_are_dropped_and_counted(dive):
+    est = FlowEstimator(GliderParams())
+    for m in dive[:100]:
+        est.update(m)
+    before = est.estimate()
+    est.update(dataclasses.replace(dive[100], q=np.full(4, np.nan)))
+    est.update(dataclasses.replace(dive[100], actuators=np.array([0.0, np.inf, 1.0])))
+    est.update(dataclasses.replace(dive[100], omega=np.zeros(2)))
+    est.update(dataclasses.replace(dive[100], q=np.array([2.0, 0.0, 0.0, 0.0])))
+    est.update(dive[50])
+    d = est.estimate().diagnostics
+    assert (d.n_dropped_nonfinite, d.n_dropped_out_of_order, d.n_updates) == (4, 1, before.diagnostics.n_updates)
+    for m in dive[100:]:
+        est.update(m)
+    d = est.estimate().diagnostics
+    assert d.running and d.n_resets == 0 and d.n_updates == 599
+    assert d.nis_bounds[0] < d.nis_mean < d.nis_bounds[1] and np.all(np.abs(d.innovation_rms - 1.0) < 0.3)
+
+
+def test_a_broken_covariance_resets_with_a_reason_and_a_gap_restarts_the_vehicle_states(dive):
+    est = FlowEstimator(GliderParams())
+    for m in dive[:200]:
+        est.update(m)
+    est.ukf.P[0, 0] = -1.0                            # not positive definite any more
+    est.update(dive[200])
+    e = est.estimate()
+    d = e.diagnostics
+    assert d.n_resets == 1 and "diverged" in d.last_reset_reason and "positive definite" in d.last_reset_reason
+    assert d.running and np.all(e.flow_params == 0.0) and np.allclose(e.G_std[:2, 2], 0.01)   # the priors
+    for m in dive[205:300]:
+        est.update(m)
+    theta = est.estimate().flow_params.copy()
+    est.update(dataclasses.replace(dive[400], t=dive[300].t + 60.0))
+    d = est.estimate().diagnostics
+    assert d.n_resets == 2 and "gap of 60" in d.last_reset_reason
+    np.testing.assert_array_equal(est.estimate().flow_params, theta)     # the parameters are kept
+
+
+def test_at_the_surface_the_filter_pauses_and_holds_the_parameters(dive):
+    est = FlowEstimator(GliderParams())
+    for m in dive[:300]:
+        est.update(m)
+    held = est.estimate()
+    for m in dive[300:320]:
+        est.update(dataclasses.replace(m, depth=0.2, gps=(1.0, 2.0)))
+    paused = est.estimate()
+    assert not paused.diagnostics.running and paused.diagnostics.n_updates == held.diagnostics.n_updates
+    np.testing.assert_array_equal(paused.flow_params, held.flow_params)
+    for m in dive[320:400]:
+        est.update(m)
+    resumed = est.estimate()
+    assert resumed.diagnostics.running and resumed.diagnostics.n_resets == 0
+    assert np.all(np.diag(resumed.flow_cov) <= np.diag(held.flow_cov) + 1e-18)
+
+
+def test_unestimated_gradient_entries_report_minus_one():
+    est = FlowEstimator(GliderParams(), EstimatorConfig(flow_model="linear", linear_entries=[0, 4, 2]))
+    e = est.estimate()
+    assert est.flow_model.local_flow and e.flow_param_names == ("dU_dx", "dV_dy", "dU_dz")
+    expected = np.full((3, 3), -1.0)
+    expected[0, 0] = expected[1, 1] = expected[0, 2] = 0.01
+    np.testing.assert_allclose(e.G_std, expected)
+    assert e.current_cov[0, 0] == pytest.approx(1.0)             # no GPS cycle yet: the prior
+
+
+@pytest.mark.parametrize("key, value, message", [
+    ("flow_model", "eddy", "depth_shear"),
+    ("linear_entries", [2, 9], "0..8"),
+    ("linear_entries", [0.5], "integers"),
+    ("flow_random_walk", -1e-6, ">= 0"),
+    ("max_step", 0.0, "> 0"),
+    ("measurements_per_update", 4, "odd"),
+    ("ukf_alpha", 1.5, "(0, 1]"),
+    ("estimate_mu_offset", "yes", "true or false"),
+    ("nis_window", 0, ">= 1"),
+])
+def test_config_errors_name_the_key_and_the_range(key, value, message):
+    with pytest.raises(ConfigError, match=f"estimator.{key}") as info:
+        EstimatorConfig(**{key: value})
+    assert message in str(info.value)
+    with pytest.raises(ConfigError, match="estimator.speed"):
+        EstimatorConfig.from_dict({"speed": 1.0})
+
+
+def test_config_file_holds_the_defaults():
+    from glider_estimation.headless import default_config_path
+    assert EstimatorConfig.from_file(default_config_path()) == EstimatorConfig()
+
+
+def test_headless_run_writes_estimate_next_to_truth(tmp_path):
+    scn = mission(shear_flow(0.002, 0.0), 120.0)
+    columns, table = run(scn, tmp_path / "est.csv", EstimatorConfig(**FAST))
+    header = (tmp_path / "est.csv").read_text().splitlines()[0].split(",")
+    assert header == columns and table.shape == (121, len(columns))
+    nis = columns.index("nis_mean")                               # NaN until the first filter step
+    assert np.all(np.isfinite(np.delete(table, nis, axis=1))) and np.isfinite(table[-1, nis])
+    row = dict(zip(columns, table[-1]))
+    assert row["dU_dz_true"] == 0.002 and row["dV_dz_true"] == 0.0 and row["running"] == 1.0
+    assert row["pitch_bias_true"] == 0.0 and row["current_N_std"] == pytest.approx(1.0)
+    assert abs(row["u_r"] - row["u_r_true"]) < 0.02 and abs(row["depth"] - row["depth_est"]) < 0.1

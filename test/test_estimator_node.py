@@ -1,0 +1,146 @@
+"""The ``estimator`` node over DDS: fed the simulator's topics (from a Simulation, on sim time), it
+publishes flow_gradient in the documented (2, 3, 3) layout, current and estimator/odom, never a
+NaN, survives garbage and missing inputs, and refuses run-time parameter changes."""
+import math
+
+import numpy as np
+import pytest
+import rclpy
+from diagnostic_msgs.msg import DiagnosticArray
+from geometry_msgs.msg import TwistWithCovarianceStamped
+from nav_msgs.msg import Odometry
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import FluidPressure, Imu, JointState, NavSatFix
+from std_msgs.msg import Float64MultiArray
+
+from glider_control.trim import glide_trim
+from glider_estimation.node import RELIABLE, EstimatorNode
+from glider_sim import ros_convert as rc
+from glider_sim.flow import LinearFlow
+from glider_sim.frames import quat_to_rot
+from glider_sim.model import POS, QUAT, VEL
+from glider_sim.params import GliderParams
+from glider_sim.simulation import Simulation
+from ros_helpers import all_finite
+
+DT = 0.1
+COVARIANCES = [np.eye(3) * 1e-6] * 3
+SHEAR = 0.004                                  # dU_north / d depth, 1/s
+
+
+class Harness:
+    """A Simulation publishing like the simulator node, and a listener of the estimator's outputs."""
+
+    def __init__(self, context):
+        self.params = GliderParams()
+        trim = glide_trim(self.params, 0.35, math.radians(25.0))
+        G = np.zeros((3, 3))
+        G[0, 2] = SHEAR
+        flow = LinearFlow(G, V0=[0.1, 0.0, 0.0])
+        x0 = trim.state(X=(0.0, 0.0, 10.0))          # the trim relative to the water (v = v_r + R^T V_f)
+        x0[VEL] += quat_to_rot(x0[QUAT]).T @ flow.velocity(x0[None, POS], 0.0)[0]
+        self.sim = Simulation(self.params, flow, x0, DT, seed=3)
+        self.sim.set_setpoint(self.sim.x[[13, 14, 17]])
+        self.estimator = EstimatorNode(context=context, parameter_overrides=[
+            Parameter("use_sim_time", value=True), Parameter("estimator_rate", value=10.0)])
+        self.node = Node("harness", context=context)
+        self.clock = self.node.create_publisher(Clock, "/clock", RELIABLE)
+        self.pub = {"imu": self.node.create_publisher(Imu, "imu", RELIABLE),
+                    "pressure": self.node.create_publisher(FluidPressure, "pressure", RELIABLE),
+                    "actuator_states": self.node.create_publisher(JointState, "actuator_states", RELIABLE),
+                    "gps": self.node.create_publisher(NavSatFix, "gps", RELIABLE)}
+        self.received = {"flow_gradient": [], "current": [], "estimator/odom": [], "/diagnostics": []}
+        for topic, kind in (("flow_gradient", Float64MultiArray), ("current", TwistWithCovarianceStamped),
+                            ("estimator/odom", Odometry), ("/diagnostics", DiagnosticArray)):
+            self.node.create_subscription(kind, topic, lambda m, t=topic: self.received[t].append(m), RELIABLE)
+        self.executor = SingleThreadedExecutor(context=context)
+        self.executor.add_node(self.estimator)
+        self.executor.add_node(self.node)
+        for _ in range(200):                       # discovery: wait until the estimator hears us
+            self.executor.spin_once(timeout_sec=0.01)
+            if all(p.get_subscription_count() for p in self.pub.values()) and self.clock.get_subscription_count():
+                break
+
+    def step(self, topics=("imu", "pressure", "actuator_states"), garbage=None):
+        """Publish clock and sensors at sim time t, let the nodes work, step the simulation."""
+        t, m = self.sim.t, self.sim.measure()
+        self.clock.publish(rc.clock_msg(t))
+        msgs = {"imu": rc.imu_msg(t, m.q, m.omega, m.specific_force, COVARIANCES, "enu"),
+                "pressure": rc.pressure_msg(t, m.pressure, 1.0, "enu"),
+                "actuator_states": rc.actuator_state_msg(t, m.actuators, m.actuator_rates, np.zeros(3),
+                                                         self.params.vehicle.m_b0, "enu")}
+        msgs.update(garbage or {})
+        for name in topics:
+            self.pub[name].publish(msgs[name])
+        for _ in range(15):                        # inputs, the estimator's outputs, the listener
+            self.executor.spin_once(timeout_sec=0.002)
+        self.sim.step()
+
+    def close(self):
+        self.executor.shutdown()
+        self.estimator.destroy_node()
+        self.node.destroy_node()
+
+
+@pytest.fixture
+def harness():
+    context = rclpy.Context()
+    rclpy.init(context=context)
+    h = Harness(context)
+    yield h
+    h.close()
+    rclpy.shutdown(context=context)
+
+
+def test_estimator_node_publishes_the_documented_layout_and_survives_garbage(harness):
+    h = harness
+    for _ in range(10):                            # no actuator read-out yet: nothing to estimate
+        h.step(topics=("imu", "pressure"))
+    assert not h.received["flow_gradient"]
+    for _ in range(60):
+        h.step()
+    assert len(h.received["flow_gradient"]) >= 40
+
+    msg = h.received["flow_gradient"][-1]
+    assert [(d.label, d.size, d.stride) for d in msg.layout.dim] == [("field", 2, 18), ("row", 3, 9), ("col", 3, 3)]
+    data = rc.gradient_from_msg(msg)
+    assert data.shape == (2, 3, 3) and np.all(np.isfinite(data))
+    # depth_shear in ENU map axes: dV_east/d(-up) and dV_north/d(-up) sit in column 2, rows 0 and 1
+    estimated = np.zeros((3, 3), dtype=bool)
+    estimated[0:2, 2] = True
+    assert np.all(data[1][estimated] > 0) and np.all(data[1][~estimated] == -1.0)
+    assert np.all(data[0][~estimated] == 0.0)
+    assert abs(data[0][1, 2] + SHEAR) < 3 * data[1][1, 2] + 0.5 * SHEAR   # north row, up column: -dU/dz
+
+    for topic in ("current", "estimator/odom"):
+        assert h.received[topic] and all(all_finite(m) for m in h.received[topic])
+    current, odom = h.received["current"][-1], h.received["estimator/odom"][-1]
+    assert current.header.frame_id == "map" and odom.header.frame_id == "map" and odom.child_frame_id == "base_link"
+    assert current.twist.covariance[0] >= 0.5 and current.twist.covariance[7] >= 0.5   # no GPS yet: uniform part unknown
+    u_r, var_u_r = odom.twist.twist.linear.x, odom.twist.covariance[0]                  # flow-relative, FLU
+    assert abs(u_r - h.sim.terms().v_r[0, 0]) < 3 * math.sqrt(var_u_r)
+    q = odom.pose.pose.orientation
+    assert q.w ** 2 + q.x ** 2 + q.y ** 2 + q.z ** 2 == pytest.approx(1.0)
+
+    nan_imu = rc.imu_msg(0.0, np.full(4, np.nan), np.zeros(3), np.zeros(3), COVARIANCES, "enu")
+    bad_joints = JointState(name=["moving_mass_position", "propeller"], position=[0.01])
+    nan_pressure = rc.pressure_msg(0.0, float("nan"), 1.0, "enu")
+    bad_fix = NavSatFix(latitude=float("inf"), longitude=0.0)
+    n_before = len(h.received["flow_gradient"])
+    for k in range(12):                            # garbage on every input, one at a time
+        h.step(garbage=[{"imu": nan_imu}, {"actuator_states": bad_joints}, {"pressure": nan_pressure}][k % 3])
+        h.pub["gps"].publish(bad_fix)
+    for _ in range(15):                            # and a few clean steps so a report falls due
+        h.step()
+    assert len(h.received["flow_gradient"]) > n_before
+    assert all(all_finite(m) for m in h.received["flow_gradient"])
+    assert h.estimator.rejected["imu"] >= 4 and h.estimator.rejected["actuator_states"] >= 4
+    assert h.estimator.rejected["pressure"] >= 4 and h.estimator.rejected["gps"] >= 10
+    report = {kv.key: kv.value for kv in h.received["/diagnostics"][-1].status[0].values}
+    assert report["rejected imu"] != "0" and report["running"] == "True" and report["n_resets"] == "0"
+
+    result = h.estimator.set_parameters([Parameter("flow_random_walk", value=1e-4)])[0]
+    assert not result.successful and "flow_random_walk" in result.reason
