@@ -1,4 +1,4 @@
-"""The flow-gradient estimator: an unscented filter on the full glider model (MODEL.md M1-M12).
+"""The flow-gradient estimator: an unscented filter on the full glider model (MODEL.md M1-M13).
 
 Inputs are the vehicle's own sensors only (``glider_sim.simulation.Measurement``):
 AHRS attitude, gyro rates, pressure depth, the measured actuator states and,
@@ -37,6 +37,7 @@ the estimated shear it gives the current at any depth.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 from dataclasses import dataclass
 from pathlib import Path
@@ -96,7 +97,7 @@ class EstimatorConfig:
     min_depth: float = 1.0                   # m, the filter pauses shallower than this (surface)
     gps_gap: float = 30.0                    # s, fixes further apart than this close a dive cycle
     current_prior_std: float = 1.0           # m/s, std of the current before a cycle closed
-    nis_window: int = 100                    # measurements in the NIS average
+    nis_window: int = 100                    # filter steps in the NIS average
 
     def __post_init__(self):
         for f in dataclasses.fields(self):
@@ -121,9 +122,9 @@ class EstimatorConfig:
         if not 0 < self.ukf_alpha <= 1:
             raise ConfigError("estimator.ukf_alpha", f"must be in (0, 1], got {self.ukf_alpha}")
         entries = np.atleast_1d(np.array(self.linear_entries, dtype=object))
-        if (entries.ndim != 1 or not len(entries) or len(set(entries.tolist())) != len(entries)
-                or not all(isinstance(e, (int, np.integer)) and not isinstance(e, bool) and 0 <= e <= 8
-                           for e in entries)):
+        integral = all(isinstance(e, (int, float, np.integer, np.floating)) and not isinstance(e, bool)
+                       and float(e).is_integer() and 0 <= e <= 8 for e in entries)
+        if entries.ndim != 1 or not len(entries) or not integral or len(set(entries.tolist())) != len(entries):
             raise ConfigError("estimator.linear_entries", "must be a non-empty list of distinct integers 0..8 "
                               f"(row-major indices 3 i + j of G), got {self.linear_entries!r}")
         object.__setattr__(self, "linear_entries", tuple(int(e) for e in entries))
@@ -440,6 +441,7 @@ class FlowEstimator:
                                             config.local_flow_random_walk, config.flow_random_walk, 0.0) ** 2
         self.n_dropped_nonfinite = self.n_dropped_out_of_order = self.n_resets = self.n_updates = 0
         self.last_reset_reason = ""
+        self.last_nis = math.nan                    # NIS of the latest filter step
         self.ukf: UnscentedKalmanFilter | None = None
         self._t = math.nan                          # time of the estimate, s
         self.running = False                        # False before the start and at the surface
@@ -558,12 +560,12 @@ class FlowEstimator:
         n_steps = max(1, math.ceil(dt / self.config.max_step - 1e-9))
         self.ukf.predict(lambda X: propagate(X, track, self._t, mid.t, n_steps, L, self.params),
                          np.diag(self._Q_rate * dt))
-        euler = np.array([quat_to_euler(m.q) for m in window])
+        euler = quat_to_euler(np.array([m.q for m in window]))
         euler = euler[0] + wrap(euler - euler[0])              # unwrapped about the first
         z = np.concatenate((euler.mean(axis=0), mid.omega, [np.mean([m.depth for m in window])]))
         innovation = self.ukf.update(z, lambda X: measure(X, L), self.R, measurement_diff)
         i = self.n_updates % self.config.nis_window
-        self._nis[i] = innovation.nis
+        self._nis[i] = self.last_nis = innovation.nis
         self._nu2[i] = innovation.nu ** 2 / np.diag(innovation.S)
         self.n_updates += 1
         self._t = mid.t
@@ -603,16 +605,21 @@ class FlowEstimator:
 
     def _diagnostics(self, min_eig: float, condition: float) -> Diagnostics:
         w = min(self.n_updates, self.config.nis_window)
-        dof = N_MEAS * max(w, 1)
         return Diagnostics(
             running=self.running, n_updates=self.n_updates,
             n_dropped_nonfinite=self.n_dropped_nonfinite, n_dropped_out_of_order=self.n_dropped_out_of_order,
             n_resets=self.n_resets, last_reset_reason=self.last_reset_reason,
             nis=float(self._nis[(self.n_updates - 1) % self.config.nis_window]) if w else math.nan,
             nis_mean=float(np.nanmean(self._nis)) if w else math.nan,
-            nis_bounds=(chi2.ppf(0.025, dof) / max(w, 1), chi2.ppf(0.975, dof) / max(w, 1)),
+            nis_bounds=nis_bounds(max(w, 1)),
             innovation_rms=np.sqrt(np.nanmean(self._nu2, axis=0)) if w else np.full(N_MEAS, math.nan),
             cov_min_eig=float(min_eig), cov_condition=float(condition), gps_cycles=self.current.cycles)
+
+
+@functools.lru_cache(maxsize=None)
+def nis_bounds(w: int) -> tuple[float, float]:
+    """95 % interval of the mean of w NIS values of a consistent filter (chi-square, N_MEAS w dof, / w)."""
+    return chi2.ppf(0.025, N_MEAS * w) / w, chi2.ppf(0.975, N_MEAS * w) / w
 
 
 def _half_vorticity(G: np.ndarray) -> np.ndarray:

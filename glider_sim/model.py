@@ -24,6 +24,7 @@ from typing import NamedTuple
 import numpy as np
 
 from .flow import FlowSample
+from .frames import quat_to_rot
 from .params import GliderParams
 
 try:
@@ -324,16 +325,23 @@ def derivative(x: np.ndarray, u: np.ndarray, flow: FlowSample, p: GliderParams) 
     return xdot[0] if np.ndim(x) == 1 else xdot
 
 
+@njit(cache=True)
+def _generalised_mass(x, constants, M, c_m):
+    c = constants[0]
+    m, c_m[:], J, _ = _masses(x, c)
+    M[:, :] = _mtot(m, c_m, J, c)
+
+
 def generalised_mass(x: np.ndarray, p: GliderParams) -> tuple[np.ndarray, np.ndarray]:
     """Mtot (6,6) (M6) and first mass moment c (3,) of one state."""
-    c = _constants_of(p)[0]
-    m, c_m, J, _ = _masses(np.ascontiguousarray(x, dtype=float), c)
-    return _mtot(m, c_m, J, c), c_m
+    M, c_m = np.empty((6, 6)), np.empty(3)
+    _generalised_mass(np.ascontiguousarray(x, dtype=float), _constants_of(p), M, c_m)
+    return M, c_m
 
 
 def mechanical_energy(x: np.ndarray, p: GliderParams) -> float:
     """T1 invariant E = 1/2 nu^T Mtot nu + g (|c| - c . k) (still water, mtilde = 0, fixed moving mass), J."""
     M, c_m = generalised_mass(x, p)
     nu = x[NU]
-    k = rotation(np.ascontiguousarray(x[QUAT]))[2, :]
+    k = quat_to_rot(x[QUAT])[2, :]
     return 0.5 * nu @ M @ nu + p.vehicle.g * (np.linalg.norm(c_m) - c_m @ k)

@@ -5,7 +5,7 @@ import pytest
 from glider_sim.flow import UniformFlow
 from glider_sim.frames import euler_to_quat
 from glider_sim.integrate import Plant, simulate
-from glider_sim.model import (ENERGY, M_B, MU, MUDOT, N_STATE, OMEGA, POS, QUAT, R_PX, RDOT_PX, VEL, cross)
+from glider_sim.model import ENERGY, M_B, MU, MUDOT, N_STATE, OMEGA, POS, QUAT, R_PX, RDOT_PX, VEL
 from glider_sim.params import GliderParams
 
 P = GliderParams()
@@ -80,7 +80,7 @@ def test_lead_screw_and_roll_drive_hold_the_mass_against_gravity_in_a_steady_gli
     assert np.abs(te.xdot[0, 7:13]).max() < 1e-7
     k, r_p = te.k[0], te.r_p[0]
     w = sim.x[OMEGA]
-    a_p = cross(w, sim.x[VEL]) + cross(w, cross(w, r_p))      # steady turn: centripetal terms only
+    a_p = np.cross(w, sim.x[VEL]) + np.cross(w, np.cross(w, r_p))      # steady turn: centripetal terms only
     F = P.vehicle.m_p * (a_p - P.vehicle.g * k)
     assert te.u_px[0] == pytest.approx(F[0], rel=1e-6)
     assert te.u_mu[0] == pytest.approx(np.array([0.0, -r_p[2], r_p[1]]) @ F, rel=1e-6)

@@ -119,7 +119,7 @@ def test_estimator_node_publishes_the_documented_layout_and_survives_garbage(har
         assert h.received[topic] and all(all_finite(m) for m in h.received[topic])
     current, odom = h.received["current"][-1], h.received["estimator/odom"][-1]
     assert current.header.frame_id == "map" and odom.header.frame_id == "map" and odom.child_frame_id == "base_link"
-    assert current.twist.covariance[0] >= 0.5 and current.twist.covariance[7] >= 0.5   # no GPS yet: uniform part unknown
+    assert current.twist.covariance[0] >= 0.5 and current.twist.covariance[7] >= 0.5   # no GPS yet: unknown
     u_r, var_u_r = odom.twist.twist.linear.x, odom.twist.covariance[0]                  # flow-relative, FLU
     assert abs(u_r - h.sim.terms().v_r[0, 0]) < 3 * math.sqrt(var_u_r)
     q = odom.pose.pose.orientation
