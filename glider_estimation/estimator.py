@@ -283,8 +283,8 @@ def propagate(X: np.ndarray, track: ActuatorTrack, t0: float, t1: float, n_steps
     zeros = np.zeros((N, 3))
 
     def f(state, inputs):
+        """Derivative at one RK4 stage (state: a fresh array; its actuator columns are set here)."""
         position, rate, u = inputs
-        state = state.copy()
         state[:, model.R_PX], state[:, model.RDOT_PX] = position[0], rate[0]
         state[:, model.MU], state[:, model.MUDOT] = position[1] - mu_offset, rate[1]
         state[:, model.M_B] = position[2] + net_mass_error

@@ -93,10 +93,10 @@ class UnscentedKalmanFilter:
     def n(self) -> int:
         return self.P.shape[0]
 
-    def sigma_points(self, L: np.ndarray) -> np.ndarray:
-        """The 2n+1 sigma points of (x, P = L L^T), stacked along axis 0."""
+    def sigma_points(self, L: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The 2n+1 sigma points of (x, P = L L^T), stacked along axis 0, and their offsets (tangent)."""
         offsets = self.gamma * np.concatenate((np.zeros((1, self.n)), L.T, -L.T))
-        return self.add(np.broadcast_to(self.x, (2 * self.n + 1,) + self.x.shape), offsets)
+        return self.add(np.broadcast_to(self.x, (2 * self.n + 1,) + self.x.shape), offsets), offsets
 
     def _mean(self, points: np.ndarray, add: Add, diff: Diff, iterations: int) -> tuple[np.ndarray, np.ndarray]:
         """Weighted mean of points on the manifold (Gauss-Newton from point 0) and the deviations from it."""
@@ -107,7 +107,7 @@ class UnscentedKalmanFilter:
 
     def predict(self, fx: Callable[[np.ndarray], np.ndarray], Q: np.ndarray, iterations: int = 1) -> None:
         """Time update: x, P <- mean and covariance of fx(sigma points) plus additive noise Q (tangent)."""
-        points = fx(self.sigma_points(cholesky(self.P)))
+        points = fx(self.sigma_points(cholesky(self.P))[0])
         x, dX = self._mean(points, self.add, self.diff, iterations)
         self._set(x, (self.Wc[:, None] * dX).T @ dX + Q)
 
@@ -115,10 +115,9 @@ class UnscentedKalmanFilter:
                z_diff: Diff = vector_diff) -> Innovation:
         """Measurement update with z = hx(x) + noise of covariance R; returns the innovation."""
         L = cholesky(self.P)
-        X = self.sigma_points(L)
+        X, dX = self.sigma_points(L)
         Z = hx(X)
         z_hat, dZ = self._mean(Z, vector_add, z_diff, 1)
-        dX = self.diff(X, self.x)
         Pzz = (self.Wc[:, None] * dZ).T @ dZ
         Pxz = (self.Wc[:, None] * dX).T @ dZ
         S = Pzz + R

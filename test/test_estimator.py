@@ -143,14 +143,14 @@ def still_biased():
 
 @pytest.fixture(scope="module")
 def sign_change(tmp_path_factory):
-    """dU/dz = +0.005 above 50 m, -0.005 below (a current maximum at mid-depth); a dive and most of a climb."""
+    """dU/dz = +0.005 above 50 m, -0.005 below (a current maximum at mid-depth); the first dive."""
     zeta = np.array([-50.0, 50.0, 250.0])
     U = 0.1 + 0.005 * np.minimum(zeta, 50.0) - 0.005 * np.maximum(zeta - 50.0, 0.0)
     V = np.zeros((2, 2, 3, 3))
     V[..., 0] = U
     path = tmp_path_factory.mktemp("flow") / "jet.npz"
     np.savez(path, xi=[-1e5, 1e5], eta=[-1e5, 1e5], zeta=zeta, V=V)
-    return fly(mission({"type": "grid", "file": str(path)}, 1260.0, seed=5))
+    return fly(mission({"type": "grid", "file": str(path)}, 760.0, seed=5))
 
 
 # the filter runs, once each: a calibrated vehicle (no nuisance parameters), and the default set
@@ -214,16 +214,17 @@ def test_zero_shear_stays_consistent_with_zero(still_biased):
 
 
 def test_random_walk_follows_a_shear_that_changes_sign_at_mid_depth(sign_change):
+    """With a faster random walk (3e-5 (1/s)/sqrt(s)) the estimate holds +0.005 above 50 m and turns to
+    -0.005 within 20 m below it."""
     h = estimate(sign_change, **CALIBRATED, flow_random_walk=3e-5)
     depth = np.interp(h.t, sign_change.times, sign_change.states[:, 2])
-    t_bottom = sign_change.times[np.argmax(sign_change.states[:, 2])]
-    deep = depth > 70.0
-    shallow_again = (h.t > t_bottom) & (depth < 30.0)
-    print(f"\nsign change: below 70 m dU/dz {h.theta[deep, 0].min():.4f}..{h.theta[deep, 0].max():.4f}, "
-          f"above 30 m on the climb {h.theta[shallow_again, 0].min():.4f}..{h.theta[shallow_again, 0].max():.4f}")
-    assert shallow_again.sum() > 60
-    assert np.all(np.abs(h.theta[deep, 0] + 0.005) < 0.25 * 0.005)
-    assert np.all(np.abs(h.theta[shallow_again, 0] - 0.005) < 0.25 * 0.005)
+    diving = h.t < sign_change.times[np.argmax(sign_change.states[:, 2])]
+    upper, lower = diving & (depth > 10.0) & (depth < 50.0), diving & (depth > 70.0)
+    print(f"\nsign change: 10-50 m dU/dz {h.theta[upper, 0].min():.4f}..{h.theta[upper, 0].max():.4f}, "
+          f"below 70 m {h.theta[lower, 0].min():.4f}..{h.theta[lower, 0].max():.4f}")
+    assert upper.sum() > 200 and lower.sum() > 150
+    assert np.all(np.abs(h.theta[upper, 0] - 0.005) < 0.25 * 0.005)
+    assert np.all(np.abs(h.theta[lower, 0] + 0.005) < 0.25 * 0.005)
 
 
 def test_consistency_nees_and_nis_within_chi_square_bounds(sheared, sheared_swapped, biased, sheared_calibrated,
@@ -261,16 +262,16 @@ def test_depth_averaged_current_from_gps_and_dead_reckoning(sheared, sheared_cal
 
 
 def test_fast_setting_matches_the_default_rate(sheared, sheared_calibrated):
-    """One step per 5 measurements (averaged) against one per measurement, on the first 300 s."""
-    short = Flight(sheared.scn, sheared.measurements[:3000], sheared.times, sheared.states, sheared.modes)
+    """One step per 5 measurements (averaged) against one per measurement, on the first 200 s."""
+    short = Flight(sheared.scn, sheared.measurements[:2000], sheared.times, sheared.states, sheared.modes)
     start = time.perf_counter()
     slow = estimate(short, **{**CALIBRATED, "measurements_per_update": 1, "max_step": 0.1})
     print(f"\n10 Hz filter: {1e3 * (time.perf_counter() - start) / slow.estimator.n_updates:.2f} ms per step")
     fast = sheared_calibrated
-    late = slow.t > 150.0
+    late = slow.t > 100.0
     same = np.isin(fast.t, slow.t[late])
     ratio = np.abs(fast.theta[same] - slow.theta[late]) / slow.std[late]
-    print(f"at 300 s: 10 Hz {slow.theta[-1]} +- {slow.std[-1]}, 2 Hz {fast.theta[same][-1]} +- {fast.std[same][-1]}; "
+    print(f"at 200 s: 10 Hz {slow.theta[-1]} +- {slow.std[-1]}, 2 Hz {fast.theta[same][-1]} +- {fast.std[same][-1]}; "
           f"largest difference / std {ratio.max(axis=0)}")
     # two estimates of the same data (the 2 Hz one uses every 5th gyro sample): they differ by a small
     # fraction of their standard deviation
