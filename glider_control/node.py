@@ -19,10 +19,8 @@ import dataclasses
 import sys
 
 import numpy as np
-import rclpy
 from diagnostic_msgs.msg import DiagnosticArray
 from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import FluidPressure, Imu, JointState
@@ -31,6 +29,7 @@ from std_msgs.msg import String
 from glider_sim import ros_convert as rc
 from glider_sim.frames import body_vector_from_ros, check_convention, quat_from_ros
 from glider_sim.params import ConfigError, GliderParams
+from glider_sim.ros_main import spin
 
 from .controller import Controller
 from .mission import RUNTIME_KEYS, MissionConfig
@@ -138,21 +137,7 @@ class ControllerNode(Node):
 
 
 def main(argv=None) -> int:
-    rclpy.init(args=argv)
-    try:
-        node = ControllerNode()
-    except ConfigError as e:
-        print(f"controller: error: {e}", file=sys.stderr)
-        rclpy.try_shutdown()
-        return 2
-    try:
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
-    return 0
+    return spin(ControllerNode, "controller", argv)
 
 
 if __name__ == "__main__":

@@ -15,7 +15,6 @@ from __future__ import annotations
 import sys
 import time
 
-import rclpy
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import TwistStamped
 from nav_msgs.msg import Odometry
@@ -23,7 +22,6 @@ from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
-from rclpy.signals import SignalHandlerOptions
 from rosgraph_msgs.msg import Clock as ClockMsg
 from sensor_msgs.msg import BatteryState, FluidPressure, Imu, JointState, NavSatFix
 from std_msgs.msg import Float64MultiArray
@@ -33,7 +31,7 @@ from . import ros_convert as rc
 from .actuators import travel_limits
 from .model import ENERGY
 from .params import ConfigError
-from .recorder import spin_until_signal
+from .ros_main import spin
 from .scenario import load_scenario
 from .sensors import geodetic_from_local
 from .simulation import NonFiniteState, Simulation
@@ -248,19 +246,7 @@ class Simulator(Node):
 
 
 def main(args=None) -> int:
-    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
-    try:
-        node = Simulator()
-    except ConfigError as e:
-        print(f"simulator: invalid parameter {e}", file=sys.stderr)
-        rclpy.try_shutdown()
-        return 2
-    try:
-        spin_until_signal(node)
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
-    return 0
+    return spin(Simulator, "simulator", args)
 
 
 if __name__ == "__main__":

@@ -22,7 +22,6 @@ from __future__ import annotations
 import argparse
 import importlib
 import shutil
-import signal
 import struct
 import sys
 import time
@@ -32,13 +31,14 @@ from typing import Mapping
 import rclpy
 from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.event_handler import SubscriptionEventCallbacks
-from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rclpy.signals import SignalHandlerOptions
 from rosbags.interfaces import Qos, QosDurability, QosHistory, QosLiveliness, QosReliability, QosTime
 from rosbags.rosbag2 import Reader, StoragePlugin, Writer, WriterError
 from rosbags.typesys import Stores, get_typestore
+
+from .ros_main import spin_until_signal
 
 STORAGES = {"mcap": StoragePlugin.MCAP, "sqlite3": StoragePlugin.SQLITE3}
 ALWAYS = ("/clock", "/diagnostics")
@@ -196,22 +196,6 @@ def recover(bag: Path) -> int:
     rebuilt.rename(bag)
     rebuilt.parent.rmdir()
     return count
-
-
-def spin_until_signal(node: Node) -> None:
-    """Spin ``node`` until SIGINT or SIGTERM. The signal only sets a flag, so the loop ends between
-    two callbacks: no exception lands in the middle of one (of a bag write, say)."""
-    stop = []
-    previous = {sig: signal.signal(sig, lambda *_: stop.append(True)) for sig in (signal.SIGINT, signal.SIGTERM)}
-    executor = SingleThreadedExecutor()
-    executor.add_node(node)
-    try:
-        while not stop and rclpy.ok():
-            executor.spin_once(timeout_sec=0.1)
-    finally:
-        executor.remove_node(node)
-        for sig, handler in previous.items():
-            signal.signal(sig, handler)
 
 
 def main(args=None) -> int:
