@@ -44,13 +44,12 @@ from pathlib import Path
 from typing import Any, Mapping
 
 import numpy as np
-import yaml
 from scipy.stats import chi2
 
 from glider_sim import model
 from glider_sim.flow import FlowSample
 from glider_sim.frames import quat_multiply, quat_to_euler, quat_to_rot
-from glider_sim.params import ConfigError, GliderParams, as_float, ros_parameters
+from glider_sim.params import ConfigError, GliderParams, as_float, read_yaml, ros_parameters
 from glider_sim.simulation import Measurement
 
 from .flow_models import FlowModel, make_flow_model
@@ -142,11 +141,7 @@ class EstimatorConfig:
     @classmethod
     def from_file(cls, path: str | Path, overrides: Mapping[str, Any] | None = None) -> "EstimatorConfig":
         """From a ROS 2 parameter file (``/**/estimator: ros__parameters: {...}``) plus overrides."""
-        path = Path(path)
-        try:
-            doc = yaml.safe_load(path.read_text())
-        except (OSError, yaml.YAMLError) as e:
-            raise ConfigError(str(path), f"cannot read estimator file: {e}") from None
+        doc = read_yaml(path, "estimator file")
         return cls.from_dict({**ros_parameters(doc, str(path)), **(overrides or {})})
 
     @property

@@ -28,12 +28,10 @@ import math
 import sys
 
 import numpy as np
-import rclpy
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import TwistWithCovarianceStamped
 from nav_msgs.msg import Odometry
 from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import FluidPressure, Imu, JointState, NavSatFix
@@ -43,6 +41,7 @@ from glider_sim import ros_convert as rc
 from glider_sim.frames import (body_vector_from_ros, body_vector_to_ros, check_convention, frame_ids,
                                gradient_to_ros, quat_from_ros, quat_to_rot, quat_to_ros, world_vector_to_ros)
 from glider_sim.params import ConfigError, GliderParams, as_float
+from glider_sim.ros_main import spin
 from glider_sim.sensors import SensorSuite, local_from_geodetic
 from glider_sim.simulation import Measurement
 
@@ -229,21 +228,7 @@ def _set_twist(twist, linear, angular, linear_cov, angular_cov) -> None:
 
 
 def main(argv=None) -> int:
-    rclpy.init(args=argv)
-    try:
-        node = EstimatorNode()
-    except ConfigError as e:
-        print(f"estimator: error: {e}", file=sys.stderr)
-        rclpy.try_shutdown()
-        return 2
-    try:
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
-    return 0
+    return spin(EstimatorNode, "estimator", argv)
 
 
 if __name__ == "__main__":

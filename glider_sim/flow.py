@@ -27,9 +27,8 @@ from pathlib import Path
 from typing import Any, Mapping, Sequence
 
 import numpy as np
-import yaml
 
-from glider_sim.params import ConfigError, as_float, as_matrix3, as_vector, check_positive
+from glider_sim.params import ConfigError, as_float, as_matrix3, as_vector, check_positive, read_yaml
 
 
 @dataclass(frozen=True)
@@ -319,11 +318,7 @@ def make_flow(spec: Mapping[str, Any], base_dir: Path | None = None) -> Flow:
 def load_flow(path: str | Path) -> Flow:
     """Build a flow from a YAML file holding one spec mapping (files relative to it)."""
     path = Path(path)
-    try:
-        spec = yaml.safe_load(path.read_text())
-    except (OSError, yaml.YAMLError) as e:
-        raise ConfigError(str(path), f"cannot read flow file: {e}") from None
-    return make_flow(spec, path.parent)
+    return make_flow(read_yaml(path, "flow file"), path.parent)
 
 
 def _build(spec: Any, base_dir: Path | None, name: str) -> Flow:

@@ -262,13 +262,18 @@ def ros_parameters(doc: Any, source: str) -> dict[str, Any]:
     return entry["ros__parameters"]
 
 
-def load_params(path: str | Path, overrides: Mapping[str, Any] | None = None) -> GliderParams:
-    """Read a vehicle file (ROS parameter-file form) and apply optional flat overrides."""
+def read_yaml(path: str | Path, what: str, field_name: str | None = None) -> Any:
+    """The YAML document in ``path``; ConfigError (naming ``field_name``, default the path) if unreadable."""
     path = Path(path)
     try:
-        doc = yaml.safe_load(path.read_text())
+        return yaml.safe_load(path.read_text())
     except (OSError, yaml.YAMLError) as e:
-        raise ConfigError(str(path), f"cannot read vehicle file: {e}") from None
+        raise ConfigError(field_name or str(path), f"cannot read {what} {path}: {e}") from None
+
+
+def load_params(path: str | Path, overrides: Mapping[str, Any] | None = None) -> GliderParams:
+    """Read a vehicle file (ROS parameter-file form) and apply optional flat overrides."""
+    doc = read_yaml(path, "vehicle file")
     values = dict(ros_parameters(doc, str(path)))
     values.update(overrides or {})
     return GliderParams().replace(values)

@@ -23,14 +23,13 @@ from pathlib import Path
 from typing import Any, Mapping
 
 import numpy as np
-import yaml
 
 from .actuators import SETPOINT_NAMES, travel_limits
 from .flow import Flow, load_flow, make_flow
 from .frames import euler_to_quat, quat_to_euler, quat_to_rot
 from .integrate import Plant
 from .model import ENERGY, M_B, MU, N_STATE, OMEGA, POS, QUAT, R_PX, VEL
-from .params import ConfigError, GliderParams, as_float, as_vector, load_params
+from .params import ConfigError, GliderParams, as_float, as_vector, load_params, read_yaml
 from .share import share_dir
 from .simulation import Simulation
 
@@ -216,11 +215,7 @@ def _prefixed(prefix: str, build):
 def load_scenario(path: str | Path) -> Scenario:
     """Read and validate a scenario YAML file (files in it relative to its folder, then the share dir)."""
     path = Path(path)
-    try:
-        doc = yaml.safe_load(path.read_text())
-    except (OSError, yaml.YAMLError) as e:
-        raise ConfigError(str(path), f"cannot read scenario: {e}") from None
-    return parse_scenario(doc, path.parent, path)
+    return parse_scenario(read_yaml(path, "scenario"), path.parent, path)
 
 
 def default_scenario_path() -> Path:

@@ -31,11 +31,10 @@ from pathlib import Path
 from typing import Any, Callable, Iterator, Mapping
 
 import numpy as np
-import yaml
 
 from .compare import METRICS, PAIRS, compare, pair_name, start_at_trim
 from .model import M_B, MU, R_PX
-from .params import ConfigError, as_float
+from .params import ConfigError, as_float, read_yaml
 from .particle import steady_glide
 from .scenario import parse_scenario, write_csv
 
@@ -70,10 +69,7 @@ def set_path(doc: dict, path: str, value: Any) -> None:
 def load_sweep(path: str | Path) -> tuple[list[str], list[tuple], list[dict], Path, bool]:
     """Read a sweep file: (grid keys, row values, scenario documents, their base folder, start_at_trim)."""
     path = Path(path)
-    try:
-        doc = yaml.safe_load(path.read_text())
-    except (OSError, yaml.YAMLError) as e:
-        raise ConfigError(str(path), f"cannot read sweep: {e}") from None
+    doc = read_yaml(path, "sweep")
     if not isinstance(doc, Mapping):
         raise ConfigError("sweep", f"must be a mapping with keys {', '.join(sorted(_KEYS))}")
     for key in doc:
@@ -82,10 +78,7 @@ def load_sweep(path: str | Path) -> tuple[list[str], list[tuple], list[dict], Pa
     if not isinstance(doc.get("scenario"), str):
         raise ConfigError("scenario", "required: the scenario file, relative to the sweep file")
     scenario_path = path.parent / doc["scenario"]
-    try:
-        base_doc = yaml.safe_load(scenario_path.read_text())
-    except (OSError, yaml.YAMLError) as e:
-        raise ConfigError("scenario", f"cannot read {scenario_path}: {e}") from None
+    base_doc = read_yaml(scenario_path, "scenario", "scenario")
     start = doc.get("start_at_trim", True)
     if not isinstance(start, bool):
         raise ConfigError("start_at_trim", f"must be true or false, got {start!r}")
