@@ -51,6 +51,11 @@ class Flow:
         """Flow velocity (N, 3), m/s, NED."""
         return self.sample(X, t).V
 
+    def affine(self, t: float):
+        """``(V0, dV0dt, G)`` when the flow is ``V = V0(t) + G X`` everywhere at time t (the plant then
+        integrates a step in one compiled call), else None."""
+        return None
+
 
 def _filled(n: int, value: np.ndarray) -> np.ndarray:
     """A new (n, *value.shape) array, each row a copy of ``value``."""
@@ -69,6 +74,9 @@ class UniformFlow(Flow):
         n = len(X)
         return FlowSample(_filled(n, self.V), np.zeros((n, 3)), np.zeros((n, 3, 3)))
 
+    def affine(self, t: float):
+        return self.V, np.zeros(3), np.zeros((3, 3))
+
 
 class TidalFlow(Flow):
     """Uniform current oscillating in time: V = V_mean + V_amp sin(2 pi t / period + phase),
@@ -86,12 +94,15 @@ class TidalFlow(Flow):
         self._omega = 2.0 * math.pi / self.period
         self._dV_amp = self._omega * self.V_amp       # amplitude of dV/dt, m/s^2
 
+    def affine(self, t: float):
+        arg = self._omega * float(t) + self.phase
+        return self.V_mean + self.V_amp * math.sin(arg), self._dV_amp * math.cos(arg), np.zeros((3, 3))
+
     def sample(self, X, t) -> FlowSample:
         n = len(X)
         if np.ndim(t) == 0:                           # one time for all points
-            arg = self._omega * float(t) + self.phase
-            V = _filled(n, self.V_mean + self.V_amp * math.sin(arg))
-            dVdt = _filled(n, self._dV_amp * math.cos(arg))
+            V, dVdt, _ = self.affine(t)
+            V, dVdt = _filled(n, V), _filled(n, dVdt)
         else:                                         # one time per point, (N,)
             arg = (self._omega * np.asarray(t, dtype=float) + self.phase)[:, None]
             V = self.V_mean + self.V_amp * np.sin(arg)
@@ -115,6 +126,9 @@ class LinearFlow(Flow):
         n = len(X)
         return FlowSample(X @ self._GT + self.V0, np.zeros((n, 3)), _filled(n, self.G))
 
+    def affine(self, t: float):
+        return self.V0, np.zeros(3), self.G
+
 
 class StagnationFlow(Flow):
     """2-D stagnation-point flow in the horizontal plane: V = [a xi, -a eta, 0], a in 1/s."""
@@ -129,6 +143,9 @@ class StagnationFlow(Flow):
         V[:, 0] = self.a * X[:, 0]
         V[:, 1] = -self.a * X[:, 1]
         return FlowSample(V, np.zeros((n, 3)), _filled(n, self._G))
+
+    def affine(self, t: float):
+        return np.zeros(3), np.zeros(3), self._G
 
 
 class VortexFlow(Flow):
@@ -190,6 +207,12 @@ class SumFlow(Flow):
         samples = [f.sample(X, t) for f in self.flows]
         return FlowSample(sum(s.V for s in samples), sum(s.dVdt for s in samples),
                           sum(s.G for s in samples))
+
+    def affine(self, t: float):
+        parts = [f.affine(t) for f in self.flows]
+        if any(p is None for p in parts):
+            return None
+        return tuple(sum(p[i] for p in parts) for i in range(3))
 
 
 def _axis(name: str, key: str, a: Any) -> np.ndarray:

@@ -16,7 +16,7 @@ from scipy.integrate import solve_ivp
 from .actuators import _servo_batch, servo_input, servo_limits
 from .flow import Flow
 from .model import (M_B, MU, MUDOT, N_AUX, N_INPUT, POS, QUAT, R_PX, RDOT_PX, Terms, _constants_of, _kernel,
-                    evaluate, njit)
+                    evaluate, mv, njit)
 from .params import GliderParams
 
 
@@ -53,7 +53,20 @@ class Plant:
         return x
 
     def step(self, t: float, x: np.ndarray, setpoint: np.ndarray, dt: float) -> np.ndarray:
-        """One classical RK4 step of length dt (s)."""
+        """One classical RK4 step of length dt (s).
+
+        In an affine flow (``V = V0(t) + G X``: uniform, tidal, linear, stagnation and their sums) the
+        four stages run in one compiled call, with the flow at each stage's position and time exactly
+        as the general path samples it; other flows are sampled in Python at every stage.
+        """
+        stages = [self.flow.affine(t + h) for h in (0.0, 0.5 * dt, dt)]
+        if all(a is not None for a in stages):
+            x2 = np.ascontiguousarray(x.reshape(-1, x.shape[-1]))
+            out = np.empty(x2.shape)
+            _rk4_affine(x2, np.asarray(setpoint, dtype=float).reshape(-1, 3), self.limits,
+                        np.array([a[0] for a in stages]), np.array([a[1] for a in stages]),
+                        np.ascontiguousarray(stages[0][2], dtype=float), _constants_of(self.params), dt, out)
+            return out.reshape(x.shape)
         k1 = self.rhs(t, x, setpoint)
         k2 = self.rhs(t + 0.5 * dt, x + 0.5 * dt * k1, setpoint)
         k3 = self.rhs(t + 0.5 * dt, x + 0.5 * dt * k2, setpoint)
@@ -71,6 +84,26 @@ def _servo_and_model(x, sp, lim, V_f, dVdt, G, constants, xdot):
     c = constants[0]
     for i in range(n):
         _kernel(x[i], u[i], V_f[i], dVdt[i], G[i], c, xdot[i], aux)
+
+
+@njit(cache=True)
+def _rk4_affine(x, sp, lim, V0, dV0, G, constants, dt, out):
+    """RK4 steps of states x (N,19) in the flow V = V0 + G X; V0, dV0 (3,3) are the rows at t, t + dt/2
+    and t + dt. The same stages, servo, model and projection as Plant.step's general path."""
+    c = constants[0]
+    k = np.empty((4, x.shape[1]))
+    xs = np.empty((1, x.shape[1]))
+    u = np.empty((1, N_INPUT))
+    aux = np.empty(N_AUX)
+    for i in range(x.shape[0]):
+        j = min(i, sp.shape[0] - 1)
+        for s in range(4):
+            row = (s + 1) // 2                               # stage times t, t + dt/2, t + dt/2, t + dt
+            xs[0] = x[i] if s == 0 else x[i] + (dt if s == 3 else 0.5 * dt) * k[s - 1]
+            _servo_batch(xs, sp[j:j + 1], lim, u)
+            _kernel(xs[0], u[0], V0[row] + mv(G, xs[0, :3]), dV0[row], G, c, k[s], aux)
+        out[i] = x[i] + (dt / 6.0) * (k[0] + 2.0 * k[1] + 2.0 * k[2] + k[3])
+    _project(out, lim)
 
 
 @njit(cache=True)
