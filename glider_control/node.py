@@ -22,19 +22,17 @@ import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray
 from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
 from rclpy.node import Node
-from rclpy.qos import QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import FluidPressure, Imu, JointState
 from std_msgs.msg import String
 
 from glider_sim import ros_convert as rc
 from glider_sim.frames import body_vector_from_ros, check_convention, quat_from_ros
 from glider_sim.params import ConfigError, GliderParams
-from glider_sim.ros_main import spin
+from glider_sim.ros_main import RELIABLE, spin
 
 from .controller import Controller
 from .mission import RUNTIME_KEYS, MissionConfig
 
-RELIABLE = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
 VEHICLE_FIELDS = tuple(GliderParams().flat())
 MISSION_FIELDS = tuple(f.name for f in dataclasses.fields(MissionConfig))
 

@@ -33,7 +33,6 @@ from geometry_msgs.msg import TwistWithCovarianceStamped
 from nav_msgs.msg import Odometry
 from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
 from rclpy.node import Node
-from rclpy.qos import QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import FluidPressure, Imu, JointState, NavSatFix
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 
@@ -41,13 +40,12 @@ from glider_sim import ros_convert as rc
 from glider_sim.frames import (body_vector_from_ros, body_vector_to_ros, check_convention, frame_ids,
                                gradient_to_ros, quat_from_ros, quat_to_rot, quat_to_ros, world_vector_to_ros)
 from glider_sim.params import ConfigError, GliderParams, as_float
-from glider_sim.ros_main import spin
+from glider_sim.ros_main import RELIABLE, spin
 from glider_sim.sensors import SensorSuite, local_from_geodetic
 from glider_sim.simulation import Measurement
 
 from .estimator import EstimatorConfig, FlowEstimate, FlowEstimator
 
-RELIABLE = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
 VEHICLE_FIELDS = tuple(GliderParams().flat())
 CONFIG_FIELDS = tuple(f.name for f in dataclasses.fields(EstimatorConfig))
 NODE_DEFAULTS = {"estimator_rate": 10.0, "frame_convention": "enu", "gps_origin_lat": 0.0, "gps_origin_lon": 0.0}

@@ -31,12 +31,11 @@ from . import ros_convert as rc
 from .actuators import travel_limits
 from .model import ENERGY
 from .params import ConfigError
-from .ros_main import spin
+from .ros_main import RELIABLE, spin
 from .scenario import load_scenario
 from .sensors import geodetic_from_local
 from .simulation import NonFiniteState, Simulation
 
-RELIABLE = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
 CLOCK_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.BEST_EFFORT)
 TOPICS = {"imu": Imu, "pressure": FluidPressure, "actuator_states": JointState, "gps": NavSatFix,
           "battery": BatteryState, "ground_truth/odom": Odometry, "ground_truth/current": TwistStamped,

@@ -8,9 +8,13 @@ from typing import Callable
 import rclpy
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
+from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rclpy.signals import SignalHandlerOptions
 
 from .params import ConfigError
+
+# sensors, truth and commands (INTERFACES.md): reliable, keep-last 10
+RELIABLE = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
 
 
 def spin_until_signal(node: Node) -> None:

@@ -14,7 +14,10 @@ import sys
 import time
 from pathlib import Path
 
+import numpy as np
 import yaml
+
+from glider_sim.ros_main import RELIABLE
 
 REPO = Path(__file__).resolve().parent.parent
 
@@ -117,3 +120,52 @@ def write_scenario(path: Path, **changes) -> Path:
     doc.update(changes)
     path.write_text(yaml.safe_dump(doc))
     return path
+
+
+class SensorFeed:
+    """A Simulation publishing the simulator's sensor topics on sim time to one node under test, in one
+    executor with a listener node (``self.node``). ``extra_publishers``: more topics the harness feeds."""
+
+    COVARIANCES = [np.eye(3) * 1e-6] * 3
+
+    def __init__(self, context, sim, node_under_test, extra_publishers=()):
+        from rclpy.executors import SingleThreadedExecutor
+        from rclpy.node import Node
+        from rosgraph_msgs.msg import Clock
+        from sensor_msgs.msg import FluidPressure, Imu, JointState
+        self.sim, self.params, self.tested = sim, sim.params, node_under_test
+        self.node = Node("harness", context=context)
+        self.clock = self.node.create_publisher(Clock, "/clock", RELIABLE)
+        self.pub = {name: self.node.create_publisher(kind, name, RELIABLE) for name, kind in
+                    (("imu", Imu), ("pressure", FluidPressure), ("actuator_states", JointState),
+                     *extra_publishers)}
+        self.executor = SingleThreadedExecutor(context=context)
+        self.executor.add_node(self.tested)
+        self.executor.add_node(self.node)
+
+    def wait_for_discovery(self):
+        """Until the node under test hears every publisher of the harness."""
+        for _ in range(200):
+            self.executor.spin_once(timeout_sec=0.01)
+            if all(p.get_subscription_count() for p in self.pub.values()) and self.clock.get_subscription_count():
+                return
+
+    def publish_sensors(self, topics, garbage=None, spins=5, timeout=0.005):
+        """Publish /clock and the sensors at sim time t (``garbage``: messages replacing some), then spin."""
+        from glider_sim import ros_convert as rc
+        t, m = self.sim.t, self.sim.measure()
+        self.clock.publish(rc.clock_msg(t))
+        msgs = {"imu": rc.imu_msg(t, m.q, m.omega, m.specific_force, self.COVARIANCES, "enu"),
+                "pressure": rc.pressure_msg(t, m.pressure, 1.0, "enu"),
+                "actuator_states": rc.actuator_state_msg(t, m.actuators, m.actuator_rates, np.zeros(3),
+                                                         self.params.vehicle.m_b0, "enu")}
+        msgs.update(garbage or {})
+        for name in topics:
+            self.pub[name].publish(msgs[name])
+        for _ in range(spins):
+            self.executor.spin_once(timeout_sec=timeout)
+
+    def close(self):
+        self.executor.shutdown()
+        self.tested.destroy_node()
+        self.node.destroy_node()

@@ -6,11 +6,8 @@ import math
 import numpy as np
 import pytest
 import rclpy
-from rclpy.executors import SingleThreadedExecutor
-from rclpy.node import Node
 from rclpy.parameter import Parameter
-from rosgraph_msgs.msg import Clock
-from sensor_msgs.msg import FluidPressure, Imu, JointState
+from sensor_msgs.msg import JointState
 from std_msgs.msg import String
 
 from glider_control.node import RELIABLE, ControllerNode
@@ -20,65 +17,40 @@ from glider_sim.actuators import travel_limits
 from glider_sim.flow import UniformFlow
 from glider_sim.params import GliderParams
 from glider_sim.simulation import Simulation
+from ros_helpers import SensorFeed
 
 TIMEOUT = 2.0        # s, the node's sensor_timeout here
 DT = 0.1             # s, physics step = sensor period
-COVARIANCES = [np.eye(3) * 1e-6] * 3
 
 
-class Harness:
-    """A Simulation publishing like the simulator node, plus a listener of the controller's outputs."""
+class Harness(SensorFeed):
+    """The simulator's sensor topics from a Simulation, a listener of the controller's outputs, and the
+    last command applied to the simulation before each step."""
 
     def __init__(self, context):
-        self.params = GliderParams()
-        trim = glide_trim(self.params, 0.35, math.radians(25.0))
-        self.sim = Simulation(self.params, UniformFlow([0.0, 0.0, 0.0]), trim.state(X=(0.0, 0.0, 10.0)), DT,
-                              seed=1)
+        params = GliderParams()
+        trim = glide_trim(params, 0.35, math.radians(25.0))
+        sim = Simulation(params, UniformFlow([0.0, 0.0, 0.0]), trim.state(X=(0.0, 0.0, 10.0)), DT, seed=1)
         self.controller = ControllerNode(context=context, parameter_overrides=[
             Parameter("use_sim_time", value=True), Parameter("sensor_timeout", value=TIMEOUT),
             Parameter("control_rate", value=2.0)])
-        self.node = Node("harness", context=context)
-        self.clock = self.node.create_publisher(Clock, "/clock", RELIABLE)
-        self.pub = {"imu": self.node.create_publisher(Imu, "imu", RELIABLE),
-                    "pressure": self.node.create_publisher(FluidPressure, "pressure", RELIABLE),
-                    "actuator_states": self.node.create_publisher(JointState, "actuator_states", RELIABLE)}
+        super().__init__(context, sim, self.controller)
         self.commands, self.states = [], []
         self.node.create_subscription(JointState, "actuator_cmd", lambda m: self.commands.append((self.sim.t, m)),
                                       RELIABLE)
         self.node.create_subscription(String, "mission_state", lambda m: self.states.append((self.sim.t, m.data)),
                                       RELIABLE)
-        self.executor = SingleThreadedExecutor(context=context)
-        self.executor.add_node(self.controller)
-        self.executor.add_node(self.node)
-        for _ in range(200):                       # discovery: wait until the controller hears us
-            self.executor.spin_once(timeout_sec=0.01)
-            if all(p.get_subscription_count() for p in self.pub.values()) and self.clock.get_subscription_count():
-                break
+        self.wait_for_discovery()
 
     def step(self, topics=("imu", "pressure", "actuator_states"), garbage=None):
         """Publish clock and sensors at sim time t, let the nodes work, apply the last command, step."""
-        t, m = self.sim.t, self.sim.measure()
-        self.clock.publish(rc.clock_msg(t))
-        msgs = {"imu": rc.imu_msg(t, m.q, m.omega, m.specific_force, COVARIANCES, "enu"),
-                "pressure": rc.pressure_msg(t, m.pressure, 1.0, "enu"),
-                "actuator_states": rc.actuator_state_msg(t, m.actuators, m.actuator_rates, np.zeros(3),
-                                                         self.params.vehicle.m_b0, "enu")}
-        msgs.update(garbage or {})
-        for name in topics:
-            self.pub[name].publish(msgs[name])
-        for _ in range(5):
-            self.executor.spin_once(timeout_sec=0.005)
+        self.publish_sensors(topics, garbage)
         if self.commands:
             sp, problems = rc.setpoint_from_joint_state(self.commands[-1][1], self.sim.setpoint,
                                                         self.params.vehicle.m_b0)
             assert sp is not None and not problems
             self.sim.set_setpoint(sp)
         self.sim.step()
-
-    def close(self):
-        self.executor.shutdown()
-        self.controller.destroy_node()
-        self.node.destroy_node()
 
 
 @pytest.fixture
@@ -102,7 +74,7 @@ def test_controller_node_flies_survives_garbage_refuses_infeasible_and_aborts_on
         position = np.array(msg.position) + [0.0, 0.0, h.params.vehicle.m_b0]   # ballast relative to neutral
         assert np.all(np.isfinite(position)) and np.all(position >= lo - 1e-12) and np.all(position <= hi + 1e-12)
 
-    nan_imu = rc.imu_msg(0.0, np.full(4, np.nan), np.zeros(3), np.zeros(3), COVARIANCES, "enu")
+    nan_imu = rc.imu_msg(0.0, np.full(4, np.nan), np.zeros(3), np.zeros(3), SensorFeed.COVARIANCES, "enu")
     bad_joints = JointState(name=["moving_mass_position", "propeller"], position=[0.01])
     unknown_joints = JointState(name=["propeller"], position=[1.0], velocity=[0.0])
     nan_pressure = rc.pressure_msg(0.0, float("nan"), 1.0, "enu")

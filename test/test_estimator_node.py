@@ -9,11 +9,8 @@ import rclpy
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import TwistWithCovarianceStamped
 from nav_msgs.msg import Odometry
-from rclpy.executors import SingleThreadedExecutor
-from rclpy.node import Node
 from rclpy.parameter import Parameter
-from rosgraph_msgs.msg import Clock
-from sensor_msgs.msg import FluidPressure, Imu, JointState, NavSatFix
+from sensor_msgs.msg import JointState, NavSatFix
 from std_msgs.msg import Float64MultiArray
 
 from glider_control.trim import glide_trim
@@ -24,65 +21,38 @@ from glider_sim.frames import quat_to_rot
 from glider_sim.model import POS, QUAT, VEL
 from glider_sim.params import GliderParams
 from glider_sim.simulation import Simulation
-from ros_helpers import all_finite
+from ros_helpers import SensorFeed, all_finite
 
 DT = 0.1
-COVARIANCES = [np.eye(3) * 1e-6] * 3
 SHEAR = 0.004                                  # dU_north / d depth, 1/s
 
 
-class Harness:
-    """A Simulation publishing like the simulator node, and a listener of the estimator's outputs."""
+class Harness(SensorFeed):
+    """The simulator's sensor topics from a Simulation in a shear, and a listener of the estimator's outputs."""
 
     def __init__(self, context):
-        self.params = GliderParams()
-        trim = glide_trim(self.params, 0.35, math.radians(25.0))
+        params = GliderParams()
+        trim = glide_trim(params, 0.35, math.radians(25.0))
         G = np.zeros((3, 3))
         G[0, 2] = SHEAR
         flow = LinearFlow(G, V0=[0.1, 0.0, 0.0])
         x0 = trim.state(X=(0.0, 0.0, 10.0))          # the trim relative to the water (v = v_r + R^T V_f)
         x0[VEL] += quat_to_rot(x0[QUAT]).T @ flow.velocity(x0[None, POS], 0.0)[0]
-        self.sim = Simulation(self.params, flow, x0, DT, seed=3)
-        self.sim.set_setpoint(self.sim.x[[13, 14, 17]])
+        sim = Simulation(params, flow, x0, DT, seed=3)
+        sim.set_setpoint(sim.x[[13, 14, 17]])
         self.estimator = EstimatorNode(context=context, parameter_overrides=[
             Parameter("use_sim_time", value=True), Parameter("estimator_rate", value=10.0)])
-        self.node = Node("harness", context=context)
-        self.clock = self.node.create_publisher(Clock, "/clock", RELIABLE)
-        self.pub = {"imu": self.node.create_publisher(Imu, "imu", RELIABLE),
-                    "pressure": self.node.create_publisher(FluidPressure, "pressure", RELIABLE),
-                    "actuator_states": self.node.create_publisher(JointState, "actuator_states", RELIABLE),
-                    "gps": self.node.create_publisher(NavSatFix, "gps", RELIABLE)}
+        super().__init__(context, sim, self.estimator, extra_publishers=(("gps", NavSatFix),))
         self.received = {"flow_gradient": [], "current": [], "estimator/odom": [], "/diagnostics": []}
         for topic, kind in (("flow_gradient", Float64MultiArray), ("current", TwistWithCovarianceStamped),
                             ("estimator/odom", Odometry), ("/diagnostics", DiagnosticArray)):
             self.node.create_subscription(kind, topic, lambda m, t=topic: self.received[t].append(m), RELIABLE)
-        self.executor = SingleThreadedExecutor(context=context)
-        self.executor.add_node(self.estimator)
-        self.executor.add_node(self.node)
-        for _ in range(200):                       # discovery: wait until the estimator hears us
-            self.executor.spin_once(timeout_sec=0.01)
-            if all(p.get_subscription_count() for p in self.pub.values()) and self.clock.get_subscription_count():
-                break
+        self.wait_for_discovery()
 
     def step(self, topics=("imu", "pressure", "actuator_states"), garbage=None):
-        """Publish clock and sensors at sim time t, let the nodes work, step the simulation."""
-        t, m = self.sim.t, self.sim.measure()
-        self.clock.publish(rc.clock_msg(t))
-        msgs = {"imu": rc.imu_msg(t, m.q, m.omega, m.specific_force, COVARIANCES, "enu"),
-                "pressure": rc.pressure_msg(t, m.pressure, 1.0, "enu"),
-                "actuator_states": rc.actuator_state_msg(t, m.actuators, m.actuator_rates, np.zeros(3),
-                                                         self.params.vehicle.m_b0, "enu")}
-        msgs.update(garbage or {})
-        for name in topics:
-            self.pub[name].publish(msgs[name])
-        for _ in range(15):                        # inputs, the estimator's outputs, the listener
-            self.executor.spin_once(timeout_sec=0.002)
+        """Publish clock and sensors at sim time t, let the nodes work (inputs, outputs, the listener), step."""
+        self.publish_sensors(topics, garbage, spins=15, timeout=0.002)
         self.sim.step()
-
-    def close(self):
-        self.executor.shutdown()
-        self.estimator.destroy_node()
-        self.node.destroy_node()
 
 
 @pytest.fixture
@@ -125,7 +95,7 @@ def test_estimator_node_publishes_the_documented_layout_and_survives_garbage(har
     q = odom.pose.pose.orientation
     assert q.w ** 2 + q.x ** 2 + q.y ** 2 + q.z ** 2 == pytest.approx(1.0)
 
-    nan_imu = rc.imu_msg(0.0, np.full(4, np.nan), np.zeros(3), np.zeros(3), COVARIANCES, "enu")
+    nan_imu = rc.imu_msg(0.0, np.full(4, np.nan), np.zeros(3), np.zeros(3), SensorFeed.COVARIANCES, "enu")
     bad_joints = JointState(name=["moving_mass_position", "propeller"], position=[0.01])
     nan_pressure = rc.pressure_msg(0.0, float("nan"), 1.0, "enu")
     bad_fix = NavSatFix(latitude=float("inf"), longitude=0.0)
