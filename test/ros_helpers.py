@@ -169,3 +169,16 @@ class SensorFeed:
         self.executor.shutdown()
         self.tested.destroy_node()
         self.node.destroy_node()
+
+
+def in_own_context(make_harness):
+    """A harness built in a fresh rclpy context, closed and the context shut down afterwards (generator)."""
+    import rclpy
+    context = rclpy.Context()
+    rclpy.init(context=context)
+    harness = make_harness(context)
+    try:
+        yield harness
+    finally:
+        harness.close()
+        rclpy.shutdown(context=context)

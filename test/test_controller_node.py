@@ -5,7 +5,6 @@ import math
 
 import numpy as np
 import pytest
-import rclpy
 from rclpy.parameter import Parameter
 from sensor_msgs.msg import JointState
 from std_msgs.msg import String
@@ -17,7 +16,7 @@ from glider_sim.actuators import travel_limits
 from glider_sim.flow import UniformFlow
 from glider_sim.params import GliderParams
 from glider_sim.simulation import Simulation
-from ros_helpers import SensorFeed
+from ros_helpers import SensorFeed, in_own_context
 
 TIMEOUT = 2.0        # s, the node's sensor_timeout here
 DT = 0.1             # s, physics step = sensor period
@@ -55,12 +54,7 @@ class Harness(SensorFeed):
 
 @pytest.fixture
 def harness():
-    context = rclpy.Context()
-    rclpy.init(context=context)
-    h = Harness(context)
-    yield h
-    h.close()
-    rclpy.shutdown(context=context)
+    yield from in_own_context(Harness)
 
 
 def test_controller_node_flies_survives_garbage_refuses_infeasible_and_aborts_on_a_silent_imu(harness):

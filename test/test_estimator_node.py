@@ -5,7 +5,6 @@ import math
 
 import numpy as np
 import pytest
-import rclpy
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import TwistWithCovarianceStamped
 from nav_msgs.msg import Odometry
@@ -21,7 +20,7 @@ from glider_sim.frames import quat_to_rot
 from glider_sim.model import POS, QUAT, VEL
 from glider_sim.params import GliderParams
 from glider_sim.simulation import Simulation
-from ros_helpers import SensorFeed, all_finite
+from ros_helpers import SensorFeed, in_own_context, all_finite
 
 DT = 0.1
 SHEAR = 0.004                                  # dU_north / d depth, 1/s
@@ -57,12 +56,7 @@ class Harness(SensorFeed):
 
 @pytest.fixture
 def harness():
-    context = rclpy.Context()
-    rclpy.init(context=context)
-    h = Harness(context)
-    yield h
-    h.close()
-    rclpy.shutdown(context=context)
+    yield from in_own_context(Harness)
 
 
 def test_estimator_node_publishes_the_documented_layout_and_survives_garbage(harness):
