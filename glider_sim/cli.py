@@ -11,6 +11,7 @@ A bad scenario gets one line naming the key, and exit code 2.
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import sys
 import time
@@ -72,7 +73,7 @@ def bench(scenario_path: Path) -> dict:
     single = min(timeit.repeat(lambda: derivative(x, u1, fs1, scn.params), number=n, repeat=3)) / n
     nb = 2000
     batch = min(timeit.repeat(lambda: derivative(X41, u41, fs41, scn.params), number=nb, repeat=3)) / nb
-    run_full(scn.__class__(**{**scn.__dict__, "duration": 10 * scn.dt}))   # warm up the whole loop
+    run_full(dataclasses.replace(scn, duration=10 * scn.dt))   # warm up the whole loop
     t0 = time.perf_counter()
     run_full(scn)
     wall = time.perf_counter() - t0
