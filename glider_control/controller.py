@@ -57,9 +57,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from glider_sim.actuators import clamp_setpoint, travel_limits
-from glider_sim.flow import FlowSample
 from glider_sim.frames import quat_conjugate, quat_multiply, quat_to_euler, quat_to_rot
-from glider_sim.model import M_B, MU, MUDOT, N_INPUT, N_STATE, OMEGA, QUAT, R_PX, RDOT_PX, VEL, derivative
+from glider_sim.model import (M_B, MU, MUDOT, N_AUX, N_INPUT, N_STATE, OMEGA, QUAT, R_PX, RDOT_PX, VEL,
+                              constants_of, kernel, njit)
 from glider_sim.params import ConfigError, GliderParams
 from glider_sim.simulation import Measurement
 
@@ -81,7 +81,6 @@ OBSERVER_BANDWIDTH = 0.05             # rad/s, depth correction of the velocity 
 OBSERVER_STEP = 0.1                   # s, largest integration step of the observer
 ATTITUDE_TIME_CONSTANT = 10.0         # s, of the attitude complementary filter
 OBSERVER_WARMUP = 30.0                # s of observer updates before the feedback may use its estimate
-_STILL = FlowSample(np.zeros((1, 3)), np.zeros((1, 3)), np.zeros((1, 3, 3)))
 # a leg's reference table holds, per trim, the REGULATED deviations' reference: [phi, theta] and these
 # model state entries; the set-point [r_px, mu, m_b] sits at columns _SETPOINT of it
 _REFERENCE = [*range(VEL.start, VEL.stop), *range(OMEGA.start, OMEGA.stop), R_PX, MU, RDOT_PX, MUDOT, M_B]
@@ -179,14 +178,10 @@ class Observer:
         x[[RDOT_PX, MUDOT]] = rates[:2]
         down = quat_to_rot(self.q)[2]                      # k = R^T e3, body components of down
         n = max(1, int(math.ceil(dt / OBSERVER_STEP)))
-        h = dt / n
         depth_before = self.depth
-        for _ in range(n):
-            x[VEL] = self.v
-            vdot = derivative(x, np.zeros(N_INPUT), _STILL, self.params)[VEL]        # M6
-            e = depth - self.depth
-            self.depth += h * (down @ self.v + self.l1 * e)
-            self.v = self.v + h * (vdot + self.l2 * e * down)
+        self.v = np.array(self.v, dtype=float)             # own copy: _observe updates it in place
+        self.depth = _observe(x, self.v, self.depth, depth, down, dt / n, n, self.l1, self.l2,
+                              constants_of(self.params))
         if dt > 0:
             self.depth_rate = (self.depth - depth_before) / dt
         q_pred = quat_multiply(self.q, _small_rotation(dt * omega))                 # M3
@@ -200,6 +195,22 @@ class Observer:
         alpha = math.atan2(self.v[2], self.v[0])
         gamma = math.asin(float(np.clip(quat_to_rot(self.q)[2] @ self.v / max(V, 1e-9), -1.0, 1.0)))
         return V, alpha, gamma
+
+
+@njit(cache=True)
+def _observe(x, v, depth, depth_measured, down, h, n, l1, l2, constants):
+    """``n`` Euler steps of ``h`` (s) of the observer: the still-water M6 for ``v`` (FRD, m/s, updated in
+    place) at the state ``x`` (its v overwritten), corrected by the measured depth; returns the depth (m)."""
+    c = constants[0]
+    u, zero, G = np.zeros(N_INPUT), np.zeros(3), np.zeros((3, 3))
+    xdot, aux = np.empty(N_STATE), np.empty(N_AUX)
+    for _ in range(n):
+        x[VEL] = v
+        kernel(x, u, zero, zero, G, c, xdot, aux)                                # M6, still water
+        e = depth_measured - depth
+        depth += h * (down[0] * v[0] + down[1] * v[1] + down[2] * v[2] + l1 * e)
+        v[:] = v + h * (xdot[VEL] + l2 * e * down)
+    return depth
 
 
 class _Input:

@@ -15,7 +15,7 @@ from scipy.integrate import solve_ivp
 
 from .actuators import _servo_batch, servo_input, servo_limits
 from .flow import Flow
-from .model import (M_B, MU, MUDOT, N_AUX, N_INPUT, POS, QUAT, R_PX, RDOT_PX, Terms, _constants_of, _kernel,
+from .model import (M_B, MU, MUDOT, N_AUX, N_INPUT, POS, QUAT, R_PX, RDOT_PX, Terms, constants_of, kernel,
                     evaluate, mv, njit)
 from .params import GliderParams
 
@@ -32,8 +32,9 @@ class Plant:
         """Servo limits of the parameter set (see actuators.servo_limits)."""
         return servo_limits(self.params.actuators, self.params.vehicle)
 
-    def terms(self, t: float, x: np.ndarray, setpoint: np.ndarray) -> Terms:
-        """Every model term at (t, x) with the servo driving towards ``setpoint`` [r_px, mu, m_b]."""
+    def terms(self, t, x: np.ndarray, setpoint: np.ndarray) -> Terms:
+        """Every model term at (t, x) with the servo driving towards ``setpoint`` [r_px, mu, m_b]: one
+        state (19,), or N states (N,19) with one time (s) or N times and one set-point or N."""
         u = servo_input(x, setpoint, self.limits)
         return evaluate(x, u, self.flow.sample(np.atleast_2d(x)[:, POS], t), self.params)
 
@@ -44,7 +45,7 @@ class Plant:
         xdot = np.empty(x2.shape)
         _servo_and_model(np.ascontiguousarray(x2), np.asarray(setpoint, dtype=float).reshape(-1, 3),
                          self.limits, np.ascontiguousarray(fs.V), np.ascontiguousarray(fs.dVdt),
-                         np.ascontiguousarray(fs.G), _constants_of(self.params), xdot)
+                         np.ascontiguousarray(fs.G), constants_of(self.params), xdot)
         return xdot.reshape(x.shape)
 
     def project(self, x: np.ndarray) -> np.ndarray:
@@ -52,26 +53,46 @@ class Plant:
         _project(x.reshape(-1, x.shape[-1]), self.limits)
         return x
 
-    def step(self, t: float, x: np.ndarray, setpoint: np.ndarray, dt: float) -> np.ndarray:
-        """One classical RK4 step of length dt (s).
+    def step(self, t: float, x: np.ndarray, setpoint: np.ndarray, dt: float, n: int = 1) -> np.ndarray:
+        """``n`` classical RK4 steps of length dt (s) from time t, the set-point held; the state after them.
 
         In an affine flow (``V = V0(t) + G X``: uniform, tidal, linear, stagnation and their sums) the
-        four stages run in one compiled call, with the flow at each stage's position and time exactly
-        as the general path samples it; other flows are sampled in Python at every stage.
+        steps run in one compiled call, with the flow at each stage's position and time exactly as the
+        general path samples it; other flows are sampled in Python at every stage. A step whose result
+        is not finite raises NonFiniteState, which carries the last finite state.
         """
-        stages = [self.flow.affine(t + h) for h in (0.0, 0.5 * dt, dt)]
+        sp = np.asarray(setpoint, dtype=float).reshape(-1, 3)
+        stages = [self.flow.affine(t + 0.5 * j * dt) for j in range(2 * n + 1)]
         if all(a is not None for a in stages):
             x2 = np.ascontiguousarray(x.reshape(-1, x.shape[-1]))
             out = np.empty(x2.shape)
-            _rk4_affine(x2, np.asarray(setpoint, dtype=float).reshape(-1, 3), self.limits,
-                        np.array([a[0] for a in stages]), np.array([a[1] for a in stages]),
-                        np.ascontiguousarray(stages[0][2], dtype=float), _constants_of(self.params), dt, out)
+            done = _rk4_affine(x2, sp, self.limits, np.array([a[0] for a in stages]),
+                               np.array([a[1] for a in stages]), np.ascontiguousarray(stages[0][2], dtype=float),
+                               constants_of(self.params), dt, out)
+            if done < n:
+                raise NonFiniteState(t + done * dt, out.reshape(x.shape), done)
             return out.reshape(x.shape)
-        k1 = self.rhs(t, x, setpoint)
-        k2 = self.rhs(t + 0.5 * dt, x + 0.5 * dt * k1, setpoint)
-        k3 = self.rhs(t + 0.5 * dt, x + 0.5 * dt * k2, setpoint)
-        k4 = self.rhs(t + dt, x + dt * k3, setpoint)
-        return self.project(x + (dt / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4))
+        for i in range(n):
+            ti = t + i * dt
+            with np.errstate(over="ignore", invalid="ignore", divide="ignore"):    # a blow-up raises below
+                k1 = self.rhs(ti, x, sp)
+                k2 = self.rhs(ti + 0.5 * dt, x + 0.5 * dt * k1, sp)
+                k3 = self.rhs(ti + 0.5 * dt, x + 0.5 * dt * k2, sp)
+                k4 = self.rhs(ti + dt, x + dt * k3, sp)
+                x_next = self.project(x + (dt / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4))
+            if not np.all(np.isfinite(x_next)):
+                raise NonFiniteState(ti, x, i)
+            x = x_next
+        return x
+
+
+class NonFiniteState(RuntimeError):
+    """An integration step produced a non-finite state; ``x`` is the last finite one, at time ``t``
+    (s), reached after ``steps`` good steps of the call."""
+
+    def __init__(self, t: float, x: np.ndarray, steps: int):
+        super().__init__(f"non-finite state in the step after t = {t:.3f} s; the simulation is stopped")
+        self.t, self.x, self.steps = t, x, steps
 
 
 @njit(cache=True)
@@ -83,27 +104,35 @@ def _servo_and_model(x, sp, lim, V_f, dVdt, G, constants, xdot):
     aux = np.empty(N_AUX)
     c = constants[0]
     for i in range(n):
-        _kernel(x[i], u[i], V_f[i], dVdt[i], G[i], c, xdot[i], aux)
+        kernel(x[i], u[i], V_f[i], dVdt[i], G[i], c, xdot[i], aux)
 
 
 @njit(cache=True)
 def _rk4_affine(x, sp, lim, V0, dV0, G, constants, dt, out):
-    """RK4 steps of states x (N,19) in the flow V = V0 + G X; V0, dV0 (3,3) are the rows at t, t + dt/2
-    and t + dt. The same stages, servo, model and projection as Plant.step's general path."""
+    """RK4 steps of states x (N,19) in the flow V = V0 + G X, the same stages, servo, model and
+    projection as Plant.step's general path. V0, dV0 (2n+1,3) are the rows at t, t + dt/2, ...,
+    t + n dt, for n steps. Writes the state after the last finite step to out; returns how many."""
     c = constants[0]
     k = np.empty((4, x.shape[1]))
     xs = np.empty((1, x.shape[1]))
     u = np.empty((1, N_INPUT))
     aux = np.empty(N_AUX)
-    for i in range(x.shape[0]):
-        j = min(i, sp.shape[0] - 1)
-        for s in range(4):
-            row = (s + 1) // 2                               # stage times t, t + dt/2, t + dt/2, t + dt
-            xs[0] = x[i] if s == 0 else x[i] + (dt if s == 3 else 0.5 * dt) * k[s - 1]
-            _servo_batch(xs, sp[j:j + 1], lim, u)
-            _kernel(xs[0], u[0], V0[row] + mv(G, xs[0, :3]), dV0[row], G, c, k[s], aux)
-        out[i] = x[i] + (dt / 6.0) * (k[0] + 2.0 * k[1] + 2.0 * k[2] + k[3])
-    _project(out, lim)
+    out[:] = x
+    nxt = np.empty(x.shape)
+    for step in range((V0.shape[0] - 1) // 2):
+        for i in range(x.shape[0]):
+            j = min(i, sp.shape[0] - 1)
+            for s in range(4):
+                row = 2 * step + (s + 1) // 2                # stage times t, t + dt/2, t + dt/2, t + dt
+                xs[0] = out[i] if s == 0 else out[i] + (dt if s == 3 else 0.5 * dt) * k[s - 1]
+                _servo_batch(xs, sp[j:j + 1], lim, u)
+                kernel(xs[0], u[0], V0[row] + mv(G, xs[0, :3]), dV0[row], G, c, k[s], aux)
+            nxt[i] = out[i] + (dt / 6.0) * (k[0] + 2.0 * k[1] + 2.0 * k[2] + k[3])
+        _project(nxt, lim)
+        if not np.all(np.isfinite(nxt)):
+            return step
+        out[:] = nxt
+    return (V0.shape[0] - 1) // 2
 
 
 @njit(cache=True)

@@ -142,6 +142,40 @@ def _mtot(m, c_m, J, c):
     return M
 
 
+@njit(cache=True)
+def solve_spd(M, b):
+    """x with M x = b for a symmetric positive definite M (n x n), by Cholesky.
+
+    Written out because a LAPACK call costs more than the whole factorisation at
+    n = 6; a matrix that is not positive definite gives NaN (no exception), which
+    the integrators report as a non-finite state.
+    """
+    n = b.shape[0]
+    L = np.zeros((n, n))
+    for j in range(n):
+        s = M[j, j]
+        for k in range(j):
+            s -= L[j, k] * L[j, k]
+        L[j, j] = np.sqrt(s) if s > 0.0 else np.nan
+        for i in range(j + 1, n):
+            s = M[i, j]
+            for k in range(j):
+                s -= L[i, k] * L[j, k]
+            L[i, j] = s / L[j, j]
+    y = np.empty(n)
+    for i in range(n):                                   # L y = b
+        s = b[i]
+        for k in range(i):
+            s -= L[i, k] * y[k]
+        y[i] = s / L[i, i]
+    for i in range(n - 1, -1, -1):                       # L^T x = y
+        s = y[i]
+        for k in range(i + 1, n):
+            s -= L[k, i] * y[k]
+        y[i] = s / L[i, i]
+    return y
+
+
 # aux columns of the kernel
 A_V, A_ALPHA, A_BETA, A_UPX, A_UMU, A_POWER = 0, 1, 2, 3, 4, 5
 A_SPECIFIC_FORCE, A_V_R, A_OMEGA_R, A_V_F, A_OMEGA_F = slice(6, 9), slice(9, 12), slice(12, 15), \
@@ -152,8 +186,12 @@ N_AUX = 34
 
 
 @njit(cache=True)
-def _kernel(x, u, V_fi, dVdt_i, G_i, c, xdot, aux):
-    """Evaluate M1-M12 for one state x (19,) with input u (3,) and the flow at the CB (inertial)."""
+def kernel(x, u, V_fi, dVdt_i, G_i, c, xdot, aux):
+    """Evaluate M1-M12 for one state x (19,) with input u (3,) and the flow at the CB (inertial).
+
+    Writes xdot (19,) and aux (N_AUX,). ``c`` is one record of ``constants_of(p)``. The building
+    block of every compiled caller (batch, RK4, the controller's observer).
+    """
     g = c.g
     q = x[QUAT]
     R = rotation(q)
@@ -220,9 +258,9 @@ def _kernel(x, u, V_fi, dVdt_i, G_i, c, xdot, aux):
            - cross(w, mv(J, w)) - cross(c_m, cross(w, v))
            - c.m_p * cross(r_p, coriolis_p))                                          # M9
 
-    # the solve (M6)
+    # the solve (M6); Mtot is symmetric positive definite (positive masses, added mass semi-definite)
     rhs = np.concatenate((f, tau))
-    nudot = np.linalg.solve(_mtot(m, c_m, J, c), rhs)
+    nudot = solve_spd(_mtot(m, c_m, J, c), rhs)
     vdot, wdot = nudot[:3], nudot[3:]
 
     # kinematics (M3): Xdot = R v, qdot = 1/2 q (x) [0, omega]
@@ -265,7 +303,7 @@ def _kernel(x, u, V_fi, dVdt_i, G_i, c, xdot, aux):
 def _kernel_batch(x, u, V_f, dVdt, G, constants, xdot, aux):
     c = constants[0]
     for n in range(x.shape[0]):
-        _kernel(x[n], u[n], V_f[n], dVdt[n], G[n], c, xdot[n], aux[n])
+        kernel(x[n], u[n], V_f[n], dVdt[n], G[n], c, xdot[n], aux[n])
 
 
 class Terms(NamedTuple):
@@ -292,7 +330,8 @@ class Terms(NamedTuple):
 _CONSTANTS_CACHE: dict[int, tuple[GliderParams, np.ndarray]] = {}
 
 
-def _constants_of(p: GliderParams) -> np.ndarray:
+def constants_of(p: GliderParams) -> np.ndarray:
+    """``constants(p)``, computed once per parameter set (the kernel's ``constants`` argument)."""
     hit = _CONSTANTS_CACHE.get(id(p))
     if hit is None or hit[0] is not p:
         hit = (p, constants(p))
@@ -307,7 +346,7 @@ def _run(x: np.ndarray, u: np.ndarray, flow: FlowSample, p: GliderParams) -> tup
     xdot = np.empty((n, N_STATE))
     aux = np.empty((n, N_AUX))
     _kernel_batch(x2, u2, np.ascontiguousarray(flow.V, dtype=float), np.ascontiguousarray(flow.dVdt, dtype=float),
-                  np.ascontiguousarray(flow.G, dtype=float), _constants_of(p), xdot, aux)
+                  np.ascontiguousarray(flow.G, dtype=float), constants_of(p), xdot, aux)
     return xdot, aux
 
 
@@ -335,7 +374,7 @@ def _generalised_mass(x, constants, M, c_m):
 def generalised_mass(x: np.ndarray, p: GliderParams) -> tuple[np.ndarray, np.ndarray]:
     """Mtot (6,6) (M6) and first mass moment c (3,) of one state."""
     M, c_m = np.empty((6, 6)), np.empty(3)
-    _generalised_mass(np.ascontiguousarray(x, dtype=float), _constants_of(p), M, c_m)
+    _generalised_mass(np.ascontiguousarray(x, dtype=float), constants_of(p), M, c_m)
     return M, c_m
 
 

@@ -29,12 +29,13 @@ from std_srvs.srv import SetBool, Trigger
 
 from . import ros_convert as rc
 from .actuators import travel_limits
+from .integrate import NonFiniteState
 from .model import ENERGY
 from .params import ConfigError
 from .ros_main import RELIABLE, spin
 from .scenario import load_scenario
 from .sensors import geodetic_from_local
-from .simulation import NonFiniteState, Simulation
+from .simulation import Simulation
 
 CLOCK_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.BEST_EFFORT)
 TOPICS = {"imu": Imu, "pressure": FluidPressure, "actuator_states": JointState, "gps": NavSatFix,

@@ -255,8 +255,10 @@ def run_scenario(scn: Scenario, controller=None, estimator=None) -> Result:
     out_k = every(scn.output_rate, scn.dt, "output_rate")
     ctrl_k = every(scn.control_rate, scn.dt, "control_rate") if controller is not None else 0
     est_k = every(scn.estimator_rate, scn.dt, "estimator_rate") if estimator is not None else 0
+    events = [k for k in (out_k, ctrl_k, est_k) if k] + ([1] if controller is None and scn.schedule else [])
     times, states, setpoints, modes, estimates = [], [], [], [], []
-    for i in range(n + 1):
+    i = 0
+    while True:
         m = None
         if (ctrl_k and i % ctrl_k == 0) or (est_k and i % est_k == 0):
             m = sim.measure()
@@ -274,20 +276,20 @@ def run_scenario(scn: Scenario, controller=None, estimator=None) -> Result:
                 modes.append(controller.state)
             if estimator is not None:
                 estimates.append(estimator.estimate())
-        if i < n:
-            sim.step()
+        if i == n:
+            break
+        i_next = min([n] + [(i // k + 1) * k for k in events])    # the physics runs unbroken in between
+        sim.step(i_next - i)
+        i = i_next
     return Result(np.array(times), np.array(states), np.array(setpoints), modes, estimates)
 
 
 def csv_rows(result: Result, scn: Scenario) -> np.ndarray:
     """The CSV table (M, 26) of a run, columns CSV_COLUMNS (NED/FRD, SI, angles in rad)."""
-    plant = Plant(scn.params, scn.flow)
-    rows = []
-    for t, x, sp in zip(result.times, result.states, result.setpoints):
-        te = plant.terms(t, x, sp)
-        rows.append(np.concatenate(([t], x[:ENERGY], quat_to_euler(x[QUAT]),
-                                    [te.V[0], te.alpha[0], te.beta[0], x[ENERGY]])))
-    return np.array(rows)
+    x = result.states
+    te = Plant(scn.params, scn.flow).terms(result.times, x, result.setpoints)    # all rows in one call
+    return np.column_stack((result.times, x[:, :ENERGY], quat_to_euler(x[:, QUAT]), te.V, te.alpha, te.beta,
+                            x[:, ENERGY]))
 
 
 def write_csv(path: str | Path, table: np.ndarray, columns=CSV_COLUMNS) -> None:

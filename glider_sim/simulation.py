@@ -12,14 +12,10 @@ import numpy as np
 
 from .actuators import clamp_setpoint
 from .flow import Flow
-from .integrate import Plant
+from .integrate import NonFiniteState, Plant
 from .model import M_B, MU, MUDOT, POS, QUAT, R_PX, RDOT_PX, Terms, OMEGA
 from .params import GliderParams
 from .sensors import SensorSuite
-
-
-class NonFiniteState(RuntimeError):
-    """The integration produced a non-finite state; the simulation stops stepping."""
 
 
 @dataclass(frozen=True)
@@ -69,18 +65,19 @@ class Simulation:
         self._terms = None
         return self.setpoint
 
-    def step(self) -> None:
-        """Advance one RK4 step; raises NonFiniteState (and keeps the last good state) on a blow-up."""
+    def step(self, n: int = 1) -> None:
+        """Advance ``n`` RK4 steps with the set-point held; on a blow-up, raises NonFiniteState and keeps
+        the last finite state (and its time)."""
         try:
-            x = self.plant.step(self.t, self.x, self.setpoint, self.dt)
-        except np.linalg.LinAlgError as e:      # a non-finite RK4 stage makes the M6 solve fail
-            raise NonFiniteState(f"non-finite state in the step after t = {self.t:.3f} s ({e}); the simulation is stopped") from e
-        if not np.all(np.isfinite(x)):
-            raise NonFiniteState(f"non-finite state after t = {self.t:.3f} s; the simulation is stopped")
-        self._steps += 1
-        self.t = self._steps * self.dt
-        self.x = x
-        self._terms = None
+            self.x = self.plant.step(self.t, self.x, self.setpoint, self.dt, n)
+            self._steps += n
+        except NonFiniteState as e:
+            self.x = e.x
+            self._steps += e.steps
+            raise
+        finally:
+            self.t = self._steps * self.dt
+            self._terms = None
 
     def terms(self) -> Terms:
         """The model's terms at the current state (flow-relative speed, angles, loads, power...)."""

@@ -4,9 +4,10 @@ import pytest
 
 from glider_sim.flow import Flow, LinearFlow, StagnationFlow, SumFlow, TidalFlow, UniformFlow, VortexFlow
 from glider_sim.frames import euler_to_quat
-from glider_sim.integrate import Plant
+from glider_sim.integrate import NonFiniteState, Plant
 from glider_sim.model import M_B, MU, N_STATE, OMEGA, POS, QUAT, R_PX, RDOT_PX, VEL
 from glider_sim.params import GliderParams
+from glider_sim.simulation import Simulation
 
 
 class Opaque(Flow):
@@ -63,3 +64,26 @@ def test_the_compiled_step_of_a_batch_is_the_step_of_each_state():
 def test_a_nonlinear_flow_is_not_affine():
     assert VortexFlow(circulation=50.0, core_radius=10.0).affine(0.0) is None
     assert SumFlow([UniformFlow([0.1, 0, 0]), VortexFlow(circulation=5.0, core_radius=3.0)]).affine(0.0) is None
+
+
+@pytest.mark.parametrize("flow", [AFFINE[1], VortexFlow(circulation=50.0, core_radius=10.0)],
+                         ids=["compiled", "general"])
+def test_n_steps_in_one_call_are_n_single_steps(flow):
+    plant = Plant(GliderParams(), flow)
+    sp = np.array([-0.01, 0.4, 0.8])
+    x = moving_state(2)
+    for i in range(10):
+        x = plant.step(3.0 + 0.1 * i, x, sp, 0.1)
+    assert np.array_equal(plant.step(3.0, moving_state(2), sp, 0.1, n=10), x)
+
+
+@pytest.mark.parametrize("flow", [AFFINE[0], VortexFlow(circulation=50.0, core_radius=10.0)],
+                         ids=["compiled", "general"])
+def test_a_blow_up_stops_the_simulation_at_the_last_finite_state(flow):
+    x0 = moving_state(3)
+    x0[VEL] = [1e100, 0.0, 0.0]          # finite, but drag ~ V^2 overflows within the first steps
+    sim = Simulation(GliderParams(), flow, x0, 0.1)
+    with pytest.raises(NonFiniteState, match="non-finite state in the step after t = "):
+        sim.step(20)
+    assert np.all(np.isfinite(sim.x)) and sim.t < 2.0
+    assert np.isclose(sim.t / sim.dt, round(sim.t / sim.dt))
