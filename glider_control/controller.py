@@ -58,8 +58,9 @@ import numpy as np
 
 from glider_sim.actuators import clamp_setpoint, travel_limits
 from glider_sim.frames import quat_conjugate, quat_multiply, quat_to_euler, quat_to_rot
+from glider_sim.jit import njit
 from glider_sim.model import (M_B, MU, MUDOT, N_AUX, N_INPUT, N_STATE, OMEGA, QUAT, R_PX, RDOT_PX, VEL,
-                              constants_of, kernel, njit)
+                              constants_of, kernel)
 from glider_sim.params import ConfigError, GliderParams
 from glider_sim.simulation import Measurement
 
@@ -100,8 +101,8 @@ class Leg:
     def reference(self, turn_rate: float) -> np.ndarray:
         """The reference (13,) of the steady turn at ``turn_rate`` (rad/s), linear in the turn rate."""
         r = self.turn_rates
-        i = int(np.clip(np.searchsorted(r, turn_rate), 1, len(r) - 1))
-        w = float(np.clip((turn_rate - r[i - 1]) / (r[i] - r[i - 1]), 0.0, 1.0))
+        i = min(max(int(np.searchsorted(r, turn_rate)), 1), len(r) - 1)
+        w = min(max(float((turn_rate - r[i - 1]) / (r[i] - r[i - 1])), 0.0), 1.0)
         return (1.0 - w) * self.table[i - 1] + w * self.table[i]
 
 
@@ -144,8 +145,9 @@ def plan(params: GliderParams, config: MissionConfig) -> dict[MissionState, Leg]
 
 def _small_rotation(theta: np.ndarray) -> np.ndarray:
     """Unit quaternion of a small rotation vector theta (rad), first order: [1, theta / 2], normalised."""
-    q = np.concatenate(([1.0], 0.5 * theta))
-    return q / np.linalg.norm(q)
+    q = np.empty(4)
+    q[0], q[1:] = 1.0, 0.5 * theta
+    return q / math.sqrt(q @ q)
 
 
 class Observer:
@@ -197,7 +199,7 @@ class Observer:
         return V, alpha, gamma
 
 
-@njit(cache=True)
+@njit
 def _observe(x, v, depth, depth_measured, down, h, n, l1, l2, constants):
     """``n`` Euler steps of ``h`` (s) of the observer: the still-water M6 for ``v`` (FRD, m/s, updated in
     place) at the state ``x`` (its v overwritten), corrected by the measured depth; returns the depth (m)."""
@@ -235,7 +237,7 @@ def _vector(a, n: int) -> np.ndarray | None:
         v = np.asarray(a, dtype=float).reshape(-1)
     except (TypeError, ValueError):
         return None
-    return v if v.size == n and np.all(np.isfinite(v)) else None
+    return v if v.size == n and np.isfinite(v).all() else None
 
 
 class Controller:
@@ -271,8 +273,9 @@ class Controller:
     def on_imu(self, t: float, q, omega) -> None:
         """AHRS attitude q (4,) NED <- FRD and gyro omega (3,) rad/s, at time t (s)."""
         q, omega = _vector(q, 4), _vector(omega, 3)
-        ok = q is not None and omega is not None and abs(np.linalg.norm(q) - 1.0) < 0.1
-        self.imu.offer(t, (q / np.linalg.norm(q), omega) if ok else None)
+        norm = math.sqrt(q @ q) if q is not None else 0.0
+        ok = omega is not None and abs(norm - 1.0) < 0.1
+        self.imu.offer(t, (q / norm, omega) if ok else None)
 
     def on_pressure(self, t: float, pressure: float) -> None:
         """Absolute pressure (Pa) at time t (s); depth = (p - p_atm) / (rho g)."""
@@ -323,8 +326,8 @@ class Controller:
             self._leg_state, self._t_leg, self.settled = state, t, False
         leg = self.legs[state]
         euler = quat_to_euler(self.observer.q)
-        turn_rate = np.clip(wrap(self.mission.heading_ref - euler[2]) / self.config.heading_time_constant,
-                            leg.turn_rates[0], leg.turn_rates[-1])
+        turn_rate = min(max(float(wrap(self.mission.heading_ref - euler[2])) / self.config.heading_time_constant,
+                            leg.turn_rates[0]), leg.turn_rates[-1])
         ref = leg.reference(turn_rate)
         measured = np.concatenate((euler[:2], self.observer.v, omega, act[:2], rates[:2], act[2:]))
         dx = measured - ref                                        # feedback.REGULATED deviations

@@ -16,7 +16,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from .model import MDOT_B, M_B, MU, MUDDOT, MUDOT, N_INPUT, R_PX, RDDOT_PX, RDOT_PX, njit
+from .jit import njit
+from .model import MDOT_B, M_B, MU, MUDDOT, MUDOT, N_INPUT, R_PX, RDDOT_PX, RDOT_PX
 from .params import Actuators, Vehicle
 
 SETPOINT_NAMES = ("r_px", "mu", "m_b")
@@ -42,14 +43,14 @@ def servo_limits(ap: Actuators, vp: Vehicle) -> np.ndarray:
                                     ap.mdot_b_max, ap.pump_time_constant]))
 
 
-@njit(cache=True)
+@njit
 def _drive(e, vel, v_max, a_max):
     k_p = a_max / (2.0 * v_max)
     v_cmd = min(v_max, max(-v_max, k_p * e))
     return min(a_max, max(-a_max, 4.0 * k_p * (v_cmd - vel)))
 
 
-@njit(cache=True)
+@njit
 def _servo_batch(x, sp, lim, u):
     for n in range(x.shape[0]):
         s = sp[min(n, sp.shape[0] - 1)]          # one set-point for all, or one per state

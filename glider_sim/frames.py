@@ -63,18 +63,29 @@ def rot_to_quat(R: np.ndarray) -> np.ndarray:
     return np.where(q[..., :1] < 0.0, -q, q)
 
 
+def _components(a: np.ndarray):
+    """The components of a along its last axis: floats for one vector (cheap), arrays for a batch."""
+    a = np.asarray(a, dtype=float)
+    return a.tolist() if a.ndim == 1 else np.moveaxis(a, -1, 0)
+
+
+def _stacked(parts) -> np.ndarray:
+    """Inverse of ``_components``: the array (..., len(parts))."""
+    if all(isinstance(p, float) for p in parts):           # floats and numpy float64 scalars
+        return np.array(parts)
+    return np.stack(np.broadcast_arrays(*parts), axis=-1)
+
+
 def quat_multiply(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """Hamilton product ``a (x) b`` (..., 4): rotation ``b`` first, then ``a``."""
-    a = np.asarray(a, dtype=float)
-    b = np.asarray(b, dtype=float)
-    aw, ax, ay, az = a[..., 0], a[..., 1], a[..., 2], a[..., 3]
-    bw, bx, by, bz = b[..., 0], b[..., 1], b[..., 2], b[..., 3]
-    return np.stack([
+    aw, ax, ay, az = _components(a)
+    bw, bx, by, bz = _components(b)
+    return _stacked([
         aw * bw - ax * bx - ay * by - az * bz,
         aw * bx + ax * bw + ay * bz - az * by,
         aw * by - ax * bz + ay * bw + az * bx,
         aw * bz + ax * by - ay * bx + az * bw,
-    ], axis=-1)
+    ])
 
 
 def quat_conjugate(q: np.ndarray) -> np.ndarray:
@@ -90,17 +101,17 @@ def quat_normalize(q: np.ndarray) -> np.ndarray:
 
 def euler_to_quat(phi, theta, psi) -> np.ndarray:
     """Unit quaternions (..., 4) of ZYX Euler angles roll, pitch, yaw (rad; arrays broadcast)."""
-    phi, theta, psi = np.broadcast_arrays(*(0.5 * np.asarray(a, dtype=float) for a in (phi, theta, psi)))
+    phi, theta, psi = (0.5 * np.asarray(a, dtype=float) for a in (phi, theta, psi))
     cf, sf = np.cos(phi), np.sin(phi)
     ct, st = np.cos(theta), np.sin(theta)
     cp, sp = np.cos(psi), np.sin(psi)
     # q = q_z(psi) (x) q_y(theta) (x) q_x(phi)
-    return np.stack([
+    return _stacked([
         cf * ct * cp + sf * st * sp,
         sf * ct * cp - cf * st * sp,
         cf * st * cp + sf * ct * sp,
         cf * ct * sp - sf * st * cp,
-    ], axis=-1)
+    ])
 
 
 def quat_to_euler(q: np.ndarray) -> np.ndarray:
@@ -108,12 +119,11 @@ def quat_to_euler(q: np.ndarray) -> np.ndarray:
 
     Roll and yaw in (-pi, pi], pitch in [-pi/2, pi/2]; ill-conditioned near pitch +-90 deg.
     """
-    q = np.asarray(q, dtype=float)
-    w, x, y, z = q[..., 0], q[..., 1], q[..., 2], q[..., 3]
+    w, x, y, z = _components(q)
     phi = np.arctan2(2.0 * (w * x + y * z), 1.0 - 2.0 * (x * x + y * y))
-    theta = np.arcsin(np.clip(2.0 * (w * y - z * x), -1.0, 1.0))
+    theta = np.arcsin(np.minimum(1.0, np.maximum(-1.0, 2.0 * (w * y - z * x))))
     psi = np.arctan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
-    return np.stack([phi, theta, psi], axis=-1)
+    return _stacked([phi, theta, psi])
 
 
 def hat(a: np.ndarray) -> np.ndarray:

@@ -15,8 +15,9 @@ from scipy.integrate import solve_ivp
 
 from .actuators import _servo_batch, servo_input, servo_limits
 from .flow import Flow
-from .model import (M_B, MU, MUDOT, N_AUX, N_INPUT, POS, QUAT, R_PX, RDOT_PX, Terms, constants_of, kernel,
-                    evaluate, mv, njit)
+from .jit import njit
+from .model import (M_B, MU, MUDOT, N_AUX, N_INPUT, POS, QUAT, R_PX, RDOT_PX, Terms, add, constants_of, evaluate,
+                    kernel, mv, put, vec)
 from .params import GliderParams
 
 
@@ -95,7 +96,7 @@ class NonFiniteState(RuntimeError):
         self.t, self.x, self.steps = t, x, steps
 
 
-@njit(cache=True)
+@njit
 def _servo_and_model(x, sp, lim, V_f, dVdt, G, constants, xdot):
     """xdot (N,19) of the model driven by the servo; one set-point (1,3) for all or one per state (N,3)."""
     n = x.shape[0]
@@ -107,7 +108,7 @@ def _servo_and_model(x, sp, lim, V_f, dVdt, G, constants, xdot):
         kernel(x[i], u[i], V_f[i], dVdt[i], G[i], c, xdot[i], aux)
 
 
-@njit(cache=True)
+@njit
 def _rk4_affine(x, sp, lim, V0, dV0, G, constants, dt, out):
     """RK4 steps of states x (N,19) in the flow V = V0 + G X, the same stages, servo, model and
     projection as Plant.step's general path. V0, dV0 (2n+1,3) are the rows at t, t + dt/2, ...,
@@ -117,6 +118,7 @@ def _rk4_affine(x, sp, lim, V0, dV0, G, constants, dt, out):
     xs = np.empty((1, x.shape[1]))
     u = np.empty((1, N_INPUT))
     aux = np.empty(N_AUX)
+    V_f = np.empty(3)
     out[:] = x
     nxt = np.empty(x.shape)
     for step in range((V0.shape[0] - 1) // 2):
@@ -126,7 +128,8 @@ def _rk4_affine(x, sp, lim, V0, dV0, G, constants, dt, out):
                 row = 2 * step + (s + 1) // 2                # stage times t, t + dt/2, t + dt/2, t + dt
                 xs[0] = out[i] if s == 0 else out[i] + (dt if s == 3 else 0.5 * dt) * k[s - 1]
                 _servo_batch(xs, sp[j:j + 1], lim, u)
-                kernel(xs[0], u[0], V0[row] + mv(G, xs[0, :3]), dV0[row], G, c, k[s], aux)
+                put(V_f, 0, add(vec(V0[row]), mv(G, xs[0])))           # V0 + G X at the stage's position
+                kernel(xs[0], u[0], V_f, dV0[row], G, c, k[s], aux)
             nxt[i] = out[i] + (dt / 6.0) * (k[0] + 2.0 * k[1] + 2.0 * k[2] + k[3])
         _project(nxt, lim)
         if not np.all(np.isfinite(nxt)):
@@ -135,7 +138,7 @@ def _rk4_affine(x, sp, lim, V0, dV0, G, constants, dt, out):
     return (V0.shape[0] - 1) // 2
 
 
-@njit(cache=True)
+@njit
 def _project(x, lim):
     """Renormalise the quaternion (M3) and apply the actuator hard stops, in place (x (N,19))."""
     for i in range(x.shape[0]):

@@ -25,13 +25,9 @@ import numpy as np
 
 from .flow import FlowSample
 from .frames import quat_to_rot
+from .jit import njit
 from .params import GliderParams
 
-try:
-    from numba import njit
-except ImportError:  # pragma: no cover - exercised only where numba is absent
-    def njit(*args, **kwargs):
-        return args[0] if args and callable(args[0]) else (lambda f: f)
 
 # ---------------------------------------------------------------- state layout
 POS = slice(0, 3)
@@ -65,37 +61,81 @@ def constants(p: GliderParams) -> np.ndarray:
 
 
 # ---------------------------------------------------------------- small vector helpers (kernel)
+# Inside the kernel a 3-vector is a tuple (x, y, z): tuples live on the stack, while every small
+# numpy array is a heap allocation, which at this size costs more than the arithmetic. Matrices
+# (3x3) stay arrays. ``vec`` makes the tuple of an array, ``put`` writes one into an array.
 
 
-@njit(cache=True)
+@njit
+def vec(a):
+    """The 3-vector (tuple) of a[0:3]."""
+    return (a[0], a[1], a[2])
+
+
+@njit
+def put(out, i, a):
+    """out[i:i + 3] = a."""
+    out[i], out[i + 1], out[i + 2] = a[0], a[1], a[2]
+
+
+@njit
+def add(a, b):
+    """a + b."""
+    return (a[0] + b[0], a[1] + b[1], a[2] + b[2])
+
+
+@njit
+def sub(a, b):
+    """a - b."""
+    return (a[0] - b[0], a[1] - b[1], a[2] - b[2])
+
+
+@njit
+def sc(s, a):
+    """s a for a scalar s."""
+    return (s * a[0], s * a[1], s * a[2])
+
+
+@njit
+def vsum(*terms):
+    """The sum of any number of 3-vectors."""
+    x = y = z = 0.0
+    for a in terms:
+        x += a[0]
+        y += a[1]
+        z += a[2]
+    return (x, y, z)
+
+
+@njit
+def dot(a, b):
+    """a . b."""
+    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+
+
+@njit
 def cross(a, b):
-    """a x b for 3-vectors."""
-    out = np.empty(3)
-    out[0] = a[1] * b[2] - a[2] * b[1]
-    out[1] = a[2] * b[0] - a[0] * b[2]
-    out[2] = a[0] * b[1] - a[1] * b[0]
-    return out
+    """a x b."""
+    return (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
 
 
-@njit(cache=True)
+@njit
 def mv(A, b):
-    """A b for a 3x3 matrix and a 3-vector (explicit: BLAS is slow at this size)."""
-    out = np.empty(3)
-    for i in range(3):
-        out[i] = A[i, 0] * b[0] + A[i, 1] * b[1] + A[i, 2] * b[2]
-    return out
+    """A b for a 3x3 matrix A."""
+    return (A[0, 0] * b[0] + A[0, 1] * b[1] + A[0, 2] * b[2],
+            A[1, 0] * b[0] + A[1, 1] * b[1] + A[1, 2] * b[2],
+            A[2, 0] * b[0] + A[2, 1] * b[1] + A[2, 2] * b[2])
 
 
-@njit(cache=True)
+@njit
 def mtv(A, b):
-    """A^T b for a 3x3 matrix and a 3-vector."""
-    out = np.empty(3)
-    for i in range(3):
-        out[i] = A[0, i] * b[0] + A[1, i] * b[1] + A[2, i] * b[2]
-    return out
+    """A^T b for a 3x3 matrix A."""
+    return (A[0, 0] * b[0] + A[1, 0] * b[1] + A[2, 0] * b[2],
+            A[0, 1] * b[0] + A[1, 1] * b[1] + A[2, 1] * b[2],
+            A[0, 2] * b[0] + A[1, 2] * b[1] + A[2, 2] * b[2])
 
 
-@njit(cache=True)
+@njit
 def mm(A, B):
     """A B for 3x3 matrices."""
     out = np.empty((3, 3))
@@ -105,13 +145,7 @@ def mm(A, B):
     return out
 
 
-@njit(cache=True)
-def hat(a):
-    """Skew matrix: hat(a) b = a x b."""
-    return np.array([[0.0, -a[2], a[1]], [a[2], 0.0, -a[0]], [-a[1], a[0], 0.0]])
-
-
-@njit(cache=True)
+@njit
 def rotation(q):
     """R (body -> inertial) of a unit quaternion [w, x, y, z]."""
     w, x, y, z = q[0], q[1], q[2], q[3]
@@ -120,21 +154,24 @@ def rotation(q):
                      [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)]])
 
 
-@njit(cache=True)
+@njit
 def _masses(x, c):
-    """Total mass m, first mass moment c_m, inertia J about the CB, and r_p (section 2, M1)."""
-    r_p = np.array([x[R_PX], -c.R_p * np.sin(x[MU]), c.R_p * np.cos(x[MU])])        # M1
+    """Total mass m, first mass moment c_m, inertia J (3x3) about the CB, and r_p (section 2, M1)."""
+    r_p = (x[R_PX], -c.R_p * np.sin(x[MU]), c.R_p * np.cos(x[MU]))                  # M1
     m = c.m_rb + c.m_p + x[M_B]
-    c_m = c.m_rb * c.r_rb + c.m_p * r_p
-    J = c.J_rb - c.m_p * mm(hat(r_p), hat(r_p))
+    c_m = add(sc(c.m_rb, vec(c.r_rb)), sc(c.m_p, r_p))
+    J = np.empty((3, 3))                                   # J_rb - m_p hat(r_p)^2, -hat(r)^2 = |r|^2 I - r r^T
+    for i in range(3):
+        for j in range(3):
+            J[i, j] = c.J_rb[i, j] + c.m_p * ((dot(r_p, r_p) if i == j else 0.0) - r_p[i] * r_p[j])
     return m, c_m, J, r_p
 
 
-@njit(cache=True)
+@njit
 def _mtot(m, c_m, J, c):
     """Generalised mass [[m I + M_f, hat(c)^T + C_f^T], [hat(c) + C_f, J + J_f]] (M6)."""
+    hc = np.array([[0.0, -c_m[2], c_m[1]], [c_m[2], 0.0, -c_m[0]], [-c_m[1], c_m[0], 0.0]])    # hat(c)
     M = np.empty((6, 6))
-    hc = hat(c_m)
     M[:3, :3] = m * np.eye(3) + c.M_f
     M[:3, 3:] = hc.T + c.C_f.T
     M[3:, :3] = hc + c.C_f
@@ -142,7 +179,7 @@ def _mtot(m, c_m, J, c):
     return M
 
 
-@njit(cache=True)
+@njit
 def solve_spd(M, b):
     """x with M x = b for a symmetric positive definite M (n x n), by Cholesky.
 
@@ -185,7 +222,7 @@ A_PUMP = 33
 N_AUX = 34
 
 
-@njit(cache=True)
+@njit
 def kernel(x, u, V_fi, dVdt_i, G_i, c, xdot, aux):
     """Evaluate M1-M12 for one state x (19,) with input u (3,) and the flow at the CB (inertial).
 
@@ -195,40 +232,38 @@ def kernel(x, u, V_fi, dVdt_i, G_i, c, xdot, aux):
     g = c.g
     q = x[QUAT]
     R = rotation(q)
-    v = x[VEL].copy()
-    w = x[OMEGA].copy()
+    v, w = vec(x[VEL]), vec(x[OMEGA])
     rdot_px, mudot = x[RDOT_PX], x[MUDOT]
     rddot_px, muddot, mdot_b = u[RDDOT_PX], u[MUDDOT], u[MDOT_B]
 
     # masses and the moving mass (section 2, M1, M2)
-    k = R[2, :].copy()                                         # R^T e3
+    k = (R[2, 0], R[2, 1], R[2, 2])                            # R^T e3
     m, c_m, J, r_p = _masses(x, c)
     # M13 (ours, beyond MODEL.md, which assumes a submerged hull): at the surface the displaced mass
     # falls linearly as the CB rises above the water, to zero at one hull diameter, so a buoyant
     # glider floats (at a few mm) instead of flying out; below the surface mbar_s = mbar exactly.
     mbar_s = c.mbar * min(1.0, max(0.0, 1.0 + x[2] / c.hull_diameter))
     mtilde = m - mbar_s
-    e1xr = np.array([0.0, -r_p[2], r_p[1]])                    # e1 x r_p
-    rdot_p = np.array([rdot_px, 0.0, 0.0]) + e1xr * mudot      # M2
-    rddot_p = (np.array([rddot_px, 0.0, 0.0]) + e1xr * muddot
-               - np.array([0.0, r_p[1], r_p[2]]) * mudot * mudot)
+    e1xr = (0.0, -r_p[2], r_p[1])                              # e1 x r_p
+    rdot_p = add((rdot_px, 0.0, 0.0), sc(mudot, e1xr))         # M2
+    rddot_p = vsum((rddot_px, 0.0, 0.0), sc(muddot, e1xr), sc(-mudot * mudot, (0.0, r_p[1], r_p[2])))
 
     # the flow in body axes (M4, M5)
     v_f = mtv(R, V_fi)
     G_b = mm(R.T, mm(G_i, R))
-    a_f = mtv(R, dVdt_i + mv(G_i, V_fi))
-    omega_f = 0.5 * np.array([G_b[2, 1] - G_b[1, 2], G_b[0, 2] - G_b[2, 0], G_b[1, 0] - G_b[0, 1]])
-    v_r = v - v_f
-    omega_r = w - omega_f
-    vdot_f = -cross(w, v_f) + mtv(R, dVdt_i) + mv(G_b, v)         # M5
-    omegadot_f = -cross(w, omega_f)
+    a_f = mtv(R, add(vec(dVdt_i), mv(G_i, V_fi)))
+    omega_f = sc(0.5, (G_b[2, 1] - G_b[1, 2], G_b[0, 2] - G_b[2, 0], G_b[1, 0] - G_b[0, 1]))
+    v_r = sub(v, v_f)
+    omega_r = sub(w, omega_f)
+    vdot_f = vsum(sc(-1.0, cross(w, v_f)), mtv(R, dVdt_i), mv(G_b, v))             # M5
+    omegadot_f = sc(-1.0, cross(w, omega_f))
 
     # fluid impulse of the relative motion (M7)
-    P = mv(c.M_f, v_r) + mtv(c.C_f, omega_r)
-    H = mv(c.C_f, v_r) + mv(c.J_f, omega_r)
+    P = add(mv(c.M_f, v_r), mtv(c.C_f, omega_r))
+    H = add(mv(c.C_f, v_r), mv(c.J_f, omega_r))
 
     # viscous forces and moments (M11, M12)
-    V = np.sqrt(v_r[0] ** 2 + v_r[1] ** 2 + v_r[2] ** 2)
+    V = np.sqrt(dot(v_r, v_r))
     alpha = np.arctan2(v_r[2], v_r[0])
     beta = np.arcsin(min(1.0, max(-1.0, v_r[1] / max(V, 1e-12)))) if V > 0 else 0.0   # guarded at V -> 0
     V2 = V * V
@@ -237,43 +272,46 @@ def kernel(x, u, V_fi, dVdt_i, G_i, c, xdot, aux):
     L = (c.K_L0 + c.K_L * alpha) * V2
     ca, sa, cb, sb = np.cos(alpha), np.sin(alpha), np.cos(beta), np.sin(beta)
     R_BW = np.array([[ca * cb, -ca * sb, -sa], [sb, cb, 0.0], [sa * cb, -sa * sb, ca]])    # M11
-    F_visc = mv(R_BW, np.array([-D, SF, -L])) - c.d_v * v_r
-    T_visc = V2 * np.array([c.K_MR * beta + c.K_p * omega_r[0],
-                            c.K_M0 + c.K_M * alpha + c.K_q * omega_r[1],
-                            c.K_MY * beta + c.K_r * omega_r[2]]) - c.d_w * omega_r        # M12
+    F_visc = sub(mv(R_BW, (-D, SF, -L)), sc(c.d_v, v_r))
+    T_visc = sub(sc(V2, (c.K_MR * beta + c.K_p * omega_r[0],
+                         c.K_M0 + c.K_M * alpha + c.K_q * omega_r[1],
+                         c.K_MY * beta + c.K_r * omega_r[2])), sc(c.d_w, omega_r))         # M12
 
     # right-hand side (M8, M9)
-    coriolis_p = 2.0 * cross(w, rdot_p) + rddot_p
-    f = (mtilde * g * k
-         + mbar_s * a_f
-         - cross(w, P) - mtv(G_b, P)
-         + mv(c.M_f, vdot_f) + mtv(c.C_f, omegadot_f)
-         + F_visc
-         - m * cross(w, v) - cross(w, cross(w, c_m))
-         - c.m_p * coriolis_p)                                                        # M8
-    tau = (cross(c_m, g * k)
-           - cross(w, H) - cross(v_r, P)
-           + mv(c.C_f, vdot_f) + mv(c.J_f, omegadot_f)
-           + T_visc
-           - cross(w, mv(J, w)) - cross(c_m, cross(w, v))
-           - c.m_p * cross(r_p, coriolis_p))                                          # M9
+    coriolis_p = add(sc(2.0, cross(w, rdot_p)), rddot_p)
+    f = vsum(sc(mtilde * g, k),
+             sc(mbar_s, a_f),
+             sc(-1.0, cross(w, P)), sc(-1.0, mtv(G_b, P)),
+             mv(c.M_f, vdot_f), mtv(c.C_f, omegadot_f),
+             F_visc,
+             sc(-m, cross(w, v)), sc(-1.0, cross(w, cross(w, c_m))),
+             sc(-c.m_p, coriolis_p))                                                   # M8
+    tau = vsum(cross(c_m, sc(g, k)),
+               sc(-1.0, cross(w, H)), sc(-1.0, cross(v_r, P)),
+               mv(c.C_f, vdot_f), mv(c.J_f, omegadot_f),
+               T_visc,
+               sc(-1.0, cross(w, mv(J, w))), sc(-1.0, cross(c_m, cross(w, v))),
+               sc(-c.m_p, cross(r_p, coriolis_p)))                                     # M9
 
     # the solve (M6); Mtot is symmetric positive definite (positive masses, added mass semi-definite)
-    rhs = np.concatenate((f, tau))
+    rhs = np.empty(6)
+    put(rhs, 0, f)
+    put(rhs, 3, tau)
     nudot = solve_spd(_mtot(m, c_m, J, c), rhs)
-    vdot, wdot = nudot[:3], nudot[3:]
+    vdot, wdot = vec(nudot[:3]), vec(nudot[3:])
 
     # kinematics (M3): Xdot = R v, qdot = 1/2 q (x) [0, omega]
-    xdot[POS] = mv(R, v)
-    xdot[3] = -0.5 * (q[1] * w[0] + q[2] * w[1] + q[3] * w[2])
-    xdot[4:7] = 0.5 * (q[0] * w + cross(q[1:], w))
-    xdot[VEL] = vdot
-    xdot[OMEGA] = wdot
+    qv = vec(q[1:])
+    put(xdot, POS.start, mv(R, v))
+    xdot[QUAT.start] = -0.5 * dot(qv, w)
+    put(xdot, QUAT.start + 1, sc(0.5, add(sc(q[0], w), cross(qv, w))))
+    put(xdot, VEL.start, vdot)
+    put(xdot, OMEGA.start, wdot)
 
     # actuator loads (M10) and electrical power (section 6)
-    a = vdot + cross(w, v)
-    a_p = a + cross(wdot, r_p) + cross(w, cross(w, r_p)) + coriolis_p
-    F_int = c.m_p * (a_p - g * k)
+    a = add(vdot, cross(w, v))
+    a_p = vsum(a, cross(wdot, r_p), cross(w, cross(w, r_p)), coriolis_p)
+    F_int = sc(c.m_p, sub(a_p, sc(g, k)))
     u_px = F_int[0]
     u_mu = e1xr[1] * F_int[1] + e1xr[2] * F_int[2]
     depth = x[2]
@@ -289,17 +327,17 @@ def kernel(x, u, V_fi, dVdt_i, G_i, c, xdot, aux):
 
     aux[A_V], aux[A_ALPHA], aux[A_BETA] = V, alpha, beta
     aux[A_UPX], aux[A_UMU], aux[A_POWER], aux[A_PUMP] = u_px, u_mu, power, pump_power
-    aux[A_SPECIFIC_FORCE] = a - g * k
-    aux[A_V_R] = v_r
-    aux[A_OMEGA_R] = omega_r
-    aux[A_V_F] = v_f
-    aux[A_OMEGA_F] = omega_f
-    aux[A_K] = k
-    aux[A_R_P] = r_p
+    put(aux, A_SPECIFIC_FORCE.start, sub(a, sc(g, k)))
+    put(aux, A_V_R.start, v_r)
+    put(aux, A_OMEGA_R.start, omega_r)
+    put(aux, A_V_F.start, v_f)
+    put(aux, A_OMEGA_F.start, omega_f)
+    put(aux, A_K.start, k)
+    put(aux, A_R_P.start, r_p)
     aux[A_RHS] = rhs
 
 
-@njit(cache=True)
+@njit
 def _kernel_batch(x, u, V_f, dVdt, G, constants, xdot, aux):
     c = constants[0]
     for n in range(x.shape[0]):
@@ -364,11 +402,12 @@ def derivative(x: np.ndarray, u: np.ndarray, flow: FlowSample, p: GliderParams) 
     return xdot[0] if np.ndim(x) == 1 else xdot
 
 
-@njit(cache=True)
+@njit
 def _generalised_mass(x, constants, M, c_m):
     c = constants[0]
-    m, c_m[:], J, _ = _masses(x, c)
-    M[:, :] = _mtot(m, c_m, J, c)
+    m, cm, J, _ = _masses(x, c)
+    put(c_m, 0, cm)
+    M[:, :] = _mtot(m, cm, J, c)
 
 
 def generalised_mass(x: np.ndarray, p: GliderParams) -> tuple[np.ndarray, np.ndarray]:
