@@ -378,9 +378,10 @@ def constants_of(p: GliderParams) -> np.ndarray:
 
 
 def _run(x: np.ndarray, u: np.ndarray, flow: FlowSample, p: GliderParams) -> tuple[np.ndarray, np.ndarray]:
-    x2 = np.ascontiguousarray(np.atleast_2d(x), dtype=float)
+    x2 = np.ascontiguousarray(x, dtype=float).reshape(-1, N_STATE)
     n = x2.shape[0]
-    u2 = np.ascontiguousarray(np.broadcast_to(u, (n, N_INPUT)), dtype=float)
+    u2 = np.empty((n, N_INPUT))
+    u2[:] = u                                      # one input for all states, or one per state
     xdot = np.empty((n, N_STATE))
     aux = np.empty((n, N_AUX))
     _kernel_batch(x2, u2, np.ascontiguousarray(flow.V, dtype=float), np.ascontiguousarray(flow.dVdt, dtype=float),
