@@ -6,26 +6,27 @@ would keep running a stale copy of a kernel it calls in another (model.py)
 after an edit or an upgrade. Here every compiled function of the project is
 cached in one directory named by a hash of all the project's source files
 that hold compiled code (those with ``@njit``): a change to any of them
-recompiles them all, once.
+recompiles them all, once (and the caches of older sources are removed).
 """
 from __future__ import annotations
 
 import hashlib
+import shutil
 from pathlib import Path
 
 PACKAGES = ("glider_sim", "glider_control", "glider_estimation")
 _ROOT = Path(__file__).resolve().parent.parent
 
 
-def _cache_dir() -> str:
-    """``glider_sim/__pycache__/numba-<hash of the compiled sources>``."""
+def cache_dir(root: Path = _ROOT) -> str:
+    """``<root>/glider_sim/__pycache__/numba-<hash of the sources with compiled code>``."""
     digest = hashlib.sha256()
     for package in PACKAGES:
-        for path in sorted((_ROOT / package).glob("*.py")):
+        for path in sorted((root / package).glob("*.py")):
             text = path.read_bytes()
             if b"@njit" in text:
-                digest.update(path.name.encode() + b"\0" + text)
-    return str(Path(__file__).resolve().parent / "__pycache__" / f"numba-{digest.hexdigest()[:16]}")
+                digest.update(f"{package}/{path.name}".encode() + b"\0" + text)
+    return str(root / "glider_sim" / "__pycache__" / f"numba-{digest.hexdigest()[:16]}")
 
 
 try:
@@ -35,7 +36,10 @@ except ImportError:  # pragma: no cover - exercised only where numba is absent
         """Without numba: the function itself (correct, about a hundred times slower)."""
         return func
 else:
-    CACHE_DIR = _cache_dir()
+    CACHE_DIR = cache_dir()
+    for stale in Path(CACHE_DIR).parent.glob("numba-*"):      # compiled from sources that have changed since
+        if str(stale) != CACHE_DIR:
+            shutil.rmtree(stale, ignore_errors=True)
 
     def njit(func):
         """``numba.njit(cache=True)`` with the project's cache directory (read when decorating)."""

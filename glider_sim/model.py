@@ -57,7 +57,7 @@ def constants(p: GliderParams) -> np.ndarray:
         c[name] = getattr(p.vehicle, name)
     for name in _ENERGY_FIELDS:
         c[name] = getattr(p.actuators, name)
-    return c
+    return c.view(np.recarray)       # attribute access (c.g) in numba and in plain Python alike
 
 
 # ---------------------------------------------------------------- small vector helpers (kernel)
