@@ -31,11 +31,14 @@ def cache_dir(root: Path = _ROOT) -> str:
 
 try:
     import numba
-except ImportError:  # pragma: no cover - exercised only where numba is absent
+except ImportError:                   # plain Python (test_jit.py runs the model so)
+    COMPILED = False
+
     def njit(func):
         """Without numba: the function itself (correct, about a hundred times slower)."""
         return func
 else:
+    COMPILED = True
     CACHE_DIR = cache_dir()
     for stale in Path(CACHE_DIR).parent.glob("numba-*"):      # compiled from sources that have changed since
         if str(stale) != CACHE_DIR:

@@ -25,7 +25,7 @@ import numpy as np
 
 from .flow import FlowSample
 from .frames import quat_to_rot
-from .jit import njit
+from .jit import COMPILED, njit
 from .params import GliderParams
 
 
@@ -57,7 +57,9 @@ def constants(p: GliderParams) -> np.ndarray:
         c[name] = getattr(p.vehicle, name)
     for name in _ENERGY_FIELDS:
         c[name] = getattr(p.actuators, name)
-    return c.view(np.recarray)       # attribute access (c.g) in numba and in plain Python alike
+    # numba reads the fields as attributes (c.g); plain Python needs a recarray for that, which
+    # numba would take too, at five times the call overhead
+    return c if COMPILED else c.view(np.recarray)
 
 
 # ---------------------------------------------------------------- small vector helpers (kernel)
