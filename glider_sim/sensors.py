@@ -56,8 +56,8 @@ class SensorSuite:
         f_true = np.asarray(specific_force_true, dtype=float)
         euler = (quat_to_euler(q_true) + s.attitude_bias
                  + self._noise(self._rng_imu, s.attitude_noise, q_true.shape[:-1] + (3,)))
-        q_meas = euler_to_quat(*np.moveaxis(euler, -1, 0))
-        q_meas = np.where(np.sum(q_meas * q_true, axis=-1, keepdims=True) < 0.0, -q_meas, q_meas)
+        q_meas = euler_to_quat(euler[..., 0], euler[..., 1], euler[..., 2])
+        q_meas = np.where((q_meas * q_true).sum(axis=-1, keepdims=True) < 0.0, -q_meas, q_meas)
         omega_meas = omega_true + s.gyro_bias + self._noise(self._rng_imu, s.gyro_noise, omega_true.shape)
         f_meas = f_true + self._noise(self._rng_imu, s.accel_noise, f_true.shape)
         return q_meas, omega_meas, f_meas
