@@ -23,6 +23,7 @@ from .params import ConfigError
 from .scenario import Scenario, csv_rows, default_scenario_path, load_scenario, run_scenario, write_csv
 
 MODELS = ("full", "dynamic_particle", "kinematic_particle")
+RUNS = 3                 # whole-scenario runs of ``bench``; it reports the fastest and lists them all
 
 
 def make_controller(scn: Scenario):
@@ -56,7 +57,7 @@ def cmd_run(args) -> int:
 
 def bench(scenario_path: Path) -> dict:
     """Benchmark numbers: RHS cost (single state, and per state in a batch of 41) and the real-time
-    factor (simulated s per wall s) of a whole scenario run."""
+    factor (simulated s per wall s) of a whole scenario run, the fastest of RUNS (each listed)."""
     import timeit
 
     from .model import N_INPUT, derivative
@@ -74,12 +75,16 @@ def bench(scenario_path: Path) -> dict:
     nb = 2000
     batch = min(timeit.repeat(lambda: derivative(X41, u41, fs41, scn.params), number=nb, repeat=3)) / nb
     run_full(dataclasses.replace(scn, duration=10 * scn.dt))   # warm up the whole loop
-    t0 = time.perf_counter()
-    run_full(scn)
-    wall = time.perf_counter() - t0
+    walls = []
+    for _ in range(RUNS):
+        t0 = time.perf_counter()
+        run_full(scn)
+        walls.append(time.perf_counter() - t0)
+    wall = min(walls)                    # the least disturbed run, as timeit takes the least
     return {"rhs_us_single": single * 1e6, "rhs_us_batch41_per_state": batch * 1e6 / 41,
             "realtime_factor_default": scn.duration / wall, "scenario": str(scenario_path),
-            "dt": scn.dt, "duration": scn.duration, "wall_s": wall}
+            "dt": scn.dt, "duration": scn.duration, "wall_s": wall,
+            "realtime_factor_runs": [round(scn.duration / w, 1) for w in walls]}
 
 
 def cmd_bench(args) -> int:

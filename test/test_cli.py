@@ -69,3 +69,5 @@ def test_bench_writes_its_numbers(tmp_path):
     numbers = json.loads(out.read_text())
     for key in ("rhs_us_single", "rhs_us_batch41_per_state", "realtime_factor_default"):
         assert numbers[key] > 0 and key in r.stdout
+    assert len(numbers["realtime_factor_runs"]) == 3
+    assert abs(numbers["realtime_factor_default"] - max(numbers["realtime_factor_runs"])) < 0.1   # the fastest
