@@ -6,7 +6,8 @@
     glider-sim compare SCENARIO.yaml --out DIR           (full vs particle models)
     glider-sim sweep SWEEP.yaml --out table.csv          (a parameter grid in parallel)
 
-A bad scenario gets one line naming the key, and exit code 2.
+A bad scenario gets one line naming the key, and exit code 2; a run that blows up (a non-finite
+state) one line with the time, and exit code 1.
 """
 from __future__ import annotations
 
@@ -19,6 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .integrate import NonFiniteState
 from .params import ConfigError
 from .scenario import Scenario, csv_rows, default_scenario_path, load_scenario, run_scenario, write_csv
 
@@ -116,6 +118,10 @@ def main(argv=None) -> int:
     except ConfigError as e:
         print(f"glider-sim: error: {e}", file=sys.stderr)
         return 2
+    except NonFiniteState as e:        # a valid but physically absurd scenario (e.g. 1e100 m/s)
+        print(f"glider-sim: error: {e} (check the scenario's initial state and vehicle_overrides)",
+              file=sys.stderr)
+        return 1
 
 
 def _add_external(sub) -> None:

@@ -57,6 +57,14 @@ def test_a_bad_scenario_gets_one_line_naming_the_key_and_exit_2(tmp_path, change
     assert key in lines[0]
 
 
+def test_a_run_that_blows_up_is_one_line_and_exit_1(tmp_path):
+    doc = yaml.safe_load(SCENARIO.read_text())
+    doc["initial"]["velocity"] = [1e100, 0.0, 0.0]             # finite, so valid; drag overflows at once
+    r = glider_sim("run", short_scenario(tmp_path, initial=doc["initial"]), "--out", tmp_path / "x.csv")
+    assert r.returncode == 1 and "Traceback" not in r.stderr
+    assert len(r.stderr.strip().splitlines()) == 1 and "non-finite state in the step after t = 0.000 s" in r.stderr
+
+
 def test_a_missing_scenario_file_is_one_line_too(tmp_path):
     r = glider_sim("run", tmp_path / "nope.yaml")
     assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1 and "nope.yaml" in r.stderr
