@@ -28,6 +28,7 @@ from typing import Any, Mapping, Sequence
 
 import numpy as np
 
+from glider_sim.jit import njit
 from glider_sim.params import ConfigError, as_float, as_matrix3, as_vector, check_positive, read_yaml
 
 
@@ -168,31 +169,35 @@ class VortexFlow(Flow):
 
     def sample(self, X, t) -> FlowSample:
         n = len(X)
-        dxi = X[:, 0] - self.center[0]
-        deta = X[:, 1] - self.center[1]
-        x = (dxi * dxi + deta * deta) / self.core_radius**2
+        V, G = np.zeros((n, 3)), np.zeros((n, 3, 3))
+        _lamb_oseen(np.ascontiguousarray(X, dtype=float), self.center[0], self.center[1], self._k,
+                    self.core_radius, V, G)
+        return FlowSample(V, np.zeros((n, 3)), G)
+
+
+@njit
+def _lamb_oseen(X, xi_c, eta_c, k, core_radius, V, G):
+    """Velocity V (N,3) and gradient G (N,3,3) of the Lamb-Oseen vortex at X (N,3); k = Gamma/(2 pi rc^2)."""
+    for n in range(X.shape[0]):
+        dxi, deta = X[n, 0] - xi_c, X[n, 1] - eta_c
+        x = (dxi * dxi + deta * deta) / core_radius**2
         # u_theta / r = k g(x), g(x) = (1 - exp(-x)) / x, x = r^2 / core_radius^2.
         # Closed forms for x >= 1e-3; near the axis a Taylor series (no 0/0, no cancellation).
-        xs = np.maximum(x, 1e-3)
-        one_minus_e = -np.expm1(-xs)
-        g = one_minus_e / xs
-        dg = (xs - (1.0 + xs) * one_minus_e) / (xs * xs)  # g'(x) = (x e^-x - (1 - e^-x)) / x^2
-        near = x < 1e-3
-        if near.any():
-            xn = x[near]
-            g[near] = 1.0 - xn / 2.0 + xn**2 / 6.0 - xn**3 / 24.0
-            dg[near] = -0.5 + xn / 3.0 - xn**2 / 8.0 + xn**3 / 30.0
-        f = self._k * g                            # u_theta / r, 1/s
-        h = 2.0 * self._k * dg / self.core_radius**2  # 2 d(u_theta / r) / d(r^2), 1/(m^2 s)
-        V = np.zeros((n, 3))
-        V[:, 0] = f * deta                          # counter-clockwise seen from above
-        V[:, 1] = -f * dxi
-        G = np.zeros((n, 3, 3))
-        G[:, 0, 0] = h * dxi * deta
-        G[:, 0, 1] = f + h * deta * deta
-        G[:, 1, 0] = -f - h * dxi * dxi
-        G[:, 1, 1] = -h * dxi * deta
-        return FlowSample(V, np.zeros((n, 3)), G)
+        if x >= 1e-3:
+            one_minus_e = -math.expm1(-x)
+            g = one_minus_e / x
+            dg = (x - (1.0 + x) * one_minus_e) / (x * x)     # g'(x) = (x e^-x - (1 - e^-x)) / x^2
+        else:
+            g = 1.0 - x / 2.0 + x**2 / 6.0 - x**3 / 24.0
+            dg = -0.5 + x / 3.0 - x**2 / 8.0 + x**3 / 30.0
+        f = k * g                                   # u_theta / r, 1/s
+        h = 2.0 * k * dg / core_radius**2            # 2 d(u_theta / r) / d(r^2), 1/(m^2 s)
+        V[n, 0] = f * deta                          # counter-clockwise seen from above
+        V[n, 1] = -f * dxi
+        G[n, 0, 0] = h * dxi * deta
+        G[n, 0, 1] = f + h * deta * deta
+        G[n, 1, 0] = -f - h * dxi * dxi
+        G[n, 1, 1] = -h * dxi * deta
 
 
 class SumFlow(Flow):
@@ -217,7 +222,7 @@ class SumFlow(Flow):
 
 def _axis(name: str, key: str, a: Any) -> np.ndarray:
     """A 1-D strictly increasing finite axis of at least 2 points."""
-    a = np.asarray(a, dtype=float)
+    a = np.ascontiguousarray(a, dtype=float)
     if a.ndim != 1 or a.size < 2 or not np.all(np.isfinite(a)) or not np.all(np.diff(a) > 0):
         raise ConfigError(name, f"array '{key}' must be 1-D, finite, strictly increasing, "
                           f"with at least 2 points (got shape {a.shape})")
@@ -256,21 +261,9 @@ class GridFlow(Flow):
         if not np.all(np.isfinite(V)):
             raise ConfigError(name, "array 'V' contains non-finite values")
         self.V = V
-        # Lookup tables over the four axes (t, xi, eta, zeta), for vectorised cell search.
         self._axes = (self.t, self.xi, self.eta, self.zeta)
-        self._lo = np.concatenate([a[:-1] for a in self._axes])           # cell lower nodes
-        self._inv_h = np.concatenate([1.0 / np.diff(a) for a in self._axes])  # 1 / cell widths
-        self._first = np.cumsum([0] + [len(a) - 1 for a in self._axes[:-1]])  # axis k's cells start here
-        self._last_cell = np.array([len(a) - 2 for a in self._axes])
-        self._min = np.array([a[0] for a in self._axes])
-        self._max = np.array([a[-1] for a in self._axes])
         self._V_flat = V.reshape(-1, 3)
         self._stride = np.array([t_stride, neta * nzeta, nzeta, 1])   # in rows of _V_flat
-        o = np.arange(2)
-        st, sx, sy, sz = self._stride
-        self._corner = (o[:, None, None, None] * st + o[None, :, None, None] * sx
-                        + o[None, None, :, None] * sy + o[None, None, None, :] * sz).reshape(16)
-        self._axis_index = np.arange(4)
 
     @classmethod
     def from_file(cls, path: str | Path, name: str = "flow") -> "GridFlow":
@@ -294,28 +287,41 @@ class GridFlow(Flow):
         Q = np.empty((n, 4))                     # coordinates (t, xi, eta, zeta) per point
         Q[:, 0] = t
         Q[:, 1:] = X
-        I = np.empty((n, 4), dtype=np.intp)      # cell index along each axis
-        for k, a in enumerate(self._axes):
-            I[:, k] = np.searchsorted(a, Q[:, k], side="right")
-        I = np.minimum(np.maximum(I - 1, 0), self._last_cell)
-        Qc = np.minimum(np.maximum(Q, self._min), self._max)  # clamped to the grid
-        J = I + self._first
-        inv_h = self._inv_h[J]
-        s = (Qc - self._lo[J]) * inv_h           # position within the cell, 0..1
-        d = inv_h * (Qc == Q)                    # d s / d coordinate: 1/h inside, 0 where clamped
-        # Per axis the weights of its two nodes for the 5 outputs V, dV/dt, dV/dxi, dV/deta,
-        # dV/dzeta: (1 - s, s), except (-d, d) for the derivative along that axis.
-        A = np.empty((n, 4, 5, 2))
-        A[..., 0] = (1.0 - s)[:, :, None]
-        A[..., 1] = s[:, :, None]
-        k = self._axis_index                     # axis k's derivative is output k + 1
-        A[:, k, k + 1, 0] = -d
-        A[:, k, k + 1, 1] = d
-        W = (A[:, 0, :, :, None, None, None] * A[:, 1, :, None, :, None, None]
-             * A[:, 2, :, None, None, :, None] * A[:, 3, :, None, None, None, :]).reshape(n, 5, 16)
-        C = self._V_flat[(I @ self._stride)[:, None] + self._corner]   # 16 corner values, (N, 16, 3)
-        R = W @ C                                                       # (N, 5, 3)
+        R = np.empty((n, 5, 3))                  # V, dV/dt, dV/dxi, dV/deta, dV/dzeta
+        _quadrilinear(Q, self._axes, self._V_flat, self._stride, R)
         return FlowSample(R[:, 0], R[:, 1], R[:, 2:].transpose(0, 2, 1))  # G_ij = dV_i/dX_j
+
+
+@njit
+def _quadrilinear(Q, axes, V_flat, stride, R):
+    """The interpolant (linear along each of the 4 axes t, xi, eta, zeta) at points Q (N,4) and its
+    derivatives along the axes: R[n] = [V, dV/dt, dV/dxi, dV/deta, dV/dzeta] (5,3)."""
+    s, d = np.empty(4), np.empty(4)
+    for n in range(Q.shape[0]):
+        base = 0
+        for k in range(4):
+            a = axes[k]
+            i = min(max(np.searchsorted(a, Q[n, k], side="right") - 1, 0), len(a) - 2)   # the cell
+            q = min(max(Q[n, k], a[0]), a[-1])                         # clamped to the grid
+            inv_h = 1.0 / (a[i + 1] - a[i])
+            s[k] = (q - a[i]) * inv_h                                  # position within the cell, 0..1
+            d[k] = inv_h if q == Q[n, k] else 0.0                      # d s / d coordinate, 0 where clamped
+            base += i * stride[k]
+        R[n] = 0.0
+        for corner in range(16):                 # node o_k = 0 or 1 along each axis k
+            row = base
+            for k in range(4):
+                row += ((corner >> k) & 1) * stride[k]
+            for out in range(5):                 # weight: prod_k (1 - s_k or s_k), with (-d_k or d_k)
+                w = 1.0                          # along axis k for its derivative, output k + 1
+                for k in range(4):
+                    o = (corner >> k) & 1
+                    if out == k + 1:
+                        w *= d[k] if o else -d[k]
+                    else:
+                        w *= s[k] if o else 1.0 - s[k]
+                for j in range(3):
+                    R[n, out, j] += w * V_flat[row, j]
 
 
 # ---------------------------------------------------------------- construction from a spec

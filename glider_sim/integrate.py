@@ -73,17 +73,17 @@ class Plant:
             if done < n:
                 raise NonFiniteState(t + done * dt, out.reshape(x.shape), done)
             return out.reshape(x.shape)
-        for i in range(n):
-            ti = t + i * dt
-            with np.errstate(over="ignore", invalid="ignore", divide="ignore"):    # a blow-up raises below
+        with np.errstate(over="ignore", invalid="ignore", divide="ignore"):    # a blow-up raises below
+            for i in range(n):
+                ti = t + i * dt
                 k1 = self.rhs(ti, x, sp)
                 k2 = self.rhs(ti + 0.5 * dt, x + 0.5 * dt * k1, sp)
                 k3 = self.rhs(ti + 0.5 * dt, x + 0.5 * dt * k2, sp)
                 k4 = self.rhs(ti + dt, x + dt * k3, sp)
                 x_next = self.project(x + (dt / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4))
-            if not np.all(np.isfinite(x_next)):
-                raise NonFiniteState(ti, x, i)
-            x = x_next
+                if not np.isfinite(x_next).all():
+                    raise NonFiniteState(ti, x, i)
+                x = x_next
         return x
 
 
