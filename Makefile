@@ -22,11 +22,13 @@ $(STAMP): requirements.txt setup.py setup.cfg package.xml
 
 # pytest exits 5 when it collected no test: that is a failure, not a pass.
 test: venv
+	$(VENV)/bin/python -m glider_sim.jit --prune
 	$(VENV)/bin/python -m pytest -q test $(ARGS); status=$$?; \
 	  if [ $$status -eq 5 ]; then echo "error: pytest collected no tests" >&2; exit 1; fi; \
 	  exit $$status
 
 run: venv
+	$(VENV)/bin/python -m glider_sim.jit --prune
 	$(VENV)/bin/bringup $(ARGS)
 
 bench: venv

@@ -41,13 +41,13 @@ setup(
     python_requires='>=3.10',
     entry_points={
         'console_scripts': [
-            'simulator = glider_sim.node:main',
-            'controller = glider_control.node:main',
-            'estimator = glider_estimation.node:main',
-            'recorder = glider_sim.recorder:main',
-            'bringup = glider_sim.bringup:main',
-            'glider-sim = glider_sim.cli:main',
-            'glider-plot = glider_sim.plots:main',
+            'simulator = glider_sim.ros.simulator_node:main',
+            'controller = glider_control.ros.controller_node:main',
+            'estimator = glider_estimation.ros.estimator_node:main',
+            'recorder = glider_sim.ros.recorder:main',
+            'bringup = glider_sim.apps.bringup:main',
+            'glider-sim = glider_sim.apps.cli:main',
+            'glider-plot = glider_sim.apps.plots:main',
         ],
     },
 )

@@ -62,6 +62,7 @@ from glider_sim.jit import njit
 from glider_sim.model import (M_B, MU, MUDOT, N_AUX, N_INPUT, N_STATE, OMEGA, QUAT, R_PX, RDOT_PX, VEL,
                               constants_of, kernel)
 from glider_sim.params import ConfigError, GliderParams
+from glider_sim.scenario import Scenario
 from glider_sim.simulation import Measurement
 
 from .feedback import DEVIATION_NAMES, REGULATED, regulator, wrap
@@ -374,3 +375,11 @@ class Controller:
             out[f"{i.name}_age"] = max(0.0, i.age(t, self._t0 if self._t0 is not None else t))
             out[f"{i.name}_rejected"] = i.rejected
         return out
+
+
+def scenario_controller(scn: Scenario) -> Controller | None:
+    """The closed-loop controller of a scenario with ``actuators: {mode: controller}`` (it believes the
+    nominal vehicle, ``model_params``), else None."""
+    if scn.actuator_mode != "controller":
+        return None
+    return Controller(scn.model_params, MissionConfig.from_mapping({**scn.mission, "control_rate": scn.control_rate}))

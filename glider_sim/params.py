@@ -68,6 +68,13 @@ def as_matrix3(name: str, value: Any) -> np.ndarray:
     return a
 
 
+def as_seed(name: str, value: Any) -> int:
+    """A random seed: an integer >= 0, or ConfigError naming ``name``."""
+    if not isinstance(value, int) or isinstance(value, bool) or value < 0:
+        raise ConfigError(name, f"must be an integer >= 0, got {value!r}")
+    return value
+
+
 def check_positive(name: str, x: float, allow_zero: bool = False) -> None:
     if x < 0 or (x == 0 and not allow_zero):
         raise ConfigError(name, f"must be {'>= 0' if allow_zero else '> 0'}, got {x}")

@@ -20,7 +20,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Mapping
+from typing import Any, Callable, Mapping
 
 import numpy as np
 
@@ -29,7 +29,7 @@ from .flow import Flow, load_flow, make_flow
 from .frames import euler_to_quat, quat_to_euler, quat_to_rot
 from .integrate import Plant
 from .model import ENERGY, M_B, MU, N_STATE, OMEGA, POS, QUAT, R_PX, VEL
-from .params import ConfigError, GliderParams, as_float, as_vector, load_params, read_yaml
+from .params import ConfigError, GliderParams, as_float, as_seed, as_vector, load_params, read_yaml
 from .share import share_dir
 from .simulation import Simulation
 
@@ -38,6 +38,7 @@ _KEYS = {"vehicle", "vehicle_overrides", "truth_overrides", "flow", "initial", "
          "estimator", "duration", "dt", "output_rate", "control_rate", "estimator_rate", "seed",
          "zero_noise", "description"}
 _INITIAL_KEYS = {"position", "euler_deg", "velocity", "velocity_frame", "angular_velocity", "actuators"}
+STILL_WATER = {"type": "uniform", "V": [0.0, 0.0, 0.0]}
 
 
 @dataclass(frozen=True, eq=False)
@@ -104,21 +105,56 @@ def _positive(name: str, value: Any) -> float:
     return x
 
 
-def _setpoint_values(name: str, spec: Any, base: np.ndarray) -> np.ndarray:
-    """Set-point [r_px, mu, m_b] from a mapping of any subset of the names, the rest from ``base``."""
+def _setpoint(name: str, spec: Any, base: np.ndarray, p: GliderParams,
+              field: Callable[[str], str] | None = None) -> np.ndarray:
+    """Set-point [r_px, mu, m_b (absolute)] from a mapping ``name`` of any subset of the names, the rest
+    from ``base``, checked against the travel limits; ``field(entry)`` names an entry in errors."""
+    field = field or (lambda entry: f"{name}.{entry}")
     spec = _mapping(name, spec, set(SETPOINT_NAMES))
     sp = np.array(base, dtype=float)
     for i, key in enumerate(SETPOINT_NAMES):
         if key in spec:
-            sp[i] = as_float(f"{name}.{key}", spec[key])
-    return sp
-
-
-def _check_travel(name: str, sp: np.ndarray, p: GliderParams) -> None:
+            sp[i] = as_float(field(key), spec[key])
     lo, hi = travel_limits(p.actuators, p.vehicle)
     for i, key in enumerate(SETPOINT_NAMES):
         if not lo[i] <= sp[i] <= hi[i]:
-            raise ConfigError(f"{name}.{key}", f"must be within [{lo[i]:g}, {hi[i]:g}], got {sp[i]:g}")
+            unit = f" kg absolute (m_b0 = {p.vehicle.m_b0:g} kg)" if key == "m_b" else ""
+            raise ConfigError(field(key), f"must be within [{lo[i]:g}, {hi[i]:g}]{unit}, got {sp[i]:g}")
+    return sp
+
+
+def flow_of(spec: Any, base: Path | None, name: str = "flow") -> Flow:
+    """The flow of a scenario's ``flow`` value: a spec mapping (flow.py), or a flow YAML file (relative to
+    ``base``, then the package share dir), or the name of a shipped flow (``config/flows/<name>.yaml``)."""
+    if not isinstance(spec, str):
+        return make_flow(spec, base)
+    shipped = share_dir() / "config" / "flows" / f"{spec}.yaml"
+    if spec and "/" not in spec and not spec.endswith(".yaml") and shipped.is_file():
+        return load_flow(shipped)
+    return load_flow(_resolve(spec, base, name))
+
+
+def initial_state(spec: Mapping[str, Any], params: GliderParams, flow: Flow,
+                  key: Callable[[str], str] = lambda k: f"initial.{k}") -> np.ndarray:
+    """The (19,) initial state (NED/FRD, SI) of an ``initial`` mapping: ``position`` (m), ``euler_deg``,
+    ``velocity`` (m/s, ``velocity_frame`` body or relative_to_flow), ``angular_velocity`` (rad/s) and
+    ``actuators`` {r_px m, mu rad, m_b kg absolute}, each optional (zero; m_b0). ``key`` names a field
+    in errors."""
+    x0 = np.zeros(N_STATE)
+    x0[POS] = as_vector(key("position"), spec.get("position", [0.0, 0.0, 0.0]))
+    euler = np.radians(as_vector(key("euler_deg"), spec.get("euler_deg", [0.0, 0.0, 0.0])))
+    x0[QUAT] = euler_to_quat(*euler)
+    x0[OMEGA] = as_vector(key("angular_velocity"), spec.get("angular_velocity", [0.0, 0.0, 0.0]))
+    x0[[R_PX, MU, M_B]] = _setpoint(key("actuators"), spec.get("actuators"), [0.0, 0.0, params.vehicle.m_b0],
+                                    params, lambda entry: key(f"actuators.{entry}"))
+    velocity = as_vector(key("velocity"), spec.get("velocity", [0.0, 0.0, 0.0]))
+    frame = spec.get("velocity_frame", "body")
+    if frame == "relative_to_flow":   # velocity is v_r: add the flow at the start, in body axes
+        velocity = velocity + quat_to_rot(x0[QUAT]).T @ flow.velocity(x0[None, POS], 0.0)[0]
+    elif frame != "body":
+        raise ConfigError(key("velocity_frame"), f"must be 'body' or 'relative_to_flow', got {frame!r}")
+    x0[VEL] = velocity
+    return x0
 
 
 def parse_scenario(doc: Any, base: Path | None = None, path: Path | None = None) -> Scenario:
@@ -130,28 +166,9 @@ def parse_scenario(doc: Any, base: Path | None = None, path: Path | None = None)
     model_params = _prefixed("vehicle_overrides", lambda: load_params(vehicle_file, overrides))
     params = _prefixed("truth_overrides", lambda: model_params.replace(truth)) if truth else model_params
 
-    flow_spec = doc.get("flow", {"type": "uniform", "V": [0.0, 0.0, 0.0]})
-    if isinstance(flow_spec, str):
-        flow = load_flow(_resolve(flow_spec, base, "flow"))
-    else:
-        flow = make_flow(flow_spec, base)
-
-    ini = _mapping("initial", doc.get("initial"), _INITIAL_KEYS)
-    x0 = np.zeros(N_STATE)
-    x0[POS] = as_vector("initial.position", ini.get("position", [0.0, 0.0, 0.0]))
-    euler = np.radians(as_vector("initial.euler_deg", ini.get("euler_deg", [0.0, 0.0, 0.0])))
-    x0[QUAT] = euler_to_quat(*euler)
-    x0[OMEGA] = as_vector("initial.angular_velocity", ini.get("angular_velocity", [0.0, 0.0, 0.0]))
-    x0[[R_PX, MU, M_B]] = _setpoint_values("initial.actuators", ini.get("actuators"),
-                                           [0.0, 0.0, params.vehicle.m_b0])
-    _check_travel("initial.actuators", x0[[R_PX, MU, M_B]], params)
-    velocity = as_vector("initial.velocity", ini.get("velocity", [0.0, 0.0, 0.0]))
-    frame = ini.get("velocity_frame", "body")
-    if frame == "relative_to_flow":   # velocity is v_r: add the flow at the start, in body axes
-        velocity = velocity + quat_to_rot(x0[QUAT]).T @ flow.velocity(x0[None, POS], 0.0)[0]
-    elif frame != "body":
-        raise ConfigError("initial.velocity_frame", f"must be 'body' or 'relative_to_flow', got {frame!r}")
-    x0[VEL] = velocity
+    flow_spec = doc.get("flow", STILL_WATER)
+    flow = flow_of(flow_spec, base)
+    x0 = initial_state(_mapping("initial", doc.get("initial"), _INITIAL_KEYS), params, flow)
 
     act = _mapping("actuators", doc.get("actuators", {"mode": "hold"}), {"mode", "schedule"})
     mode = act.get("mode", "hold")
@@ -171,8 +188,7 @@ def parse_scenario(doc: Any, base: Path | None = None, path: Path | None = None)
             t_i = as_float(f"{name}[0]", entry[0])
             if t_i < last_t:
                 raise ConfigError(f"{name}[0]", f"times must not decrease, got {t_i} after {last_t}")
-            sp = _setpoint_values(f"{name}[1]", entry[1], sp)
-            _check_travel(f"{name}[1]", sp, params)
+            sp = _setpoint(f"{name}[1]", entry[1], sp, params)
             schedule.append((t_i, sp))
             last_t = t_i
     elif "schedule" in act:
@@ -185,9 +201,7 @@ def parse_scenario(doc: Any, base: Path | None = None, path: Path | None = None)
     output_rate = _positive("output_rate", doc.get("output_rate", 1.0))
     control_rate = _positive("control_rate", doc.get("control_rate", 1.0))
     estimator_rate = _positive("estimator_rate", doc.get("estimator_rate", 10.0))
-    seed = doc.get("seed", 0)
-    if not isinstance(seed, int) or isinstance(seed, bool) or seed < 0:
-        raise ConfigError("seed", f"must be an integer >= 0, got {seed!r}")
+    seed = as_seed("seed", doc.get("seed", 0))
     zero_noise = doc.get("zero_noise", False)
     if not isinstance(zero_noise, bool):
         raise ConfigError("zero_noise", f"must be true or false, got {zero_noise!r}")

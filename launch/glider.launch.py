@@ -6,30 +6,23 @@
 The scenario file (default ``config/scenarios/default.yaml``) names the vehicle
 file, the flow, the initial state, the mission and the seed; the simulator reads
 it itself, the controller and estimator get its nominal vehicle and their
-settings as parameters (``glider_sim.bringup.node_parameters``, as ``bringup``
+settings as parameters (``glider_sim.ros.parameters.node_parameters``, as ``bringup``
 does). ``flow:=`` replaces the scenario's flow: a shipped name from
 ``config/flows/`` (``shear``, ``vortex``, ...), a flow YAML file or an inline
 mapping. The controller starts when the scenario's actuators mode is
-``controller``, and like the estimator only once its package has a node (as in
-``bringup``). The simulator publishes ``/clock``; the other nodes run with
+``controller`` (as in ``bringup``). The simulator publishes ``/clock``; the other nodes run with
 ``use_sim_time``. ``record:=true`` adds the ``recorder`` (MCAP bag to ``bag:=``).
 Unlike ``bringup``, the nodes run in separate processes, paced by the wall
 clock, and the run does not stop at the scenario's end.
 """
-import importlib.util
-
 from launch import LaunchDescription
 from launch.actions import DeclareLaunchArgument, OpaqueFunction
 from launch.substitutions import LaunchConfiguration
 from launch_ros.actions import Node
 
 
-def _available(module: str) -> bool:
-    return importlib.util.find_spec(module) is not None
-
-
 def _nodes(context):
-    from glider_sim.bringup import node_parameters
+    from glider_sim.ros.parameters import node_parameters
     from glider_sim.scenario import default_scenario_path, load_scenario
 
     def arg(name):
@@ -41,12 +34,11 @@ def _nodes(context):
     sim_time = {"use_sim_time": True}
     nodes = [Node(package="glider_sim", executable="simulator", namespace=namespace, output="screen",
                   parameters=[{**parameters["simulator"], "real_time_factor": float(arg("real_time_factor"))}])]
-    if scn.actuator_mode == "controller" and _available("glider_control.node"):
+    if scn.actuator_mode == "controller":
         nodes.append(Node(package="glider_sim", executable="controller", namespace=namespace, output="screen",
                           parameters=[{**parameters["controller"], **sim_time}]))
-    if _available("glider_estimation.node"):
-        nodes.append(Node(package="glider_sim", executable="estimator", namespace=namespace, output="screen",
-                          parameters=[{**parameters["estimator"], **sim_time}]))
+    nodes.append(Node(package="glider_sim", executable="estimator", namespace=namespace, output="screen",
+                      parameters=[{**parameters["estimator"], **sim_time}]))
     if arg("record").lower() in ("true", "1", "yes"):
         nodes.append(Node(package="glider_sim", executable="recorder", namespace=namespace, output="screen",
                           parameters=[{"output": arg("bag"), **sim_time}]))

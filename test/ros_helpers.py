@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from glider_sim.ros_main import RELIABLE
+from glider_sim.ros.spin import RELIABLE
 
 REPO = Path(__file__).resolve().parent.parent
 
@@ -152,7 +152,7 @@ class SensorFeed:
 
     def publish_sensors(self, topics, garbage=None, spins=5, timeout=0.005):
         """Publish /clock and the sensors at sim time t (``garbage``: messages replacing some), then spin."""
-        from glider_sim import ros_convert as rc
+        from glider_sim.ros import convert as rc
         t, m = self.sim.t, self.sim.measure()
         self.clock.publish(rc.clock_msg(t))
         msgs = {"imu": rc.imu_msg(t, m.q, m.omega, m.specific_force, self.COVARIANCES, "enu"),

@@ -26,7 +26,7 @@ def bringup(out, busy: bool = False) -> subprocess.CompletedProcess:
     """``bringup --out OUT --duration 30`` (default scenario); with ``busy``, a process spins on the other core."""
     burner = subprocess.Popen([sys.executable, "-c", "while True: pass"]) if busy else None
     try:
-        return subprocess.run([sys.executable, "-m", "glider_sim.bringup", "--out", str(out),
+        return subprocess.run([sys.executable, "-m", "glider_sim.apps.bringup", "--out", str(out),
                                "--duration", str(DURATION)], env=ros_env(), cwd=REPO,
                               capture_output=True, text=True, timeout=600)
     finally:

@@ -14,7 +14,7 @@ SCENARIO = share_dir() / "config" / "scenarios" / "open_loop_glide.yaml"
 
 
 def glider_sim(*args, cwd=None):
-    return subprocess.run([sys.executable, "-m", "glider_sim.cli", *map(str, args)], capture_output=True,
+    return subprocess.run([sys.executable, "-m", "glider_sim.apps.cli", *map(str, args)], capture_output=True,
                           text=True, cwd=cwd, timeout=300)
 
 

@@ -1,4 +1,4 @@
-"""The model-comparison study (issue 6): full vs dynamic vs kinematic particle (glider_sim.compare)."""
+"""The model-comparison study (issue 6): full vs dynamic vs kinematic particle (glider_sim.apps.compare)."""
 import argparse
 import copy
 import dataclasses
@@ -9,10 +9,10 @@ import numpy as np
 import pytest
 import yaml
 
-from glider_sim.compare import PAIRS, compare, compare_main, add_compare_arguments, pair_name, start_at_trim
+from glider_sim.apps.compare import PAIRS, compare, compare_main, add_compare_arguments, pair_name, start_at_trim
 from glider_sim.frames import quat_to_rot
 from glider_sim.model import M_B, MU, R_PX
-from glider_sim.particle import steady_glide
+from glider_sim.apps.particle import steady_glide
 from glider_sim.scenario import CSV_COLUMNS, load_scenario, parse_scenario
 
 ROOT = Path(__file__).resolve().parent.parent

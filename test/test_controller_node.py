@@ -9,9 +9,9 @@ from rclpy.parameter import Parameter
 from sensor_msgs.msg import JointState
 from std_msgs.msg import String
 
-from glider_control.node import RELIABLE, ControllerNode
+from glider_control.ros.controller_node import RELIABLE, ControllerNode
 from glider_control.trim import glide_trim
-from glider_sim import ros_convert as rc
+from glider_sim.ros import convert as rc
 from glider_sim.actuators import travel_limits
 from glider_sim.flow import UniformFlow
 from glider_sim.params import GliderParams

@@ -19,8 +19,8 @@ from scipy.stats import chi2
 from glider_estimation.estimator import (ActuatorTrack, EstimatorConfig, FlowEstimator, Layout, measure,
                                          propagate)
 from glider_estimation.flow_models import make_flow_model
-from glider_estimation.headless import Recorder, nuisance_truth, run
-from glider_sim.cli import make_controller
+from glider_sim.apps.estimate import Recorder, nuisance_truth, run
+from glider_control.controller import scenario_controller
 from glider_sim.flow import LinearFlow, StagnationFlow
 from glider_sim.frames import euler_to_quat
 from glider_sim.integrate import Plant
@@ -76,7 +76,7 @@ class Flight:
 
 def fly(scn) -> Flight:
     recorder = Recorder()
-    result = run_scenario(scn, controller=make_controller(scn), estimator=recorder)
+    result = run_scenario(scn, controller=scenario_controller(scn), estimator=recorder)
     return Flight(scn, recorder.measurements, result.times, result.states, result.mission_states)
 
 
@@ -459,7 +459,7 @@ def test_config_errors_name_the_key_and_the_range(key, value, message):
 
 
 def test_config_file_holds_the_defaults():
-    from glider_estimation.headless import default_config_path
+    from glider_sim.apps.estimate import default_config_path
     assert EstimatorConfig.from_file(default_config_path()) == EstimatorConfig()
 
 

@@ -13,8 +13,8 @@ from sensor_msgs.msg import JointState, NavSatFix
 from std_msgs.msg import Float64MultiArray
 
 from glider_control.trim import glide_trim
-from glider_estimation.node import RELIABLE, EstimatorNode
-from glider_sim import ros_convert as rc
+from glider_estimation.ros.estimator_node import RELIABLE, EstimatorNode
+from glider_sim.ros import convert as rc
 from glider_sim.flow import LinearFlow
 from glider_sim.frames import quat_to_rot
 from glider_sim.model import POS, QUAT, VEL

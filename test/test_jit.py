@@ -13,7 +13,7 @@ def test_the_cache_follows_any_compiled_source_and_only_those(tmp_path):
     first = jit.cache_dir(tmp_path)
     assert first.startswith(str(tmp_path / "glider_sim" / "__pycache__" / "numba-"))
 
-    cli = tmp_path / "glider_sim" / "cli.py"                 # no compiled code: same cache
+    cli = tmp_path / "glider_sim" / "apps" / "cli.py"        # no compiled code: same cache
     cli.write_text(cli.read_text() + "\n# edited\n")
     assert jit.cache_dir(tmp_path) == first
 
@@ -25,6 +25,12 @@ def test_the_cache_follows_any_compiled_source_and_only_those(tmp_path):
         assert jit.cache_dir(tmp_path) != first           # a new cache: callers in other files recompile too
         edited.write_text(original)
         assert jit.cache_dir(tmp_path) == first
+
+    stale = Path(jit.cache_dir(tmp_path)).parent / "numba-0000000000000000"   # from older sources
+    stale.mkdir(parents=True)
+    (Path(first) / "kept").mkdir(parents=True)
+    assert jit.prune(tmp_path) == [stale]
+    assert not stale.exists() and Path(first).is_dir()
 
 
 def test_compiled_functions_are_cached_in_that_directory():

@@ -1,4 +1,4 @@
-"""The particle models of MODEL.md section 10 and the steady glide they fly (glider_sim.particle)."""
+"""The particle models of MODEL.md section 10 and the steady glide they fly (glider_sim.apps.particle)."""
 import dataclasses
 from pathlib import Path
 
@@ -11,7 +11,7 @@ from glider_sim.frames import quat_to_euler
 from glider_sim.integrate import Plant, simulate
 from glider_sim.model import M_B, MU, N_STATE, QUAT, R_PX, VEL
 from glider_sim.params import ConfigError, GliderParams
-from glider_sim.particle import (Glide, dynamic_acceleration, path_added_mass, run_particle,
+from glider_sim.apps.particle import (Glide, dynamic_acceleration, path_added_mass, run_particle,
                                  steady_glide)
 from glider_sim.scenario import CSV_COLUMNS, parse_scenario
 

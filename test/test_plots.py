@@ -10,7 +10,7 @@ from rosbags.highlevel import AnyReader
 from rosbags.rosbag2 import StoragePlugin, Writer
 from rosbags.typesys import Stores, get_typestore
 
-from glider_sim import bringup, plots
+from glider_sim.apps import bringup, plots
 from glider_sim.model import POS, QUAT
 from glider_sim.scenario import load_scenario, run_scenario
 from ros_helpers import write_scenario

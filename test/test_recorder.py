@@ -26,7 +26,7 @@ EXPECTED = set(RATES) | set(UNSTAMPED)
 @pytest.fixture(scope="module")
 def simulator(tmp_path_factory):
     tmp = tmp_path_factory.mktemp("recsim")
-    process = start("glider_sim.node", *ros_args(NS, scenario=str(write_scenario(tmp / "s.yaml")),
+    process = start("glider_sim.ros.simulator_node", *ros_args(NS, scenario=str(write_scenario(tmp / "s.yaml")),
                                                  real_time_factor=25.0), log=tmp / "simulator.log")
     yield process
     assert stop(process) == 0, (tmp / "simulator.log").read_text()[-3000:]
@@ -36,7 +36,7 @@ def record(bag, seconds: float, sig: int, storage: str = "mcap") -> int:
     """Run a recorder on NS (sim time) until it records every topic, ``seconds`` of wall time more, then
     signal it; its exit code. (How much gets recorded does not matter: what is recorded is checked.)"""
     log = bag.parent / f"{bag.name}.log"
-    process = start("glider_sim.recorder", *ros_args(NS, output=str(bag), storage=storage, use_sim_time=True),
+    process = start("glider_sim.ros.recorder", *ros_args(NS, output=str(bag), storage=storage, use_sim_time=True),
                     log=log)
     deadline = time.monotonic() + 60.0
     while log.read_text().count("recording ") < len(EXPECTED) + 1:       # + gps
@@ -101,7 +101,7 @@ def test_killed_recorder_leaves_a_bag_that_recover_repairs(simulator, tmp_path):
     assert not (bag / "metadata.yaml").exists(), "a killed recorder cannot have finished the bag"
     size = (bag / "bag_killed.mcap").stat().st_size
     assert size > 2 ** 20, f"only {size} bytes: not even one 1 MiB chunk was written"
-    result = subprocess.run([sys.executable, "-m", "glider_sim.recorder", "--recover", str(bag)],
+    result = subprocess.run([sys.executable, "-m", "glider_sim.ros.recorder", "--recover", str(bag)],
                             env=ros_env(), cwd=REPO, capture_output=True, text=True, timeout=120)
     assert result.returncode == 0, result.stderr
     assert (bag / "metadata.yaml").is_file()

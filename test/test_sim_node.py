@@ -17,9 +17,10 @@ from sensor_msgs.msg import BatteryState, FluidPressure, Imu, JointState, NavSat
 from std_msgs.msg import Float64MultiArray
 from std_srvs.srv import SetBool, Trigger
 
-from glider_sim import frames, ros_convert as rc
+from glider_sim import frames
+from glider_sim.ros import convert as rc
 from glider_sim.model import N_STATE, OMEGA, POS, QUAT, VEL
-from glider_sim.node import Simulator
+from glider_sim.ros.simulator_node import Simulator
 from glider_sim.params import ConfigError, GliderParams
 from ros_helpers import all_finite, ros_args, spin_for, spin_until, stamp_seconds, start, stop, write_scenario
 
@@ -83,7 +84,7 @@ def live(ros, tmp_path_factory):
     GPS fixes down to 50 m, so that the dive gives a steady 1 Hz of them."""
     tmp = tmp_path_factory.mktemp("sim")
     scenario = write_scenario(tmp / "scenario.yaml")
-    process = start("glider_sim.node", *ros_args(NS, scenario=str(scenario), real_time_factor=10.0,
+    process = start("glider_sim.ros.simulator_node", *ros_args(NS, scenario=str(scenario), real_time_factor=10.0,
                                                  gps_max_depth=50.0), log=tmp / "simulator.log")
     node = rclpy.create_node("probe", namespace=NS)
     probe = Probe(node)

@@ -1,4 +1,4 @@
-"""Parameter sweeps of the comparison (glider_sim.sweep): same rows serially and in parallel, validation."""
+"""Parameter sweeps of the comparison (glider_sim.apps.sweep): same rows serially and in parallel, validation."""
 import importlib.util
 from pathlib import Path
 
@@ -7,7 +7,7 @@ import pytest
 import yaml
 
 from glider_sim.params import ConfigError
-from glider_sim.sweep import load_sweep, run_sweep, set_path
+from glider_sim.apps.sweep import load_sweep, run_sweep, set_path
 
 ROOT = Path(__file__).resolve().parent.parent
 SHEAR = ROOT / "config" / "scenarios" / "compare_shear.yaml"

@@ -25,10 +25,10 @@ from pathlib import Path
 
 import numpy as np
 
-from .frames import euler_to_quat, quat_to_euler, quat_to_rot
-from .model import M_B, MU, QUAT, R_PX, VEL
-from .particle import run_particle, steady_glide
-from .scenario import CSV_COLUMNS, Scenario, csv_rows, load_scenario, run_scenario, write_csv
+from glider_sim.frames import euler_to_quat, quat_to_euler, quat_to_rot
+from glider_sim.model import M_B, MU, QUAT, R_PX, VEL
+from glider_sim.apps.particle import run_particle, steady_glide
+from glider_sim.scenario import CSV_COLUMNS, Scenario, csv_rows, load_scenario, run_scenario, write_csv
 
 MODELS = ("full", "dynamic_particle", "kinematic_particle")
 PAIRS = (("full", "dynamic_particle"), ("full", "kinematic_particle"),

@@ -36,15 +36,15 @@ from rclpy.node import Node
 from sensor_msgs.msg import FluidPressure, Imu, JointState, NavSatFix
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 
-from glider_sim import ros_convert as rc
+from glider_sim.ros import convert as rc
 from glider_sim.frames import (body_vector_from_ros, body_vector_to_ros, check_convention, frame_ids,
                                gradient_to_ros, quat_from_ros, quat_to_rot, quat_to_ros, world_vector_to_ros)
 from glider_sim.params import ConfigError, GliderParams, as_float
-from glider_sim.ros_main import RELIABLE, spin
+from glider_sim.ros.spin import RELIABLE, spin
 from glider_sim.sensors import SensorSuite, local_from_geodetic
 from glider_sim.simulation import Measurement
 
-from .estimator import EstimatorConfig, FlowEstimate, FlowEstimator
+from glider_estimation.estimator import EstimatorConfig, FlowEstimate, FlowEstimator
 
 VEHICLE_FIELDS = tuple(GliderParams().flat())
 CONFIG_FIELDS = tuple(f.name for f in dataclasses.fields(EstimatorConfig))

@@ -25,13 +25,13 @@ from rclpy.node import Node
 from sensor_msgs.msg import FluidPressure, Imu, JointState
 from std_msgs.msg import String
 
-from glider_sim import ros_convert as rc
+from glider_sim.ros import convert as rc
 from glider_sim.frames import body_vector_from_ros, check_convention, quat_from_ros
 from glider_sim.params import ConfigError, GliderParams
-from glider_sim.ros_main import RELIABLE, spin
+from glider_sim.ros.spin import RELIABLE, spin
 
-from .controller import Controller
-from .mission import RUNTIME_KEYS, MissionConfig
+from glider_control.controller import Controller
+from glider_control.mission import RUNTIME_KEYS, MissionConfig
 
 VEHICLE_FIELDS = tuple(GliderParams().flat())
 MISSION_FIELDS = tuple(f.name for f in dataclasses.fields(MissionConfig))
@@ -82,16 +82,8 @@ class ControllerNode(Node):
 
     def _on_actuators(self, msg: JointState) -> None:
         """All three joints by name (others ignored); velocity optional (zero); ballast + m_b0."""
-        names = list(msg.name)
-        ok = all(n in names for n in rc.JOINT_NAMES) and len(msg.position) == len(names) \
-            and len(set(names)) == len(names) and len(msg.velocity) in (0, len(names))
-        if not ok:
-            self.core.on_actuators(self._now(), None, None)
-            return
-        index = [names.index(n) for n in rc.JOINT_NAMES]
-        positions = np.array([msg.position[i] for i in index]) + [0.0, 0.0, self.params.vehicle.m_b0]
-        rates = np.array([msg.velocity[i] for i in index]) if len(msg.velocity) else np.zeros(3)
-        self.core.on_actuators(self._now(), positions, rates)
+        actuators = rc.actuators_from_joint_state(msg, self.params.vehicle.m_b0)
+        self.core.on_actuators(self._now(), *(actuators if actuators is not None else (None, None)))
 
     # ------------------------------------------------------------ outputs
 

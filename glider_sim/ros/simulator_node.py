@@ -1,7 +1,7 @@
 """``simulator`` node: steps ``glider_sim.simulation.Simulation`` and publishes sensors, truth and clock.
 
 Topics, frames, QoS and parameters are those of INTERFACES.md (docs/ros.md lists
-them all); messages are built in ``ros_convert``. Every physics step advances
+them all); messages are built in ``glider_sim.ros.convert``, parameters checked in ``glider_sim.ros.parameters``. Every physics step advances
 sim time by ``1 / physics_rate``; each topic is published every N steps
 (N = physics_rate / its rate), stamped with sim time. Stand-alone, a
 steady-clock timer paces the steps by ``real_time_factor``; ``bringup`` calls
@@ -27,15 +27,16 @@ from sensor_msgs.msg import BatteryState, FluidPressure, Imu, JointState, NavSat
 from std_msgs.msg import Float64MultiArray
 from std_srvs.srv import SetBool, Trigger
 
-from . import ros_convert as rc
-from .actuators import travel_limits
-from .integrate import NonFiniteState
-from .model import ENERGY
-from .params import ConfigError
-from .ros_main import RELIABLE, spin
-from .scenario import load_scenario
-from .sensors import geodetic_from_local
-from .simulation import Simulation
+from glider_sim.actuators import travel_limits
+from glider_sim.integrate import NonFiniteState
+from glider_sim.model import ENERGY
+from glider_sim.params import ConfigError
+from glider_sim.ros import convert as rc
+from glider_sim.ros import parameters as sp
+from glider_sim.ros.spin import RELIABLE, spin
+from glider_sim.scenario import load_scenario
+from glider_sim.sensors import geodetic_from_local
+from glider_sim.simulation import Simulation
 
 CLOCK_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.BEST_EFFORT)
 TOPICS = {"imu": Imu, "pressure": FluidPressure, "actuator_states": JointState, "gps": NavSatFix,
@@ -56,14 +57,14 @@ class Simulator(Node):
             self._scenario = load_scenario(scenario) if scenario else None
         except ConfigError as e:
             raise ConfigError("scenario", str(e)) from None
-        defaults = rc.parameter_defaults(self._scenario)
+        defaults = sp.parameter_defaults(self._scenario)
         self._names = tuple(defaults)
         for name, default in defaults.items():
-            description = rc.NODE_PARAMETERS.get(name, (None, "vehicle parameter (config/glider.yaml)"))[1]
+            description = sp.NODE_PARAMETERS.get(name, (None, "vehicle parameter (config/glider.yaml)"))[1]
             self.declare_parameter(name, default, ParameterDescriptor(
                 description=description, dynamic_typing=not isinstance(default, (bool, str)),
                 read_only=name == "physics_rate"))    # the topic rates are counted in its steps
-        self.config = rc.sim_config(self._values(), self._scenario)
+        self.config = sp.sim_config(self._values(), self._scenario)
 
         self._pub = {name: self.create_publisher(kind, name, RELIABLE) for name, kind in TOPICS.items()}
         self._clock_pub = self.create_publisher(ClockMsg, "/clock", CLOCK_QOS)
@@ -91,7 +92,7 @@ class Simulator(Node):
         """Refuse a change that makes the configuration invalid; pacing and publishing follow at once,
         the vehicle, flow, initial state and seed from the next ~/reset."""
         try:
-            config = rc.sim_config(self._values(changes), self._scenario)
+            config = sp.sim_config(self._values(changes), self._scenario)
         except ConfigError as e:
             return SetParametersResult(successful=False, reason=str(e))
         pace_changed = config.real_time_factor != self.config.real_time_factor

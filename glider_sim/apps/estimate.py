@@ -26,13 +26,13 @@ from pathlib import Path
 
 import numpy as np
 
-from glider_sim.cli import make_controller
+from glider_control.controller import scenario_controller
 from glider_sim.integrate import Plant
 from glider_sim.params import GliderParams
 from glider_sim.scenario import Scenario, load_scenario, run_scenario, write_csv
 from glider_sim.share import share_dir
 
-from .estimator import EstimatorConfig, FlowEstimator
+from glider_estimation.estimator import EstimatorConfig, FlowEstimator
 
 
 def default_config_path() -> Path:
@@ -68,7 +68,7 @@ def run(scenario: str | Path | Scenario, out_csv: str | Path | None = None,
     if config is None:
         config = EstimatorConfig.from_file(default_config_path(), scn.estimator or {})
     estimator = FlowEstimator(scn.model_params, config)
-    result = run_scenario(scn, controller=make_controller(scn), estimator=estimator)
+    result = run_scenario(scn, controller=scenario_controller(scn), estimator=estimator)
     plant = Plant(scn.params, scn.flow)
     fm, nuisance = estimator.flow_model, config.nuisance
     nuisance_true = nuisance_truth(scn.params, scn.model_params)
@@ -108,7 +108,7 @@ def benchmark(scn: Scenario, config: EstimatorConfig, duration: float = 120.0) -
     setting and for one step per 5 measurements; measured on the recorded sensor stream."""
     scn = dataclasses.replace(scn, duration=min(duration, scn.duration))
     recorder = Recorder()
-    run_scenario(scn, controller=make_controller(scn), estimator=recorder)
+    run_scenario(scn, controller=scenario_controller(scn), estimator=recorder)
     stream, out = recorder.measurements, {}
     for name, cfg in (("configured", config),
                       ("every 5 measurements", dataclasses.replace(config, measurements_per_update=5,

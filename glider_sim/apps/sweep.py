@@ -32,11 +32,11 @@ from typing import Any, Callable, Iterator, Mapping
 
 import numpy as np
 
-from .compare import METRICS, PAIRS, compare, pair_name, start_at_trim
-from .model import M_B, MU, R_PX
-from .params import ConfigError, as_float, read_yaml
-from .particle import steady_glide
-from .scenario import parse_scenario, write_csv
+from glider_sim.apps.compare import METRICS, PAIRS, compare, pair_name, start_at_trim
+from glider_sim.model import M_B, MU, R_PX
+from glider_sim.params import ConfigError, as_float, read_yaml
+from glider_sim.apps.particle import steady_glide
+from glider_sim.scenario import parse_scenario, write_csv
 
 EXECUTORS = ("process", "dask", "ray")
 _KEYS = {"scenario", "grid", "set", "start_at_trim", "description"}

@@ -25,11 +25,11 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.optimize import root
 
-from .flow import FlowSample
-from .frames import euler_to_quat, quat_to_euler, quat_to_rot
-from .model import M_B, MU, N_STATE, OMEGA, QUAT, R_PX, VEL, derivative
-from .params import ConfigError, GliderParams
-from .scenario import Scenario, every
+from glider_sim.flow import FlowSample
+from glider_sim.frames import euler_to_quat, quat_to_euler, quat_to_rot
+from glider_sim.model import M_B, MU, N_STATE, OMEGA, QUAT, R_PX, VEL, derivative
+from glider_sim.params import ConfigError, GliderParams
+from glider_sim.scenario import Scenario, every
 
 PARTICLE_MODELS = ("dynamic_particle", "kinematic_particle")
 _STILL_WATER = FlowSample(np.zeros((1, 3)), np.zeros((1, 3)), np.zeros((1, 3, 3)))

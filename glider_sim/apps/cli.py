@@ -20,26 +20,20 @@ from pathlib import Path
 
 import numpy as np
 
-from .integrate import NonFiniteState
-from .params import ConfigError
-from .scenario import Scenario, csv_rows, default_scenario_path, load_scenario, run_scenario, write_csv
+from glider_control.controller import scenario_controller
+from glider_sim.integrate import NonFiniteState
+from glider_sim.params import ConfigError
+from glider_sim.apps import compare, estimate, sweep
+from glider_sim.apps.particle import run_particle
+from glider_sim.scenario import Scenario, csv_rows, default_scenario_path, load_scenario, run_scenario, write_csv
 
 MODELS = ("full", "dynamic_particle", "kinematic_particle")
 RUNS = 3                 # whole-scenario runs of ``bench``; it reports the fastest and lists them all
 
 
-def make_controller(scn: Scenario):
-    """The closed-loop controller of a scenario with ``actuators: {mode: controller}``, else None."""
-    if scn.actuator_mode != "controller":
-        return None
-    from glider_control.controller import Controller
-    from glider_control.mission import MissionConfig
-    return Controller(scn.model_params, MissionConfig.from_mapping({**scn.mission, "control_rate": scn.control_rate}))
-
-
 def run_full(scn: Scenario) -> np.ndarray:
     """The CSV table of the full model over the scenario (closed loop if the scenario says so)."""
-    return csv_rows(run_scenario(scn, controller=make_controller(scn)), scn)
+    return csv_rows(run_scenario(scn, controller=scenario_controller(scn)), scn)
 
 
 def cmd_run(args) -> int:
@@ -47,7 +41,6 @@ def cmd_run(args) -> int:
     if args.model == "full":
         table = run_full(scn)
     else:
-        from .particle import run_particle
         table = run_particle(scn, args.model)[1]
     write_csv(args.out, table)
     last = table[-1]
@@ -62,7 +55,7 @@ def bench(scenario_path: Path) -> dict:
     factor (simulated s per wall s) of a whole scenario run, the fastest of RUNS (each listed)."""
     import timeit
 
-    from .model import N_INPUT, derivative
+    from glider_sim.model import N_INPUT, derivative
     scn = load_scenario(scenario_path)
     x = scn.x0
     fs1 = scn.flow.sample(x[None, :3], 0.0)
@@ -126,11 +119,9 @@ def main(argv=None) -> int:
 
 def _add_external(sub) -> None:
     """Subcommands implemented next to the code they run (estimator, comparison study)."""
-    from glider_estimation import headless
-    from . import compare, sweep
     p = sub.add_parser("estimate", help="run the flow-gradient filter on a scenario's simulated sensors")
-    headless.add_arguments(p)
-    p.set_defaults(func=headless.main)
+    estimate.add_arguments(p)
+    p.set_defaults(func=estimate.main)
     p = sub.add_parser("compare", help="full vs particle models on one scenario")
     compare.add_compare_arguments(p)
     p.set_defaults(func=compare.compare_main)

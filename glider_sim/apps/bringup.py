@@ -1,10 +1,9 @@
 """``bringup [SCENARIO.yaml] [--out DIR] [--duration S]``: a scenario end to end through the ROS graph.
 
-One process, one single-threaded executor: the simulator, the controller (when
-``glider_control.node`` exists and the scenario's actuators mode is
-``controller``; otherwise a set-point schedule publishes the scenario's held or
-scheduled set-points on ``actuator_cmd``), the estimator (when
-``glider_estimation.node`` exists) and the recorder, all under ``/glider``, as
+One process, one single-threaded executor: the simulator, the controller (when the
+scenario's actuators mode is ``controller``; otherwise a set-point schedule publishes the
+scenario's held or scheduled set-points on ``actuator_cmd``), the estimator (unless
+``--no-estimator``) and the recorder, all under ``/glider``, as
 fast as the loop allows. Lock-step keeps the closed loop causal and
 deterministic at any speed and load: after each physics step the simulator
 publishes ``/clock`` and then the sensors and truth at the new time t, and the
@@ -25,9 +24,6 @@ non-finite state, 2 for a bad scenario or option, 130 after SIGINT or SIGTERM
 from __future__ import annotations
 
 import argparse
-import importlib
-import importlib.util
-import inspect
 import shutil
 import signal
 import sys
@@ -46,27 +42,21 @@ from rclpy.qos import ReliabilityPolicy
 from rclpy.signals import SignalHandlerOptions
 from sensor_msgs.msg import JointState
 
-from . import ros_convert as rc
-from .node import RELIABLE, Simulator
-from .params import ConfigError
-from .recorder import Recorder
-from .scenario import Scenario, default_scenario_path, load_scenario
+from glider_control.ros.controller_node import ControllerNode
+from glider_estimation.ros.estimator_node import EstimatorNode
+from glider_sim.params import ConfigError
+from glider_sim.ros import convert as rc
+from glider_sim.ros.parameters import node_parameters
+from glider_sim.ros.recorder import Recorder
+from glider_sim.ros.simulator_node import Simulator
+from glider_sim.ros.spin import RELIABLE
+from glider_sim.scenario import Scenario, default_scenario_path, load_scenario
 
 NAMESPACE = "/glider"
 RECORDED_GLOBALS = ("/clock", "/diagnostics")
 SETTLE_TIMEOUT = 30.0      # s (wall) a reliable message may take to be acknowledged
 MAX_ROUNDS = 1000          # rounds of callbacks one stage may take (a loop between nodes otherwise)
 LEAN = {"start_parameter_services": False}   # bringup is a batch run: no parameter services
-
-
-def node_parameters(scn: Scenario, flow: str = "") -> dict[str, dict[str, object]]:
-    """ROS parameters of the simulator, controller and estimator for a scenario (also used by the launch
-    file): the simulator reads the scenario itself; the other two get the nominal vehicle
-    (``model_params``), the mission or the estimator settings, and their rates."""
-    nominal = scn.model_params.flat()
-    return {"simulator": {"scenario": str(scn.path), "flow": flow},
-            "controller": {**nominal, **scn.mission, "control_rate": scn.control_rate},
-            "estimator": {**nominal, **(scn.estimator or {}), "estimator_rate": scn.estimator_rate}}
 
 
 def overrides(values: Mapping[str, object], use_sim_time: bool) -> list[Parameter]:
@@ -80,22 +70,9 @@ def overrides(values: Mapping[str, object], use_sim_time: bool) -> list[Paramete
     return out
 
 
-def optional_node(module_name: str, parameters: Mapping[str, object]) -> Node | None:
-    """The node of ``module_name`` if that module exists: its ``create_node(namespace, parameter_overrides)``
-    or else its one Node subclass, built with those keywords. Errors inside the module are not hidden."""
-    if importlib.util.find_spec(module_name) is None:
-        return None
-    module = importlib.import_module(module_name)
-    factory = getattr(module, "create_node", None)
-    if factory is None:
-        classes = [c for c in vars(module).values()
-                   if isinstance(c, type) and issubclass(c, Node) and c.__module__ == module.__name__]
-        if len(classes) != 1:
-            raise RuntimeError(f"{module_name}: expected create_node() or one Node subclass, found {classes}")
-        factory = classes[0]
-    accepted = inspect.signature(factory).parameters
-    lean = LEAN if any(p.kind == p.VAR_KEYWORD or p.name in LEAN for p in accepted.values()) else {}
-    return factory(namespace=NAMESPACE, parameter_overrides=overrides(parameters, use_sim_time=True), **lean)
+def graph_node(node_class, parameters: Mapping[str, object]) -> Node:
+    """A node of the graph under NAMESPACE on sim time, lean (no parameter services), with ``parameters``."""
+    return node_class(namespace=NAMESPACE, parameter_overrides=overrides(parameters, use_sim_time=True), **LEAN)
 
 
 class SetpointSchedule(Node):
@@ -188,16 +165,15 @@ def _say(line: str) -> None:
 def run(scn: Scenario, out: Path, duration: float, storage: str = "mcap", estimator: bool = True,
         progress=_say) -> dict:
     """Fly ``scn`` for ``duration`` s through the ROS graph, recording to ``out/bag``; returns a summary.
-    ``estimator=False`` leaves the estimator out even when it exists."""
+    ``estimator=False`` leaves the estimator out."""
     params = node_parameters(scn)
     sim = Simulator(paced=False, namespace=NAMESPACE, **LEAN, parameter_overrides=overrides(
         {**params["simulator"], "real_time_factor": 0.0, "publish_clock": True}, use_sim_time=False))
     nodes: list[Node] = [sim]
-    controller = optional_node("glider_control.node", params["controller"]) \
-        if scn.actuator_mode == "controller" else None
+    controller = graph_node(ControllerNode, params["controller"]) if scn.actuator_mode == "controller" else None
     schedule = SetpointSchedule(scn, namespace=NAMESPACE, **LEAN, parameter_overrides=overrides(
         {}, use_sim_time=False)) if controller is None else None
-    estimation = optional_node("glider_estimation.node", params["estimator"]) if estimator else None
+    estimation = graph_node(EstimatorNode, params["estimator"]) if estimator else None
     nodes += [n for n in (controller, schedule, estimation) if n is not None]
     topics = {p.topic_name: (p.msg_type, p.qos_profile) for n in nodes for p in n.publishers
               if p.topic_name.startswith(NAMESPACE + "/") or p.topic_name in RECORDED_GLOBALS}
@@ -276,7 +252,7 @@ def main(argv=None) -> int:
         print(f"bringup: the simulation stopped: {summary['failure']}", file=sys.stderr)
         return 1
     if not args.no_plots:
-        from .plots import plot_bag
+        from glider_sim.apps.plots import plot_bag
         for path in plot_bag(summary["bag"], args.out):
             print(f"bringup: wrote {path}")
     return 0

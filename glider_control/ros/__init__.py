@@ -1,0 +1,1 @@
+"""The controller node: ROS shell of glider_control.controller."""

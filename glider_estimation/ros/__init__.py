@@ -1,0 +1,1 @@
+"""The estimator node: ROS shell of glider_estimation.estimator."""

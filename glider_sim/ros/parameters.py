@@ -1,0 +1,157 @@
+"""The ROS parameters of the nodes: the simulator's, checked into a ``SimConfig``, and those a scenario
+gives each node (``node_parameters``, used by ``bringup`` and the launch file).
+
+The simulator's initial state and flow go through the scenario schema (``glider_sim.scenario``);
+its parameters hold the ballast relative to ``m_b0``, as every topic does (INTERFACES.md).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Mapping
+
+import numpy as np
+import yaml
+
+from glider_sim.actuators import SETPOINT_NAMES
+from glider_sim.flow import Flow
+from glider_sim.frames import FrameConvention, check_convention, quat_to_euler
+from glider_sim.model import M_B, MU, OMEGA, POS, QUAT, R_PX, VEL
+from glider_sim.params import ConfigError, GliderParams, as_float, as_seed, as_vector, check_positive
+from glider_sim.ros.convert import from_joint_positions, to_joint_positions
+from glider_sim.scenario import STILL_WATER, Scenario, flow_of, initial_state
+
+# Node parameters besides the vehicle file's (GliderParams fields): name -> (default, description).
+# Vectors of the initial state are NED/FRD like the scenario files; ballast relative to m_b0.
+NODE_PARAMETERS = {
+    "physics_rate": (10.0, "Hz: RK4 steps per simulated second (sensor rates must divide it); read-only"),
+    "real_time_factor": (1.0, "simulated s per wall s; 0 = as fast as possible"),
+    "publish_clock": (True, "publish /clock (the other nodes then run with use_sim_time)"),
+    "frame_convention": ("enu", "enu: map/base_link (ENU/FLU); ned: map_ned/base_link_frd"),
+    "seed": (0, "sensor-noise seed, integer >= 0"),
+    "zero_noise": (False, "sensors report truth plus bias"),
+    "flow": ("", "empty (the scenario's, else still water), a shipped flow name (shear), "
+                 "a flow YAML file, or an inline YAML/JSON mapping"),
+    "initial_position": ([0.0, 0.0, 0.0], "NED, m"),
+    "initial_euler_deg": ([0.0, 0.0, 0.0], "roll, pitch, yaw, deg"),
+    "initial_velocity": ([0.0, 0.0, 0.0], "FRD, m/s"),
+    "initial_angular_velocity": ([0.0, 0.0, 0.0], "FRD, rad/s"),
+    "initial_actuators": ([0.0, 0.0, 0.0], "r_px m, mu rad, m_b kg relative to m_b0"),
+    "gps_origin_lat": (0.0, "deg, latitude of the NED origin"),
+    "gps_origin_lon": (0.0, "deg, longitude of the NED origin"),
+    "actuator_rate": (10.0, "Hz of actuator_states"),
+    "truth_rate": (10.0, "Hz of ground_truth/*"),
+    "battery_rate": (1.0, "Hz of battery"),
+    "battery_voltage": (15.0, "V, nominal (constant) pack voltage"),
+    "battery_capacity": (50.0, "Ah, pack capacity"),
+}
+GLIDER_FIELDS = tuple(GliderParams().flat())
+# topic -> the parameter holding its rate (Hz); diagnostics come at 1 Hz
+TOPIC_RATES = {"imu": "imu_rate", "pressure": "pressure_rate", "gps": "gps_rate",
+               "actuator_states": "actuator_rate", "ground_truth": "truth_rate", "battery": "battery_rate"}
+
+
+@dataclass(frozen=True, eq=False)
+class SimConfig:
+    """Everything the simulator node runs from, checked."""
+
+    params: GliderParams
+    flow: Flow
+    x0: np.ndarray             # (19,) initial state, NED/FRD
+    dt: float                  # s, physics step
+    seed: int
+    zero_noise: bool
+    real_time_factor: float    # 0 = as fast as possible
+    publish_clock: bool
+    convention: FrameConvention
+    every: Mapping[str, int]   # topic (TOPIC_RATES keys and "diagnostics") -> physics steps between messages
+    gps_origin: tuple[float, float]   # deg
+    battery: tuple[float, float]      # (voltage V, capacity Ah)
+
+
+def parameter_defaults(scn: Scenario | None) -> dict[str, object]:
+    """Defaults of every simulator parameter: the node's own and the vehicle's, from a scenario if given."""
+    defaults = {name: value for name, (value, _) in NODE_PARAMETERS.items()}
+    if scn is None:
+        return {**GliderParams().flat(), **defaults}
+    x0 = scn.x0
+    defaults.update(
+        physics_rate=1.0 / scn.dt, seed=scn.seed, zero_noise=scn.zero_noise,
+        initial_position=x0[POS].tolist(), initial_euler_deg=np.degrees(quat_to_euler(x0[QUAT])).tolist(),
+        initial_velocity=x0[VEL].tolist(), initial_angular_velocity=x0[OMEGA].tolist(),
+        initial_actuators=to_joint_positions(x0[[R_PX, MU, M_B]], scn.params.vehicle.m_b0).tolist())
+    return {**scn.params.flat(), **defaults}
+
+
+def sim_config(values: Mapping[str, object], scn: Scenario | None) -> SimConfig:
+    """A SimConfig from parameter values (all names of ``parameter_defaults``); ConfigError names a bad one."""
+    params = GliderParams().replace({name: values[name] for name in GLIDER_FIELDS})
+    physics_rate = as_float("physics_rate", values["physics_rate"])
+    check_positive("physics_rate", physics_rate)
+    rtf = as_float("real_time_factor", values["real_time_factor"])
+    check_positive("real_time_factor", rtf, allow_zero=True)
+    seed = as_seed("seed", values["seed"])
+    rates = {**{n: values[n] for n in ("actuator_rate", "truth_rate", "battery_rate")},
+             **{n: getattr(params.sensors, n) for n in ("imu_rate", "pressure_rate", "gps_rate")}}
+    every = {topic: _steps_per_message(rate_name, rates[rate_name], physics_rate)
+             for topic, rate_name in TOPIC_RATES.items()}
+    every["diagnostics"] = max(1, round(physics_rate))
+    lat, lon = as_float("gps_origin_lat", values["gps_origin_lat"]), as_float("gps_origin_lon", values["gps_origin_lon"])
+    if not (-90.0 < lat < 90.0 and -180.0 <= lon <= 180.0):
+        raise ConfigError("gps_origin_lat/gps_origin_lon", f"must be in (-90, 90) and [-180, 180] deg, got {lat}, {lon}")
+    battery = tuple(as_float(n, values[n]) for n in ("battery_voltage", "battery_capacity"))
+    for name, value in zip(("battery_voltage", "battery_capacity"), battery):
+        check_positive(name, value)
+    flow = _flow(values["flow"], scn)
+    return SimConfig(params=params, flow=flow, x0=_initial_state(values, params, flow),
+                     dt=1.0 / physics_rate, seed=seed, zero_noise=bool(values["zero_noise"]),
+                     real_time_factor=rtf, publish_clock=bool(values["publish_clock"]),
+                     convention=check_convention(values["frame_convention"]), every=every,
+                     gps_origin=(lat, lon), battery=battery)
+
+
+def _steps_per_message(name: str, rate: object, physics_rate: float) -> int:
+    rate = as_float(name, rate)
+    check_positive(name, rate)
+    n = physics_rate / rate
+    if round(n) < 1 or abs(n - round(n)) > 1e-9 * n:
+        raise ConfigError(name, f"must divide physics_rate = {physics_rate:g} Hz into a whole number of "
+                          f"steps (physics_rate / {name} = {n:g}); allowed: {physics_rate:g} Hz / N")
+    return round(n)
+
+
+def _flow(text: object, scn: Scenario | None) -> Flow:
+    """The ``flow`` parameter: empty (the scenario's flow, else still water), or what a scenario's ``flow``
+    key takes (a shipped name, a flow YAML file), or an inline YAML/JSON spec mapping."""
+    if not isinstance(text, str):
+        raise ConfigError("flow", f"must be a string, got {text!r}")
+    text = text.strip()
+    if not text:
+        return scn.flow if scn is not None else flow_of(STILL_WATER, None)
+    spec = text
+    if ":" in text or "\n" in text:                    # inline mapping
+        try:
+            spec = yaml.safe_load(text)
+        except yaml.YAMLError as e:
+            raise ConfigError("flow", f"cannot parse the inline flow spec: {e}") from None
+    return flow_of(spec, Path.cwd())
+
+
+def _initial_state(values: Mapping[str, object], params: GliderParams, flow: Flow) -> np.ndarray:
+    """The (19,) initial state from the initial_* parameters, through the scenario schema (ballast
+    relative to m_b0 here, as on every topic)."""
+    actuators = from_joint_positions(as_vector("initial_actuators", values["initial_actuators"]), params.vehicle.m_b0)
+    spec = {"position": values["initial_position"], "euler_deg": values["initial_euler_deg"],
+            "velocity": values["initial_velocity"], "angular_velocity": values["initial_angular_velocity"],
+            "actuators": dict(zip(SETPOINT_NAMES, actuators.tolist()))}
+    return initial_state(spec, params, flow, key=lambda k: f"initial_{k.split('.')[0]}")
+
+
+def node_parameters(scn: Scenario, flow: str = "") -> dict[str, dict[str, object]]:
+    """ROS parameters of the simulator, controller and estimator for a scenario: the simulator reads the
+    scenario itself; the other two get the nominal vehicle (``model_params``), the mission or the
+    estimator settings, and their rates."""
+    nominal = scn.model_params.flat()
+    return {"simulator": {"scenario": str(scn.path), "flow": flow},
+            "controller": {**nominal, **scn.mission, "control_rate": scn.control_rate},
+            "estimator": {**nominal, **(scn.estimator or {}), "estimator_rate": scn.estimator_rate}}
