@@ -57,15 +57,16 @@ from dataclasses import dataclass
 import numpy as np
 
 from glider_sim.actuators import clamp_setpoint, travel_limits
-from glider_sim.frames import quat_conjugate, quat_multiply, quat_to_euler, quat_to_rot
+from glider_sim.frames import quat_conjugate, quat_multiply, quat_to_euler, quat_to_rot, wrap
 from glider_sim.jit import njit
 from glider_sim.model import (M_B, MU, MUDOT, N_AUX, N_INPUT, N_STATE, OMEGA, QUAT, R_PX, RDOT_PX, VEL,
                               constants_of, kernel)
 from glider_sim.params import ConfigError, GliderParams
 from glider_sim.scenario import Scenario
+from glider_sim.sensors import depth_from_pressure
 from glider_sim.simulation import Measurement
 
-from .feedback import DEVIATION_NAMES, REGULATED, regulator, wrap
+from .feedback import DEVIATION_NAMES, REGULATED, regulator
 from .mission import RUNTIME_KEYS, Mission, MissionConfig, MissionState
 from .trim import Trim, TrimInfeasible, glide_trim, inflection
 
@@ -283,7 +284,7 @@ class Controller:
         p = _vector(pressure, 1)
         vp = self.params.vehicle
         self.pressure.offer(t, None if p is None else
-                            (float(p[0] - self.params.sensors.p_atm) / (vp.rho * vp.g),))
+                            (float(depth_from_pressure(p[0], self.params.sensors.p_atm, vp.rho, vp.g)),))
 
     def on_actuators(self, t: float, positions, rates) -> None:
         """Measured [r_px m, mu rad, m_b kg absolute] and their rates, at time t (s)."""

@@ -30,7 +30,6 @@ sideslip through ``mu``.
 """
 from __future__ import annotations
 
-import math
 
 import numpy as np
 from scipy.linalg import expm, solve_continuous_are, solve_discrete_are
@@ -54,11 +53,6 @@ ACTUATOR_STATES = [R_PX, MU, RDOT_PX, MUDOT, M_B]      # model state indices of 
 # central-difference steps of dx (rad, m/s, rad/s, m, rad, m/s, rad/s, kg) and of dsp (m, rad, kg)
 _STEP_X = np.array([1e-6] * 3 + [1e-6] * 3 + [1e-7] * 3 + [1e-7, 1e-6, 1e-8, 1e-7, 1e-6])
 _STEP_U = np.array([1e-7, 1e-6, 1e-6])
-
-
-def wrap(angle):
-    """Angle(s) wrapped to [-pi, pi) rad."""
-    return (np.asarray(angle) + math.pi) % (2.0 * math.pi) - math.pi
 
 
 def euler_rates(euler: np.ndarray, omega: np.ndarray) -> np.ndarray:

@@ -142,6 +142,32 @@ def vee(A: np.ndarray) -> np.ndarray:
     return np.stack([A[..., 2, 1], A[..., 0, 2], A[..., 1, 0]], axis=-1)
 
 
+def half_vorticity(G: np.ndarray) -> np.ndarray:
+    """The fluid rotation rate omega_f = vee((G - G^T) / 2) (M4) of gradients G (..., 3, 3), in their axes."""
+    return 0.5 * vee(G - np.swapaxes(G, -1, -2))
+
+
+def wrap(angle):
+    """Angle(s) wrapped to [-pi, pi) rad."""
+    return (np.asarray(angle) + np.pi) % (2.0 * np.pi) - np.pi
+
+
+def rotvec_to_quat(r: np.ndarray) -> np.ndarray:
+    """Unit quaternions (..., 4) of rotation vectors (..., 3) (rad): [cos(|r|/2), sin(|r|/2) r / |r|]."""
+    angle = np.linalg.norm(r, axis=-1, keepdims=True)
+    half = 0.5 * angle
+    sinc = np.where(angle > 1e-12, np.sin(half) / np.maximum(angle, 1e-300), 0.5 - angle ** 2 / 48.0)
+    return np.concatenate((np.cos(half), sinc * r), axis=-1)
+
+
+def quat_to_rotvec(q: np.ndarray) -> np.ndarray:
+    """Rotation vectors (..., 3) of unit quaternions (..., 4), the short way round (inverse of rotvec_to_quat)."""
+    q = np.where(q[..., :1] < 0.0, -q, q)
+    s = np.linalg.norm(q[..., 1:], axis=-1, keepdims=True)
+    angle = 2.0 * np.arctan2(s, q[..., :1])
+    return np.where(s > 1e-12, angle / np.maximum(s, 1e-300), 2.0 / q[..., :1]) * q[..., 1:]
+
+
 # ---------------------------------------------------------------- NED/FRD <-> ENU/FLU (REP-103)
 
 def _constant(values) -> np.ndarray:

@@ -20,6 +20,11 @@ WGS84_A = 6378137.0                        # semi-major axis, m
 WGS84_E2 = 6.69437999014e-3                # first eccentricity squared
 
 
+def depth_from_pressure(p, p_atm: float, rho: float, g: float):
+    """Depth (m) that an absolute pressure ``p`` (Pa) indicates in water of density rho: (p - p_atm) / (rho g)."""
+    return (np.asarray(p, dtype=float) - p_atm) / (rho * g)
+
+
 class SensorSuite:
     """IMU, pressure and GPS models; ``zero_noise=True`` makes every measurement truth + bias."""
 
@@ -70,8 +75,8 @@ class SensorSuite:
         return s.p_atm + self.rho * self.g * (depth_true + s.depth_bias + noise)
 
     def depth_from_pressure(self, p):
-        """Depth (m) that an absolute pressure (Pa) indicates: ``(p - p_atm) / (rho g)`` (bias not known)."""
-        return (np.asarray(p, dtype=float) - self.sensors.p_atm) / (self.rho * self.g)
+        """Depth (m) that an absolute pressure (Pa) indicates (bias not known): ``depth_from_pressure``."""
+        return depth_from_pressure(p, self.sensors.p_atm, self.rho, self.g)
 
     def gps(self, X_true: np.ndarray) -> tuple[float, float] | None:
         """Horizontal fix ``(north, east)`` (m) of the CB at ``X_true`` (NED), or None at depth >= gps_max_depth."""
