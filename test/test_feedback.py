@@ -7,8 +7,9 @@ from scipy.linalg import expm
 
 from glider_control.controller import INTEGRAL_MAX, SETPOINT_MAX, STATE_MAX
 from glider_control.feedback import (ACTUATOR_STATES, DEVIATION_NAMES, REGULATED, bryson, discrete_lqr,
-                                     integral_model, linearise, lqr, regulator, states_of, wrap)
+                                     integral_model, linearise, lqr, regulator, states_of)
 from glider_control.trim import glide_trim
+from glider_sim.frames import wrap
 from glider_sim.flow import UniformFlow
 from glider_sim.frames import quat_to_euler
 from glider_sim.integrate import Plant
