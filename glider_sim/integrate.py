@@ -21,6 +21,19 @@ from .model import (M_B, MU, MUDOT, N_AUX, N_INPUT, POS, QUAT, R_PX, RDOT_PX, Te
 from .params import GliderParams
 
 
+def rk4_step(f: Callable[[float, np.ndarray], np.ndarray], t: float, x: np.ndarray, dt: float) -> np.ndarray:
+    """One classical Runge-Kutta step of xdot = f(t, x) from time t (s) over dt (s); x of any shape.
+
+    The one RK4 of the project: the plant's general path, the particle models and the estimator's
+    process model step with it (the plant's affine path is the same step, compiled: _rk4_affine).
+    """
+    k1 = f(t, x)
+    k2 = f(t + 0.5 * dt, x + 0.5 * dt * k1)
+    k3 = f(t + 0.5 * dt, x + 0.5 * dt * k2)
+    k4 = f(t + dt, x + dt * k3)
+    return x + (dt / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+
+
 @dataclass(frozen=True)
 class Plant:
     """The simulated vehicle: model, flow and actuator servo. States NED/FRD, SI (layout in model.py)."""
@@ -76,11 +89,7 @@ class Plant:
         with np.errstate(over="ignore", invalid="ignore", divide="ignore"):    # a blow-up raises below
             for i in range(n):
                 ti = t + i * dt
-                k1 = self.rhs(ti, x, sp)
-                k2 = self.rhs(ti + 0.5 * dt, x + 0.5 * dt * k1, sp)
-                k3 = self.rhs(ti + 0.5 * dt, x + 0.5 * dt * k2, sp)
-                k4 = self.rhs(ti + dt, x + dt * k3, sp)
-                x_next = self.project(x + (dt / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4))
+                x_next = self.project(rk4_step(lambda s, y: self.rhs(s, y, sp), ti, x, dt))
                 if not np.isfinite(x_next).all():
                     raise NonFiniteState(ti, x, i)
                 x = x_next
