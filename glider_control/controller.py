@@ -59,8 +59,8 @@ import numpy as np
 from glider_sim.actuators import clamp_setpoint, travel_limits
 from glider_sim.frames import quat_conjugate, quat_multiply, quat_to_euler, quat_to_rot, wrap
 from glider_sim.jit import njit
-from glider_sim.model import (M_B, MU, MUDOT, N_AUX, N_INPUT, N_STATE, OMEGA, QUAT, R_PX, RDOT_PX, VEL,
-                              constants_of, kernel)
+from glider_sim.model import (M_B, MU, MUDOT, N_AUX, N_INPUT, N_STATE, OMEGA, R_PX, RDOT_PX, VEL, constants_of, kernel,
+                              state_of)
 from glider_sim.params import ConfigError, GliderParams
 from glider_sim.scenario import Scenario
 from glider_sim.sensors import depth_from_pressure
@@ -176,10 +176,7 @@ class Observer:
         """Advance by dt (s) with the AHRS q, gyro omega, actuators [r_px, mu, m_b] and rates, depth."""
         if self.q is None:
             self.q, self.depth = q.copy(), depth
-        x = np.zeros(N_STATE)
-        x[QUAT], x[OMEGA] = self.q, omega
-        x[[R_PX, MU, M_B]] = actuators
-        x[[RDOT_PX, MUDOT]] = rates[:2]
+        x = state_of(q=self.q, omega=omega, actuators=actuators, actuator_rates=rates[:2])   # v set in _observe
         down = quat_to_rot(self.q)[2]                      # k = R^T e3, body components of down
         n = max(1, int(math.ceil(dt / OBSERVER_STEP)))
         depth_before = self.depth
@@ -205,12 +202,12 @@ class Observer:
 def _observe(x, v, depth, depth_measured, down, h, n, l1, l2, constants):
     """``n`` Euler steps of ``h`` (s) of the observer: the still-water M6 for ``v`` (FRD, m/s, updated in
     place) at the state ``x`` (its v overwritten), corrected by the measured depth; returns the depth (m)."""
-    c = constants[0]
-    u, zero, G = np.zeros(N_INPUT), np.zeros(3), np.zeros((3, 3))
+    vc = constants[0]
+    u, zero, G = np.zeros(N_INPUT), np.zeros(3), np.zeros((3, 3))     # actuators at rest, still water
     xdot, aux = np.empty(N_STATE), np.empty(N_AUX)
     for _ in range(n):
         x[VEL] = v
-        kernel(x, u, zero, zero, G, c, xdot, aux)                                # M6, still water
+        kernel(x, u, zero, zero, G, vc, xdot, aux)                               # M6
         e = depth_measured - depth
         depth += h * (down[0] * v[0] + down[1] * v[1] + down[2] * v[2] + l1 * e)
         v[:] = v + h * (xdot[VEL] + l2 * e * down)

@@ -42,6 +42,7 @@ from glider_sim.flow import FlowSample, UniformFlow
 from glider_sim.frames import euler_to_quat, quat_to_rot
 from glider_sim.integrate import Plant
 from glider_sim.model import M_B, MU, N_INPUT, N_STATE, OMEGA, POS, QUAT, R_PX, VEL, evaluate
+from glider_sim.errors import ConfigError, NumericalError
 from glider_sim.params import GliderParams
 
 TRIM_VARIABLES = ("phi", "theta", "alpha", "beta", "r_px", "mu", "m_b", "V", "gamma", "turn_rate")
@@ -62,6 +63,10 @@ class TrimInfeasible(ValueError):
     def __init__(self, message: str, nearest: "Trim | None"):
         super().__init__(message)
         self.nearest = nearest
+
+
+class TrimNotConverged(NumericalError):
+    """The solver found no trim on the small-alpha branch with a residual below RESIDUAL_TOL."""
 
 
 @dataclass(frozen=True)
@@ -143,8 +148,8 @@ def guess(params: GliderParams, V: float, gamma: float) -> dict[str, float]:
 def solve_trim(params: GliderParams, fixed: Mapping[str, float], start: Mapping[str, float]) -> Trim:
     """Solve for the seven trim variables not in ``fixed`` (three given values), from ``start``.
 
-    Raises TrimInfeasible (nearest None) if no solution on the small-alpha branch has
-    a residual below RESIDUAL_TOL. Actuator travel is not checked here.
+    Raises TrimNotConverged if no solution on the small-alpha branch has a residual below
+    RESIDUAL_TOL. Actuator travel is not checked here.
     """
     if len(fixed) != 3 or not set(fixed) <= set(TRIM_VARIABLES):
         raise ValueError(f"give exactly three of {TRIM_VARIABLES}, got {sorted(fixed)}")
@@ -167,10 +172,28 @@ def solve_trim(params: GliderParams, fixed: Mapping[str, float], start: Mapping[
     values.update(zip(free, sol.x))
     r = np.abs(residual(sol.x))
     if not r.max() < RESIDUAL_TOL:
-        raise TrimInfeasible(f"no trim on the small-alpha branch (|alpha| < {math.degrees(a_max):.1f} deg) "
-                             f"for {', '.join(f'{k} {v:.4g}' for k, v in fixed.items())} "
-                             f"(residual {r.max():.2g})", None)
+        raise TrimNotConverged(f"no trim on the small-alpha branch (|alpha| < {math.degrees(a_max):.1f} deg) "
+                               f"for {', '.join(f'{k} {v:.4g}' for k, v in fixed.items())} "
+                               f"(residual {r.max():.2g})")
     return Trim(**{n: float(values[n]) for n in TRIM_VARIABLES}, residual=float(r[:6].max()))
+
+
+def setpoint_trim(params: GliderParams, setpoint: np.ndarray) -> Trim:
+    """The steady wings-level glide of fixed actuator set-points [r_px, mu = 0, m_b] (the particle models'
+    glide, MODEL.md section 10): the trim with r_px, mu and m_b given. ConfigError for a set-point that
+    cannot glide wings level (mu != 0, neutral buoyancy); TrimNotConverged if the solver finds none."""
+    r_px, mu, m_b = (float(s) for s in setpoint)
+    if mu != 0.0:
+        raise ConfigError("actuators.mu", f"a wings-level glide needs mu = 0, got {mu:g} rad")
+    vp = params.vehicle
+    net = m_b + vp.m_rb + vp.m_p - vp.mbar
+    if net == 0.0:
+        raise ConfigError("actuators.m_b", f"a glide needs m_b != {vp.mbar - vp.m_rb - vp.m_p:g} kg "
+                          "(neutral buoyancy does not glide)")
+    s = math.copysign(1.0, net)                     # +1 dive, -1 climb
+    start = {"phi": 0.0, "theta": -s * 0.35, "alpha": s * 0.05, "beta": 0.0, "V": 0.35, "gamma": s * 0.4,
+             "turn_rate": 0.0}
+    return solve_trim(params, {"r_px": r_px, "mu": mu, "m_b": m_b}, start)
 
 
 def _violations(params: GliderParams, trim: Trim) -> dict[str, tuple[float, str]]:
@@ -197,7 +220,7 @@ def glide_trim(params: GliderParams, V: float, gamma: float, turn_rate: float = 
     fixed = {"V": V, "gamma": gamma, "turn_rate": 0.0}
     try:
         trim = solve_trim(params, fixed, guess(params, V, gamma))
-    except TrimInfeasible:
+    except TrimNotConverged:
         a_stop = math.copysign(alpha_limit(params) * (1.0 - 1e-6), gamma)
         raise _nearest(params, fixed, guess(params, V, gamma), request,
                        {"alpha": (a_stop, "glide too shallow for the small-alpha branch")}) from None
@@ -209,7 +232,7 @@ def glide_trim(params: GliderParams, V: float, gamma: float, turn_rate: float = 
         fixed = {**fixed, "turn_rate": turn_rate * k / steps}
         try:
             trim = solve_trim(params, fixed, trim.__dict__)
-        except TrimInfeasible:
+        except TrimNotConverged:
             lo, hi = travel_limits(params.actuators, params.vehicle)
             bad = {"mu": (hi[1] if trim.mu > 0 else lo[1], "turn beyond the roll authority of the moving mass")}
             break
@@ -237,7 +260,7 @@ def _nearest(params: GliderParams, fixed: dict[str, float], start: Mapping[str, 
                 return TrimInfeasible(f"no feasible trim for {request}: {reasons}; "
                                       f"nearest feasible: {nearest.describe()}", nearest)
             bad = {**bad, **more}
-    except TrimInfeasible:
+    except (TrimInfeasible, TrimNotConverged):
         pass
     return TrimInfeasible(f"no feasible trim for {request}: {reasons}; no nearest feasible trim found", None)
 

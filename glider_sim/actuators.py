@@ -9,15 +9,15 @@ full rate is half the limit, so the servo stops without overshoot, and
 (double pole at ``-2 k_p``: -2 1/s for both drives with the default limits).
 Ballast: first order with time constant ``pump_time_constant``, rate clipped
 to ``mdot_b_max``. Set-points are clipped to the travel limits, and the
-travel limits are hard stops (``integrate.Plant.project``), applied after every
+travel limits are hard stops (``hard_stops``), applied after every
 integration step. Set-points are ``[r_px (m), mu (rad), m_b (kg, absolute)]``.
 """
 from __future__ import annotations
 
 import numpy as np
 
-from .jit import njit
-from .model import MDOT_B, M_B, MU, MUDDOT, MUDOT, N_INPUT, R_PX, RDDOT_PX, RDOT_PX
+from .jit import COMPILED, njit
+from .model import MDOT_B, M_B, MU, MUDDOT, MUDOT, N_INPUT, QUAT, R_PX, RDDOT_PX, RDOT_PX
 from .params import Actuators, Vehicle
 
 SETPOINT_NAMES = ("r_px", "mu", "m_b")
@@ -36,11 +36,20 @@ def clamp_setpoint(setpoint: np.ndarray, ap: Actuators, vp: Vehicle) -> np.ndarr
     return np.clip(setpoint, lo, hi)
 
 
+# The servo's limits by name: travel [r_px, mu, m_b] (m, rad, kg absolute), rate and acceleration
+# limits of the two drives [r_px, mu] (m/s, rad/s; m/s^2, rad/s^2), pump rate (kg/s) and time constant (s)
+SERVO_LIMITS = np.dtype([("lo", "f8", (3,)), ("hi", "f8", (3,)), ("rate_max", "f8", (2,)),
+                         ("accel_max", "f8", (2,)), ("mdot_b_max", "f8"), ("pump_time_constant", "f8")])
+
+
 def servo_limits(ap: Actuators, vp: Vehicle) -> np.ndarray:
-    """[lo (3), hi (3), rate max (r_px, mu), accel max (r_px, mu), mdot_b_max, pump time constant]."""
-    lo, hi = travel_limits(ap, vp)
-    return np.concatenate((lo, hi, [ap.r_px_rate_max, ap.mu_rate_max, ap.r_px_accel_max, ap.mu_accel_max,
-                                    ap.mdot_b_max, ap.pump_time_constant]))
+    """The SERVO_LIMITS record of a parameter set (a (1,) array, the form compiled code takes)."""
+    lim = np.zeros(1, dtype=SERVO_LIMITS)
+    lim["lo"], lim["hi"] = travel_limits(ap, vp)
+    lim["rate_max"] = ap.r_px_rate_max, ap.mu_rate_max
+    lim["accel_max"] = ap.r_px_accel_max, ap.mu_accel_max
+    lim["mdot_b_max"], lim["pump_time_constant"] = ap.mdot_b_max, ap.pump_time_constant
+    return lim if COMPILED else lim.view(np.recarray)      # attribute access without numba
 
 
 @njit
@@ -51,15 +60,31 @@ def _drive(e, vel, v_max, a_max):
 
 
 @njit
-def _servo_batch(x, sp, lim, u):
+def servo(x, sp, limits, u):
+    """Servo inputs u (N,3) = [rddot_px, muddot, mdot_b] driving states x (N,19) to set-points sp (one (1,3)
+    for all, or (N,3)); ``limits`` from ``servo_limits``. Compiled; ``servo_input`` is the Python form."""
+    lim = limits[0]
     for n in range(x.shape[0]):
         s = sp[min(n, sp.shape[0] - 1)]          # one set-point for all, or one per state
-        r_px_cmd = min(lim[3], max(lim[0], s[0]))
-        mu_cmd = min(lim[4], max(lim[1], s[1]))
-        m_b_cmd = min(lim[5], max(lim[2], s[2]))
-        u[n, RDDOT_PX] = _drive(r_px_cmd - x[n, R_PX], x[n, RDOT_PX], lim[6], lim[8])
-        u[n, MUDDOT] = _drive(mu_cmd - x[n, MU], x[n, MUDOT], lim[7], lim[9])
-        u[n, MDOT_B] = min(lim[10], max(-lim[10], (m_b_cmd - x[n, M_B]) / lim[11]))
+        r_px_cmd = min(lim.hi[0], max(lim.lo[0], s[0]))
+        mu_cmd = min(lim.hi[1], max(lim.lo[1], s[1]))
+        m_b_cmd = min(lim.hi[2], max(lim.lo[2], s[2]))
+        u[n, RDDOT_PX] = _drive(r_px_cmd - x[n, R_PX], x[n, RDOT_PX], lim.rate_max[0], lim.accel_max[0])
+        u[n, MUDDOT] = _drive(mu_cmd - x[n, MU], x[n, MUDOT], lim.rate_max[1], lim.accel_max[1])
+        u[n, MDOT_B] = min(lim.mdot_b_max, max(-lim.mdot_b_max, (m_b_cmd - x[n, M_B]) / lim.pump_time_constant))
+
+
+@njit
+def hard_stops(x, limits):
+    """Renormalise the quaternion (M3) and apply the actuator hard stops, in place (x (N,19))."""
+    lim = limits[0]
+    for i in range(x.shape[0]):
+        x[i, QUAT] /= np.sqrt(np.sum(x[i, QUAT] ** 2))
+        for pos, rate, j in ((R_PX, RDOT_PX, 0), (MU, MUDOT, 1)):
+            if x[i, pos] < lim.lo[j] or x[i, pos] > lim.hi[j]:
+                x[i, pos] = min(lim.hi[j], max(lim.lo[j], x[i, pos]))
+                x[i, rate] = 0.0
+        x[i, M_B] = min(lim.hi[2], max(lim.lo[2], x[i, M_B]))
 
 
 def servo_input(x: np.ndarray, setpoint: np.ndarray, limits: np.ndarray) -> np.ndarray:
@@ -69,5 +94,5 @@ def servo_input(x: np.ndarray, setpoint: np.ndarray, limits: np.ndarray) -> np.n
     """
     x2 = np.ascontiguousarray(np.atleast_2d(x), dtype=float)
     u = np.empty((x2.shape[0], N_INPUT))
-    _servo_batch(x2, np.asarray(setpoint, dtype=float).reshape(-1, 3), limits, u)
+    servo(x2, np.asarray(setpoint, dtype=float).reshape(-1, 3), limits, u)
     return u

@@ -13,11 +13,11 @@ from typing import Callable
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from .actuators import _servo_batch, servo_input, servo_limits
+from .actuators import hard_stops, servo, servo_input, servo_limits
+from .errors import NumericalError
 from .flow import Flow
 from .jit import njit
-from .model import (M_B, MU, MUDOT, N_AUX, N_INPUT, POS, QUAT, R_PX, RDOT_PX, Terms, add, constants_of, evaluate,
-                    kernel, mv, put, vec)
+from .model import N_AUX, N_INPUT, POS, QUAT, Terms, constants_of, evaluate, kernel
 from .params import GliderParams
 
 
@@ -64,7 +64,7 @@ class Plant:
 
     def project(self, x: np.ndarray) -> np.ndarray:
         """Unit quaternion and actuator hard stops (in place, returns x)."""
-        _project(x.reshape(-1, x.shape[-1]), self.limits)
+        hard_stops(x.reshape(-1, x.shape[-1]), self.limits)
         return x
 
     def step(self, t: float, x: np.ndarray, setpoint: np.ndarray, dt: float, n: int = 1) -> np.ndarray:
@@ -96,7 +96,7 @@ class Plant:
         return x
 
 
-class NonFiniteState(RuntimeError):
+class NonFiniteState(NumericalError):
     """An integration step produced a non-finite state; ``x`` is the last finite one, at time ``t``
     (s), reached after ``steps`` good steps of the call."""
 
@@ -106,23 +106,23 @@ class NonFiniteState(RuntimeError):
 
 
 @njit
-def _servo_and_model(x, sp, lim, V_f, dVdt, G, constants, xdot):
+def _servo_and_model(x, sp, limits, V_f, dVdt, G, constants, xdot):
     """xdot (N,19) of the model driven by the servo; one set-point (1,3) for all or one per state (N,3)."""
     n = x.shape[0]
     u = np.empty((n, N_INPUT))
-    _servo_batch(x, sp, lim, u)
+    servo(x, sp, limits, u)
     aux = np.empty(N_AUX)
-    c = constants[0]
+    vc = constants[0]
     for i in range(n):
-        kernel(x[i], u[i], V_f[i], dVdt[i], G[i], c, xdot[i], aux)
+        kernel(x[i], u[i], V_f[i], dVdt[i], G[i], vc, xdot[i], aux)
 
 
 @njit
-def _rk4_affine(x, sp, lim, V0, dV0, G, constants, dt, out):
+def _rk4_affine(x, sp, limits, V0, dV0, G, constants, dt, out):
     """RK4 steps of states x (N,19) in the flow V = V0 + G X, the same stages, servo, model and
     projection as Plant.step's general path. V0, dV0 (2n+1,3) are the rows at t, t + dt/2, ...,
     t + n dt, for n steps. Writes the state after the last finite step to out; returns how many."""
-    c = constants[0]
+    vc = constants[0]
     k = np.empty((4, x.shape[1]))
     xs = np.empty((1, x.shape[1]))
     u = np.empty((1, N_INPUT))
@@ -136,27 +136,16 @@ def _rk4_affine(x, sp, lim, V0, dV0, G, constants, dt, out):
             for s in range(4):
                 row = 2 * step + (s + 1) // 2                # stage times t, t + dt/2, t + dt/2, t + dt
                 xs[0] = out[i] if s == 0 else out[i] + (dt if s == 3 else 0.5 * dt) * k[s - 1]
-                _servo_batch(xs, sp[j:j + 1], lim, u)
-                put(V_f, 0, add(vec(V0[row]), mv(G, xs[0])))           # V0 + G X at the stage's position
-                kernel(xs[0], u[0], V_f, dV0[row], G, c, k[s], aux)
+                servo(xs, sp[j:j + 1], limits, u)
+                for a in range(3):                                     # V0 + G X at the stage's position
+                    V_f[a] = V0[row, a] + (G[a, 0] * xs[0, 0] + G[a, 1] * xs[0, 1] + G[a, 2] * xs[0, 2])
+                kernel(xs[0], u[0], V_f, dV0[row], G, vc, k[s], aux)
             nxt[i] = out[i] + (dt / 6.0) * (k[0] + 2.0 * k[1] + 2.0 * k[2] + k[3])
-        _project(nxt, lim)
+        hard_stops(nxt, limits)
         if not np.all(np.isfinite(nxt)):
             return step
         out[:] = nxt
     return (V0.shape[0] - 1) // 2
-
-
-@njit
-def _project(x, lim):
-    """Renormalise the quaternion (M3) and apply the actuator hard stops, in place (x (N,19))."""
-    for i in range(x.shape[0]):
-        x[i, QUAT] /= np.sqrt(np.sum(x[i, QUAT] ** 2))
-        for pos, rate, j in ((R_PX, RDOT_PX, 0), (MU, MUDOT, 1)):
-            if x[i, pos] < lim[j] or x[i, pos] > lim[3 + j]:
-                x[i, pos] = min(lim[3 + j], max(lim[j], x[i, pos]))
-                x[i, rate] = 0.0
-        x[i, M_B] = min(lim[5], max(lim[2], x[i, M_B]))
 
 
 Schedule = Callable[[float], np.ndarray]

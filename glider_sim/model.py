@@ -19,10 +19,12 @@ servo): ``u = [rddot_px, muddot, mdot_b]``.
 """
 from __future__ import annotations
 
+import functools
 from typing import NamedTuple
 
 import numpy as np
 
+from .errors import NotPositiveDefinite
 from .flow import FlowSample
 from .frames import quat_to_rot
 from .jit import COMPILED, njit
@@ -42,64 +44,80 @@ RDDOT_PX, MUDDOT, MDOT_B = 0, 1, 2
 N_INPUT = 3
 
 
+def state_of(position=(0.0, 0.0, 0.0), q=(1.0, 0.0, 0.0, 0.0), v=(0.0, 0.0, 0.0), omega=(0.0, 0.0, 0.0),
+             actuators=(0.0, 0.0, 0.0), actuator_rates=(0.0, 0.0), energy: float = 0.0) -> np.ndarray:
+    """A state (19,) from its parts: NED position of the CB (m), attitude q (NED <- FRD), body velocity v
+    (m/s) and rate omega (rad/s), actuators [r_px m, mu rad, m_b kg absolute], their rates [rdot_px,
+    mudot], energy used (J)."""
+    x = np.empty(N_STATE)
+    x[POS], x[QUAT], x[VEL], x[OMEGA] = position, q, v, omega
+    x[[R_PX, MU, M_B]] = actuators
+    x[[RDOT_PX, MUDOT]] = actuator_rates
+    x[ENERGY] = energy
+    return x
+
+
 _MATRIX_FIELDS = ("J_rb", "M_f", "J_f", "C_f")
 _SCALAR_FIELDS = ("mbar", "m_rb", "m_p", "R_p", "hull_diameter", "K_D0", "K_D", "K_L0", "K_L", "K_beta", "K_M0", "K_M",
                   "K_q", "K_MY", "K_r", "K_MR", "K_p", "d_v", "d_w", "g")
 _ENERGY_FIELDS = ("drive_efficiency", "pump_efficiency", "hotel_power")
-CONSTANTS_DTYPE = np.dtype([(n, "f8") for n in _SCALAR_FIELDS + _ENERGY_FIELDS]
-                           + [("r_rb", "f8", (3,))] + [(n, "f8", (3, 3)) for n in _MATRIX_FIELDS])
+# The vehicle constants the kernel reads, by their MODEL.md names (``vc.m_p``, ``vc.K_D``, ``vc.J_rb``), SI
+VEHICLE_CONSTANTS = np.dtype([(n, "f8") for n in _SCALAR_FIELDS + _ENERGY_FIELDS]
+                             + [("r_rb", "f8", (3,))] + [(n, "f8", (3, 3)) for n in _MATRIX_FIELDS])
 
 
-def constants(p: GliderParams) -> np.ndarray:
-    """The vehicle and energy parameters as a one-element record array, the form the kernel takes (SI)."""
-    c = np.zeros(1, dtype=CONSTANTS_DTYPE)
+@functools.lru_cache(maxsize=64)
+def constants_of(p: GliderParams) -> np.ndarray:
+    """The vehicle and energy parameters of ``p`` as one VEHICLE_CONSTANTS record (a (1,) array), the form
+    compiled code takes; computed once per parameter set (cached by value, at most 64 sets)."""
+    vc = np.zeros(1, dtype=VEHICLE_CONSTANTS)
     for name in _SCALAR_FIELDS + ("r_rb",) + _MATRIX_FIELDS:
-        c[name] = getattr(p.vehicle, name)
+        vc[name] = getattr(p.vehicle, name)
     for name in _ENERGY_FIELDS:
-        c[name] = getattr(p.actuators, name)
-    # numba reads the fields as attributes (c.g); plain Python needs a recarray for that, which
+        vc[name] = getattr(p.actuators, name)
+    # numba reads the fields as attributes (vc.g); plain Python needs a recarray for that, which
     # numba would take too, at five times the call overhead
-    return c if COMPILED else c.view(np.recarray)
+    return vc if COMPILED else vc.view(np.recarray)
 
 
-# ---------------------------------------------------------------- small vector helpers (kernel)
+# ---------------------------------------------------------------- small vector helpers (private to the kernel)
 # Inside the kernel a 3-vector is a tuple (x, y, z): tuples live on the stack, while every small
 # numpy array is a heap allocation, which at this size costs more than the arithmetic. Matrices
-# (3x3) stay arrays. ``vec`` makes the tuple of an array, ``put`` writes one into an array.
+# (3x3) stay arrays. ``_vec`` makes the tuple of an array, ``_put`` writes one into an array.
 
 
 @njit
-def vec(a):
+def _vec(a):
     """The 3-vector (tuple) of a[0:3]."""
     return (a[0], a[1], a[2])
 
 
 @njit
-def put(out, i, a):
+def _put(out, i, a):
     """out[i:i + 3] = a."""
     out[i], out[i + 1], out[i + 2] = a[0], a[1], a[2]
 
 
 @njit
-def add(a, b):
+def _add(a, b):
     """a + b."""
     return (a[0] + b[0], a[1] + b[1], a[2] + b[2])
 
 
 @njit
-def sub(a, b):
+def _sub(a, b):
     """a - b."""
     return (a[0] - b[0], a[1] - b[1], a[2] - b[2])
 
 
 @njit
-def sc(s, a):
+def _sc(s, a):
     """s a for a scalar s."""
     return (s * a[0], s * a[1], s * a[2])
 
 
 @njit
-def vsum(*terms):
+def _vsum(*terms):
     """The sum of any number of 3-vectors."""
     x = y = z = 0.0
     for a in terms:
@@ -110,19 +128,19 @@ def vsum(*terms):
 
 
 @njit
-def dot(a, b):
+def _dot(a, b):
     """a . b."""
     return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
 
 
 @njit
-def cross(a, b):
+def _cross(a, b):
     """a x b."""
     return (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
 
 
 @njit
-def mv(A, b):
+def _mv(A, b):
     """A b for a 3x3 matrix A."""
     return (A[0, 0] * b[0] + A[0, 1] * b[1] + A[0, 2] * b[2],
             A[1, 0] * b[0] + A[1, 1] * b[1] + A[1, 2] * b[2],
@@ -130,7 +148,7 @@ def mv(A, b):
 
 
 @njit
-def mtv(A, b):
+def _mtv(A, b):
     """A^T b for a 3x3 matrix A."""
     return (A[0, 0] * b[0] + A[1, 0] * b[1] + A[2, 0] * b[2],
             A[0, 1] * b[0] + A[1, 1] * b[1] + A[2, 1] * b[2],
@@ -138,7 +156,7 @@ def mtv(A, b):
 
 
 @njit
-def mm(A, B):
+def _mm(A, B):
     """A B for 3x3 matrices."""
     out = np.empty((3, 3))
     for i in range(3):
@@ -148,7 +166,7 @@ def mm(A, B):
 
 
 @njit
-def rotation(q):
+def _rotation(q):
     """R (body -> inertial) of a unit quaternion [w, x, y, z]."""
     w, x, y, z = q[0], q[1], q[2], q[3]
     return np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
@@ -157,27 +175,27 @@ def rotation(q):
 
 
 @njit
-def _masses(x, c):
+def _masses(x, vc):
     """Total mass m, first mass moment c_m, inertia J (3x3) about the CB, and r_p (section 2, M1)."""
-    r_p = (x[R_PX], -c.R_p * np.sin(x[MU]), c.R_p * np.cos(x[MU]))                  # M1
-    m = c.m_rb + c.m_p + x[M_B]
-    c_m = add(sc(c.m_rb, vec(c.r_rb)), sc(c.m_p, r_p))
+    r_p = (x[R_PX], -vc.R_p * np.sin(x[MU]), vc.R_p * np.cos(x[MU]))                  # M1
+    m = vc.m_rb + vc.m_p + x[M_B]
+    c_m = _add(_sc(vc.m_rb, _vec(vc.r_rb)), _sc(vc.m_p, r_p))
     J = np.empty((3, 3))                                   # J_rb - m_p hat(r_p)^2, -hat(r)^2 = |r|^2 I - r r^T
     for i in range(3):
         for j in range(3):
-            J[i, j] = c.J_rb[i, j] + c.m_p * ((dot(r_p, r_p) if i == j else 0.0) - r_p[i] * r_p[j])
+            J[i, j] = vc.J_rb[i, j] + vc.m_p * ((_dot(r_p, r_p) if i == j else 0.0) - r_p[i] * r_p[j])
     return m, c_m, J, r_p
 
 
 @njit
-def _mtot(m, c_m, J, c):
+def _mtot(m, c_m, J, vc):
     """Generalised mass [[m I + M_f, hat(c)^T + C_f^T], [hat(c) + C_f, J + J_f]] (M6)."""
     hc = np.array([[0.0, -c_m[2], c_m[1]], [c_m[2], 0.0, -c_m[0]], [-c_m[1], c_m[0], 0.0]])    # hat(c)
     M = np.empty((6, 6))
-    M[:3, :3] = m * np.eye(3) + c.M_f
-    M[:3, 3:] = hc.T + c.C_f.T
-    M[3:, :3] = hc + c.C_f
-    M[3:, 3:] = J + c.J_f
+    M[:3, :3] = m * np.eye(3) + vc.M_f
+    M[:3, 3:] = hc.T + vc.C_f.T
+    M[3:, :3] = hc + vc.C_f
+    M[3:, 3:] = J + vc.J_f
     return M
 
 
@@ -186,8 +204,9 @@ def solve_spd(M, b):
     """x with M x = b for a symmetric positive definite M (n x n), by Cholesky.
 
     Written out because a LAPACK call costs more than the whole factorisation at
-    n = 6; a matrix that is not positive definite gives NaN (no exception), which
-    the integrators report as a non-finite state.
+    n = 6. A matrix that is not positive definite raises NotPositiveDefinite (a
+    modelling error, not a blow-up); a NaN entry (from a non-finite state) gives
+    NaN, which the integrators report as a non-finite state.
     """
     n = b.shape[0]
     L = np.zeros((n, n))
@@ -195,7 +214,9 @@ def solve_spd(M, b):
         s = M[j, j]
         for k in range(j):
             s -= L[j, k] * L[j, k]
-        L[j, j] = np.sqrt(s) if s > 0.0 else np.nan
+        if s <= 0.0:
+            raise NotPositiveDefinite()
+        L[j, j] = np.sqrt(s)
         for i in range(j + 1, n):
             s = M[i, j]
             for k in range(j):
@@ -225,101 +246,102 @@ N_AUX = 34
 
 
 @njit
-def kernel(x, u, V_fi, dVdt_i, G_i, c, xdot, aux):
+def kernel(x, u, V_fi, dVdt_i, G_i, vc, xdot, aux):
     """Evaluate M1-M12 for one state x (19,) with input u (3,) and the flow at the CB (inertial).
 
-    Writes xdot (19,) and aux (N_AUX,). ``c`` is one record of ``constants_of(p)``. The building
-    block of every compiled caller (batch, RK4, the controller's observer).
+    Writes xdot (19,) and aux (N_AUX,). ``vc`` is the VEHICLE_CONSTANTS record ``constants_of(p)[0]``.
+    The compiled entry point of the model (the batch, the plant's RK4, the controller's observer).
     """
-    g = c.g
+    g = vc.g
     q = x[QUAT]
-    R = rotation(q)
-    v, w = vec(x[VEL]), vec(x[OMEGA])
+    R = _rotation(q)
+    v, w = _vec(x[VEL]), _vec(x[OMEGA])
     rdot_px, mudot = x[RDOT_PX], x[MUDOT]
     rddot_px, muddot, mdot_b = u[RDDOT_PX], u[MUDDOT], u[MDOT_B]
 
     # masses and the moving mass (section 2, M1, M2)
     k = (R[2, 0], R[2, 1], R[2, 2])                            # R^T e3
-    m, c_m, J, r_p = _masses(x, c)
+    m, c_m, J, r_p = _masses(x, vc)
     # M13 (ours, beyond MODEL.md, which assumes a submerged hull): at the surface the displaced mass
     # falls linearly as the CB rises above the water, to zero at one hull diameter, so a buoyant
     # glider floats (at a few mm) instead of flying out; below the surface mbar_s = mbar exactly.
-    mbar_s = c.mbar * min(1.0, max(0.0, 1.0 + x[2] / c.hull_diameter))
+    mbar_s = vc.mbar * min(1.0, max(0.0, 1.0 + x[2] / vc.hull_diameter))
     mtilde = m - mbar_s
     e1xr = (0.0, -r_p[2], r_p[1])                              # e1 x r_p
-    rdot_p = add((rdot_px, 0.0, 0.0), sc(mudot, e1xr))         # M2
-    rddot_p = vsum((rddot_px, 0.0, 0.0), sc(muddot, e1xr), sc(-mudot * mudot, (0.0, r_p[1], r_p[2])))
+    rdot_p = _add((rdot_px, 0.0, 0.0), _sc(mudot, e1xr))         # M2
+    rddot_p = _vsum((rddot_px, 0.0, 0.0), _sc(muddot, e1xr), _sc(-mudot * mudot, (0.0, r_p[1], r_p[2])))
 
     # the flow in body axes (M4, M5)
-    v_f = mtv(R, V_fi)
-    G_b = mm(R.T, mm(G_i, R))
-    a_f = mtv(R, add(vec(dVdt_i), mv(G_i, V_fi)))
-    omega_f = sc(0.5, (G_b[2, 1] - G_b[1, 2], G_b[0, 2] - G_b[2, 0], G_b[1, 0] - G_b[0, 1]))
-    v_r = sub(v, v_f)
-    omega_r = sub(w, omega_f)
-    vdot_f = vsum(sc(-1.0, cross(w, v_f)), mtv(R, dVdt_i), mv(G_b, v))             # M5
-    omegadot_f = sc(-1.0, cross(w, omega_f))
+    v_f = _mtv(R, V_fi)
+    G_b = _mm(R.T, _mm(G_i, R))
+    a_f = _mtv(R, _add(_vec(dVdt_i), _mv(G_i, V_fi)))
+    omega_f = _sc(0.5, (G_b[2, 1] - G_b[1, 2], G_b[0, 2] - G_b[2, 0], G_b[1, 0] - G_b[0, 1]))
+    v_r = _sub(v, v_f)
+    omega_r = _sub(w, omega_f)
+    vdot_f = _vsum(_sc(-1.0, _cross(w, v_f)), _mtv(R, dVdt_i), _mv(G_b, v))             # M5
+    omegadot_f = _sc(-1.0, _cross(w, omega_f))
 
     # fluid impulse of the relative motion (M7)
-    P = add(mv(c.M_f, v_r), mtv(c.C_f, omega_r))
-    H = add(mv(c.C_f, v_r), mv(c.J_f, omega_r))
+    P = _add(_mv(vc.M_f, v_r), _mtv(vc.C_f, omega_r))
+    H = _add(_mv(vc.C_f, v_r), _mv(vc.J_f, omega_r))
 
     # viscous forces and moments (M11, M12)
-    V = np.sqrt(dot(v_r, v_r))
+    V = np.sqrt(_dot(v_r, v_r))
     alpha = np.arctan2(v_r[2], v_r[0])
     beta = np.arcsin(min(1.0, max(-1.0, v_r[1] / max(V, 1e-12)))) if V > 0 else 0.0   # guarded at V -> 0
     V2 = V * V
-    D = (c.K_D0 + c.K_D * alpha * alpha) * V2
-    SF = c.K_beta * beta * V2
-    L = (c.K_L0 + c.K_L * alpha) * V2
+    D = (vc.K_D0 + vc.K_D * alpha * alpha) * V2
+    SF = vc.K_beta * beta * V2
+    L = (vc.K_L0 + vc.K_L * alpha) * V2
     ca, sa, cb, sb = np.cos(alpha), np.sin(alpha), np.cos(beta), np.sin(beta)
     R_BW = np.array([[ca * cb, -ca * sb, -sa], [sb, cb, 0.0], [sa * cb, -sa * sb, ca]])    # M11
-    F_visc = sub(mv(R_BW, (-D, SF, -L)), sc(c.d_v, v_r))
-    T_visc = sub(sc(V2, (c.K_MR * beta + c.K_p * omega_r[0],
-                         c.K_M0 + c.K_M * alpha + c.K_q * omega_r[1],
-                         c.K_MY * beta + c.K_r * omega_r[2])), sc(c.d_w, omega_r))         # M12
+    F_visc = _sub(_mv(R_BW, (-D, SF, -L)), _sc(vc.d_v, v_r))
+    T_visc = _sub(_sc(V2, (vc.K_MR * beta + vc.K_p * omega_r[0],
+                         vc.K_M0 + vc.K_M * alpha + vc.K_q * omega_r[1],
+                         vc.K_MY * beta + vc.K_r * omega_r[2])), _sc(vc.d_w, omega_r))         # M12
 
     # right-hand side (M8, M9)
-    coriolis_p = add(sc(2.0, cross(w, rdot_p)), rddot_p)
-    f = vsum(sc(mtilde * g, k),
-             sc(mbar_s, a_f),
-             sc(-1.0, cross(w, P)), sc(-1.0, mtv(G_b, P)),
-             mv(c.M_f, vdot_f), mtv(c.C_f, omegadot_f),
+    coriolis_p = _add(_sc(2.0, _cross(w, rdot_p)), rddot_p)
+    f = _vsum(_sc(mtilde * g, k),
+             _sc(mbar_s, a_f),
+             _sc(-1.0, _cross(w, P)), _sc(-1.0, _mtv(G_b, P)),
+             _mv(vc.M_f, vdot_f), _mtv(vc.C_f, omegadot_f),
              F_visc,
-             sc(-m, cross(w, v)), sc(-1.0, cross(w, cross(w, c_m))),
-             sc(-c.m_p, coriolis_p))                                                   # M8
-    tau = vsum(cross(c_m, sc(g, k)),
-               sc(-1.0, cross(w, H)), sc(-1.0, cross(v_r, P)),
-               mv(c.C_f, vdot_f), mv(c.J_f, omegadot_f),
+             _sc(-m, _cross(w, v)), _sc(-1.0, _cross(w, _cross(w, c_m))),
+             _sc(-vc.m_p, coriolis_p))                                                   # M8
+    tau = _vsum(_cross(c_m, _sc(g, k)),
+               _sc(-1.0, _cross(w, H)), _sc(-1.0, _cross(v_r, P)),
+               _mv(vc.C_f, vdot_f), _mv(vc.J_f, omegadot_f),
                T_visc,
-               sc(-1.0, cross(w, mv(J, w))), sc(-1.0, cross(c_m, cross(w, v))),
-               sc(-c.m_p, cross(r_p, coriolis_p)))                                     # M9
+               _sc(-1.0, _cross(w, _mv(J, w))), _sc(-1.0, _cross(c_m, _cross(w, v))),
+               _sc(-vc.m_p, _cross(r_p, coriolis_p)))                                     # M9
 
-    # the solve (M6); Mtot is symmetric positive definite (positive masses, added mass semi-definite)
+    # the solve (M6); Mtot is symmetric positive definite (positive masses, added mass semi-definite),
+    # else NotPositiveDefinite
     rhs = np.empty(6)
-    put(rhs, 0, f)
-    put(rhs, 3, tau)
-    nudot = solve_spd(_mtot(m, c_m, J, c), rhs)
-    vdot, wdot = vec(nudot[:3]), vec(nudot[3:])
+    _put(rhs, 0, f)
+    _put(rhs, 3, tau)
+    nudot = solve_spd(_mtot(m, c_m, J, vc), rhs)
+    vdot, wdot = _vec(nudot[:3]), _vec(nudot[3:])
 
     # kinematics (M3): Xdot = R v, qdot = 1/2 q (x) [0, omega]
-    qv = vec(q[1:])
-    put(xdot, POS.start, mv(R, v))
-    xdot[QUAT.start] = -0.5 * dot(qv, w)
-    put(xdot, QUAT.start + 1, sc(0.5, add(sc(q[0], w), cross(qv, w))))
-    put(xdot, VEL.start, vdot)
-    put(xdot, OMEGA.start, wdot)
+    qv = _vec(q[1:])
+    _put(xdot, POS.start, _mv(R, v))
+    xdot[QUAT.start] = -0.5 * _dot(qv, w)
+    _put(xdot, QUAT.start + 1, _sc(0.5, _add(_sc(q[0], w), _cross(qv, w))))
+    _put(xdot, VEL.start, vdot)
+    _put(xdot, OMEGA.start, wdot)
 
     # actuator loads (M10) and electrical power (section 6)
-    a = add(vdot, cross(w, v))
-    a_p = vsum(a, cross(wdot, r_p), cross(w, cross(w, r_p)), coriolis_p)
-    F_int = sc(c.m_p, sub(a_p, sc(g, k)))
+    a = _add(vdot, _cross(w, v))
+    a_p = _vsum(a, _cross(wdot, r_p), _cross(w, _cross(w, r_p)), coriolis_p)
+    F_int = _sc(vc.m_p, _sub(a_p, _sc(g, k)))
     u_px = F_int[0]
     u_mu = e1xr[1] * F_int[1] + e1xr[2] * F_int[2]
     depth = x[2]
     pump = g * depth * -mdot_b if (mdot_b < 0.0 and depth > 0.0) else 0.0    # pumping out at depth
-    pump_power = pump / c.pump_efficiency
-    power = (abs(u_px * rdot_px) + abs(u_mu * mudot)) / c.drive_efficiency + pump_power + c.hotel_power
+    pump_power = pump / vc.pump_efficiency
+    power = (abs(u_px * rdot_px) + abs(u_mu * mudot)) / vc.drive_efficiency + pump_power + vc.hotel_power
     xdot[R_PX] = rdot_px
     xdot[MU] = mudot
     xdot[RDOT_PX] = rddot_px
@@ -329,21 +351,21 @@ def kernel(x, u, V_fi, dVdt_i, G_i, c, xdot, aux):
 
     aux[A_V], aux[A_ALPHA], aux[A_BETA] = V, alpha, beta
     aux[A_UPX], aux[A_UMU], aux[A_POWER], aux[A_PUMP] = u_px, u_mu, power, pump_power
-    put(aux, A_SPECIFIC_FORCE.start, sub(a, sc(g, k)))
-    put(aux, A_V_R.start, v_r)
-    put(aux, A_OMEGA_R.start, omega_r)
-    put(aux, A_V_F.start, v_f)
-    put(aux, A_OMEGA_F.start, omega_f)
-    put(aux, A_K.start, k)
-    put(aux, A_R_P.start, r_p)
+    _put(aux, A_SPECIFIC_FORCE.start, _sub(a, _sc(g, k)))
+    _put(aux, A_V_R.start, v_r)
+    _put(aux, A_OMEGA_R.start, omega_r)
+    _put(aux, A_V_F.start, v_f)
+    _put(aux, A_OMEGA_F.start, omega_f)
+    _put(aux, A_K.start, k)
+    _put(aux, A_R_P.start, r_p)
     aux[A_RHS] = rhs
 
 
 @njit
 def _kernel_batch(x, u, V_f, dVdt, G, constants, xdot, aux):
-    c = constants[0]
+    vc = constants[0]
     for n in range(x.shape[0]):
-        kernel(x[n], u[n], V_f[n], dVdt[n], G[n], c, xdot[n], aux[n])
+        kernel(x[n], u[n], V_f[n], dVdt[n], G[n], vc, xdot[n], aux[n])
 
 
 class Terms(NamedTuple):
@@ -365,18 +387,6 @@ class Terms(NamedTuple):
     k: np.ndarray               # (N,3) direction of gravity
     r_p: np.ndarray             # (N,3) moving-mass position, m
     rhs: np.ndarray             # (N,6) [f; tau] of M8, M9
-
-
-_CONSTANTS_CACHE: dict[int, tuple[GliderParams, np.ndarray]] = {}
-
-
-def constants_of(p: GliderParams) -> np.ndarray:
-    """``constants(p)``, computed once per parameter set (the kernel's ``constants`` argument)."""
-    hit = _CONSTANTS_CACHE.get(id(p))
-    if hit is None or hit[0] is not p:
-        hit = (p, constants(p))
-        _CONSTANTS_CACHE[id(p)] = hit
-    return hit[1]
 
 
 def _run(x: np.ndarray, u: np.ndarray, flow: FlowSample, p: GliderParams) -> tuple[np.ndarray, np.ndarray]:
@@ -407,10 +417,10 @@ def derivative(x: np.ndarray, u: np.ndarray, flow: FlowSample, p: GliderParams) 
 
 @njit
 def _generalised_mass(x, constants, M, c_m):
-    c = constants[0]
-    m, cm, J, _ = _masses(x, c)
-    put(c_m, 0, cm)
-    M[:, :] = _mtot(m, cm, J, c)
+    vc = constants[0]
+    m, cm, J, _ = _masses(x, vc)
+    _put(c_m, 0, cm)
+    M[:, :] = _mtot(m, cm, J, vc)
 
 
 def generalised_mass(x: np.ndarray, p: GliderParams) -> tuple[np.ndarray, np.ndarray]:

@@ -18,13 +18,7 @@ from typing import Any, Mapping
 import numpy as np
 import yaml
 
-
-class ConfigError(ValueError):
-    """A configuration value outside its allowed range; ``field`` names it."""
-
-    def __init__(self, field_name: str, message: str):
-        super().__init__(f"{field_name}: {message}")
-        self.field = field_name
+from .errors import ConfigError
 
 
 # ---------------------------------------------------------------- checks
@@ -216,11 +210,23 @@ class Sensors:
 
 @dataclass(frozen=True, eq=False)
 class GliderParams:
-    """Everything the vehicle file holds: the three groups above."""
+    """Everything the vehicle file holds: the three groups above. Equal (and hashed alike) when every
+    value is equal, so caches of derived quantities are keyed by value."""
 
     vehicle: Vehicle = field(default_factory=Vehicle)
     actuators: Actuators = field(default_factory=Actuators)
     sensors: Sensors = field(default_factory=Sensors)
+
+    def __post_init__(self):
+        key = tuple((name, tuple(v) if isinstance(v, list) else v) for name, v in self.flat().items())
+        object.__setattr__(self, "_key", key)
+        object.__setattr__(self, "_hash", hash(key))
+
+    def __eq__(self, other) -> bool:
+        return isinstance(other, GliderParams) and self._key == other._key
+
+    def __hash__(self) -> int:
+        return self._hash
 
     def replace(self, overrides: Mapping[str, Any]) -> "GliderParams":
         """A copy with flat overrides ``{field_name: value}``; unknown names refused."""

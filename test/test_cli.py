@@ -65,6 +65,21 @@ def test_a_run_that_blows_up_is_one_line_and_exit_1(tmp_path):
     assert len(r.stderr.strip().splitlines()) == 1 and "non-finite state in the step after t = 0.000 s" in r.stderr
 
 
+@pytest.mark.parametrize("change, message", [
+    # a negative total mass (ballast far below zero): the generalised mass of M6 is not positive definite
+    ({"vehicle_overrides": {"m_b_min": -100.0}, "initial": {"actuators": {"m_b": -60.0}}},
+     "not positive definite"),
+    # the particle's glide: this set-point has no trim on the small-alpha branch
+    ({"initial": {"actuators": {"r_px": -0.03, "mu": 0.0, "m_b": 1.25}}, "--model": "kinematic_particle"},
+     "no trim on the small-alpha branch"),
+])
+def test_a_numerical_failure_is_one_line_and_exit_1(tmp_path, change, message):
+    model = change.pop("--model", "full")
+    r = glider_sim("run", short_scenario(tmp_path, **change), "--out", tmp_path / "x.csv", "--model", model)
+    assert r.returncode == 1 and "Traceback" not in r.stderr, r.stderr
+    assert len(r.stderr.strip().splitlines()) == 1 and message in r.stderr
+
+
 def test_a_missing_scenario_file_is_one_line_too(tmp_path):
     r = glider_sim("run", tmp_path / "nope.yaml")
     assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1 and "nope.yaml" in r.stderr

@@ -12,7 +12,7 @@ import yaml
 from glider_sim.apps.compare import PAIRS, compare, compare_main, add_compare_arguments, pair_name, start_at_trim
 from glider_sim.frames import quat_to_rot
 from glider_sim.model import M_B, MU, R_PX
-from glider_sim.apps.particle import steady_glide
+from glider_control.trim import setpoint_trim
 from glider_sim.scenario import CSV_COLUMNS, load_scenario, parse_scenario
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -63,7 +63,7 @@ def test_still_water_off_trim_the_difference_is_the_full_models_transient():
     # mode 0.11 1/s, gone in 300 s) all three fly the same glide: the differences stop growing.
     scn = scenario({"type": "uniform", "V": [0.0, 0.0, 0.0]}, output_rate=5.0)
     cmp = compare(scn)
-    g = steady_glide(scn.params, scn.x0[[R_PX, MU, M_B]])
+    g = setpoint_trim(scn.params, scn.x0[[R_PX, MU, M_B]])
     psi = np.radians(40.0)
     V_trim = g.V * np.array([np.cos(g.gamma) * np.cos(psi), np.cos(g.gamma) * np.sin(psi), np.sin(g.gamma)])
     full = cmp.tables["full"]

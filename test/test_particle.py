@@ -11,8 +11,8 @@ from glider_sim.frames import quat_to_euler
 from glider_sim.integrate import Plant, simulate
 from glider_sim.model import M_B, MU, N_STATE, QUAT, R_PX, VEL
 from glider_sim.params import ConfigError, GliderParams
-from glider_sim.apps.particle import (Glide, dynamic_acceleration, path_added_mass, run_particle,
-                                 steady_glide)
+from glider_control.trim import TrimNotConverged, setpoint_trim
+from glider_sim.apps.particle import dynamic_acceleration, path_added_mass, run_particle
 from glider_sim.scenario import CSV_COLUMNS, parse_scenario
 
 P = GliderParams()
@@ -42,7 +42,7 @@ def _command(g, psi_deg):
 def test_steady_glide_matches_the_model_md_table(gamma_deg, V, alpha_deg, pitch_deg, r_px_mm):
     # The table's r_px is rounded to 0.1 mm; the glide angle moves by ~1.1 deg/mm of r_px,
     # so the glide of the rounded r_px is within ~0.06 deg of the table's angle, V within 0.001 m/s.
-    g = steady_glide(P, np.array([r_px_mm * 1e-3, 0.0, 1.25]))
+    g = setpoint_trim(P, np.array([r_px_mm * 1e-3, 0.0, 1.25]))
     assert np.degrees(g.gamma) == pytest.approx(gamma_deg, abs=0.07)
     assert g.V == pytest.approx(V, abs=0.001)
     assert np.degrees(g.alpha) == pytest.approx(alpha_deg, abs=0.06)
@@ -51,15 +51,15 @@ def test_steady_glide_matches_the_model_md_table(gamma_deg, V, alpha_deg, pitch_
 
 
 def test_climb_is_the_mirror_image_of_the_dive():
-    dive = steady_glide(P, DIVE)
-    climb = steady_glide(P, np.array([-0.0103, 0.0, 0.75]))
+    dive = setpoint_trim(P, DIVE)
+    climb = setpoint_trim(P, np.array([-0.0103, 0.0, 0.75]))
     assert climb.V == pytest.approx(dive.V, rel=1e-9)
     for name in ("gamma", "alpha", "theta"):
         assert getattr(climb, name) == pytest.approx(-getattr(dive, name), rel=1e-9)
 
 
 def test_steady_glide_is_an_equilibrium_of_the_full_and_the_dynamic_particle_model():
-    g = steady_glide(P, DIVE)
+    g = setpoint_trim(P, DIVE)
     x0 = np.zeros(N_STATE)
     x0[QUAT] = [np.cos(g.theta / 2), 0.0, np.sin(g.theta / 2), 0.0]
     x0[VEL] = g.V * np.array([np.cos(g.alpha), 0.0, np.sin(g.alpha)])
@@ -76,13 +76,13 @@ def test_kinematic_particle_in_a_uniform_current_moves_at_command_plus_flow_exac
     V_f = np.array([0.12, -0.07, 0.01])
     scn = scenario({"type": "uniform", "V": V_f.tolist()}, psi_deg=30.0)
     times, table = run_particle(scn, "kinematic_particle")
-    expected = scn.x0[:3] + np.outer(times, V_f + _command(steady_glide(P, DIVE), 30.0))
+    expected = scn.x0[:3] + np.outer(times, V_f + _command(setpoint_trim(P, DIVE), 30.0))
     assert np.abs(table[:, 1:4] - expected).max() < 1e-10
 
 
 def test_particle_rows_have_the_full_model_columns_with_slaved_attitude():
     scn = scenario({"type": "linear", "V0": [0.1, 0.0, 0.0], "G": [[0, 0, 0.002], [0, 0, 0], [0, 0, 0]]})
-    g = steady_glide(P, DIVE)
+    g = setpoint_trim(P, DIVE)
     for model in ("dynamic_particle", "kinematic_particle"):
         times, table = run_particle(scn, model)
         assert table.shape == (301, len(CSV_COLUMNS))
@@ -104,7 +104,7 @@ def test_particle_rows_have_the_full_model_columns_with_slaved_attitude():
 
 def test_dynamic_particle_unsteady_uniform_flow_obeys_the_sphere_equation():
     # Flow-relative velocity zero (no viscous force): (m + m_a) a = (mbar + m_a) dV/dt + mtilde g e3  (T3)
-    g = steady_glide(P, DIVE)
+    g = setpoint_trim(P, DIVE)
     m = P.vehicle.m_rb + P.vehicle.m_p + DIVE[2]
     m_a = path_added_mass(P, g.alpha)
     V = np.array([0.1, 0.2, 0.0])
@@ -119,7 +119,7 @@ def test_neutral_dynamic_particle_released_with_the_flow_follows_a_stagnation_fl
     # T4 for the particle: m = mbar, released with the local flow velocity, it is a Lagrangian drifter.
     a = 1e-3
     flow = StagnationFlow(a)
-    glide = Glide(V=0.3, gamma=0.4, alpha=0.05, theta=-0.35)
+    glide = dataclasses.replace(setpoint_trim(P, DIVE), alpha=0.05)     # only its alpha enters P2
     m = P.vehicle.mbar
 
     def rhs(t, y):
@@ -137,8 +137,14 @@ def test_neutral_dynamic_particle_released_with_the_flow_follows_a_stagnation_fl
                                              ([0.0103, 0.0, 1.0], "actuators.m_b")])
 def test_steady_glide_refuses_turns_and_neutral_buoyancy(setpoint, field):
     with pytest.raises(ConfigError) as e:
-        steady_glide(P, np.array(setpoint))
+        setpoint_trim(P, np.array(setpoint))
     assert e.value.field == field
+
+
+def test_a_set_point_without_a_small_alpha_glide_is_a_numerical_failure_not_a_config_error():
+    # the moving mass far aft with a dive's ballast: the trim would need alpha beyond the small-alpha branch
+    with pytest.raises(TrimNotConverged, match="small-alpha branch"):
+        setpoint_trim(P, np.array([-0.03, 0.0, 1.25]))
 
 
 def test_run_particle_refuses_closed_loop_scenarios_and_unknown_models():

@@ -6,8 +6,9 @@
     glider-sim compare SCENARIO.yaml --out DIR           (full vs particle models)
     glider-sim sweep SWEEP.yaml --out table.csv          (a parameter grid in parallel)
 
-A bad scenario gets one line naming the key, and exit code 2; a run that blows up (a non-finite
-state) one line with the time, and exit code 1.
+A bad scenario gets one line naming the key, and exit code 2 (glider_sim.errors.ConfigError); a
+numerical failure (a state that blows up, a trim that does not converge, a mass matrix that is not
+positive definite: glider_sim.errors.NumericalError) one line, and exit code 1.
 """
 from __future__ import annotations
 
@@ -21,8 +22,7 @@ from pathlib import Path
 import numpy as np
 
 from glider_control.controller import scenario_controller
-from glider_sim.integrate import NonFiniteState
-from glider_sim.params import ConfigError
+from glider_sim.errors import ConfigError, NumericalError
 from glider_sim.apps import compare, estimate, sweep
 from glider_sim.apps.particle import run_particle
 from glider_sim.scenario import Scenario, csv_rows, default_scenario_path, load_scenario, run_scenario, write_csv
@@ -111,7 +111,7 @@ def main(argv=None) -> int:
     except ConfigError as e:
         print(f"glider-sim: error: {e}", file=sys.stderr)
         return 2
-    except NonFiniteState as e:        # a valid but physically absurd scenario (e.g. 1e100 m/s)
+    except NumericalError as e:        # valid input on which the numerics failed (e.g. 1e100 m/s)
         print(f"glider-sim: error: {e} (check the scenario's initial state and vehicle_overrides)",
               file=sys.stderr)
         return 1

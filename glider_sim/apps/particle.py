@@ -1,7 +1,7 @@
 """The simpler motion models of MODEL.md section 10: kinematic and dynamic particle.
 
 Both fly the glide that the full model's trim gives for the same actuator
-set-points (``steady_glide``), in the same flow, from the same initial
+set-points (``glider_control.trim.setpoint_trim``), in the same flow, from the same initial
 position, so that any difference from the full model is the modelling's, not
 the command's. Inertial NED, SI, angles in rad; the glide path angle
 ``gamma`` is positive diving.
@@ -20,74 +20,21 @@ module's labels for the two equations (MODEL.md section 10 does not number them)
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import numpy as np
-from scipy.optimize import root
 
+from glider_control.trim import Trim, setpoint_trim
 from glider_sim.flow import FlowSample
 from glider_sim.frames import euler_to_quat, quat_to_euler, quat_to_rot
-from glider_sim.model import M_B, MU, N_STATE, OMEGA, QUAT, R_PX, VEL, derivative
+from glider_sim.integrate import rk4_step
+from glider_sim.model import QUAT, VEL
 from glider_sim.params import ConfigError, GliderParams
 from glider_sim.scenario import Scenario, every
 
 PARTICLE_MODELS = ("dynamic_particle", "kinematic_particle")
-_STILL_WATER = FlowSample(np.zeros((1, 3)), np.zeros((1, 3)), np.zeros((1, 3, 3)))
 _E3 = np.array([0.0, 0.0, 1.0])
 
 
-@dataclass(frozen=True)
-class Glide:
-    """A wings-level steady glide of the full model in still water (SI, rad, gamma positive diving)."""
-
-    V: float        # flow-relative speed, m/s
-    gamma: float    # glide path angle below the horizontal, rad
-    alpha: float    # angle of attack, rad
-    theta: float    # pitch, rad (theta = alpha - gamma)
-
-
-def _glide_state(z: np.ndarray, setpoint: np.ndarray) -> np.ndarray:
-    """Full-model state of a wings-level glide: z = [u, w, theta], heading north, at the origin."""
-    x = np.zeros(N_STATE)
-    x[QUAT] = euler_to_quat(0.0, z[2], 0.0)
-    x[VEL] = [z[0], 0.0, z[1]]
-    x[[R_PX, MU, M_B]] = setpoint
-    return x
-
-
-def steady_glide(params: GliderParams, setpoint: np.ndarray) -> Glide:
-    """The full model's steady glide (M6 accelerations zero) at fixed set-points [r_px, mu, m_b].
-
-    Wings level only (``mu = 0``): then the glide is in the vertical plane and three
-    equations (surge and heave force, pitch moment) fix u, w and theta. The guess is on
-    the small-alpha branch (MODEL.md section 7), mirrored for a climb (m_b < m_b0).
-    """
-    setpoint = np.asarray(setpoint, dtype=float)
-    if setpoint[1] != 0.0:
-        raise ConfigError("actuators.mu", f"the particle models fly wings-level glides only (mu = 0), "
-                          f"got {setpoint[1]:g} rad")
-    net = setpoint[2] - params.vehicle.m_b0
-    if net == 0.0:
-        raise ConfigError("actuators.m_b", f"a glide needs m_b != m_b0 = {params.vehicle.m_b0:g} kg "
-                          "(neutral buoyancy does not glide)")
-    s = np.sign(net)                       # +1 dive, -1 climb
-    no_input = np.zeros(3)
-
-    def accelerations(z):
-        xdot = derivative(_glide_state(z, setpoint), no_input, _STILL_WATER, params)
-        return np.array([xdot[VEL][0], xdot[VEL][2], xdot[OMEGA][1]])     # udot, wdot, qdot
-
-    sol = root(accelerations, [0.35, s * 0.02, -s * 0.35], tol=1e-13)
-    u, w, theta = sol.x
-    alpha = float(np.arctan2(w, u))
-    # judged by the residual, not sol.success (which also reports "no further improvement" at round-off)
-    if u <= 0 or np.max(np.abs(accelerations(sol.x))) > 1e-9 or abs(alpha) > np.radians(15):
-        raise ConfigError("initial.actuators", f"no steady small-alpha glide found for set-point "
-                          f"{setpoint.tolist()} ({sol.message})")
-    return Glide(V=float(np.hypot(u, w)), gamma=float(alpha - theta), alpha=alpha, theta=float(theta))
-
-
-def kinematic_velocity(fs: FlowSample, glide: Glide, psi: float) -> np.ndarray:
+def kinematic_velocity(fs: FlowSample, glide: Trim, psi: float) -> np.ndarray:
     """Xdot (N, 3) of the kinematic particle (P1), NED m/s.
 
     MODEL.md section 10 writes the vertical component as ``-sin gamma``; with gamma
@@ -115,7 +62,7 @@ def path_added_mass(params: GliderParams, alpha: float) -> float:
     return float(w1_b @ params.vehicle.M_f @ w1_b)
 
 
-def dynamic_acceleration(X: np.ndarray, Xdot: np.ndarray, fs: FlowSample, glide: Glide, m: float,
+def dynamic_acceleration(X: np.ndarray, Xdot: np.ndarray, fs: FlowSample, glide: Trim, m: float,
                          params: GliderParams) -> np.ndarray:
     """Xddot (3,) of the dynamic particle (P2), NED m/s^2, at position X, velocity Xdot.
 
@@ -140,15 +87,7 @@ def dynamic_acceleration(X: np.ndarray, Xdot: np.ndarray, fs: FlowSample, glide:
     return f / (m + m_a)
 
 
-def _rk4(f, t: float, y: np.ndarray, dt: float) -> np.ndarray:
-    k1 = f(t, y)
-    k2 = f(t + 0.5 * dt, y + 0.5 * dt * k1)
-    k3 = f(t + 0.5 * dt, y + 0.5 * dt * k2)
-    k4 = f(t + dt, y + dt * k3)
-    return y + (dt / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
-
-
-def _row(t: float, X: np.ndarray, Xdot: np.ndarray, v_r: np.ndarray, glide: Glide,
+def _row(t: float, X: np.ndarray, Xdot: np.ndarray, v_r: np.ndarray, glide: Trim,
          setpoint: np.ndarray) -> np.ndarray:
     """One CSV_COLUMNS row with the attitude slaved to v_r (roll 0, pitch alpha - path angle)."""
     V, w1, _ = _wind_axes(v_r)
@@ -164,7 +103,7 @@ def run_particle(scn: Scenario, model: str) -> tuple[np.ndarray, np.ndarray]:
     """Fly a particle model through the scenario; rows every 1/output_rate s, t = 0 included.
 
     ``model`` is ``dynamic_particle`` or ``kinematic_particle``. The glide at each time
-    is ``steady_glide`` of the scheduled (or held) set-point, switched instantly; the
+    is the ``setpoint_trim`` of the scheduled (or held) set-point, switched instantly; the
     kinematic particle keeps the initial yaw as its heading, the dynamic one starts
     with the full model's initial inertial velocity. Returns times (M,) and a table
     (M, 26) with the columns of ``CSV_COLUMNS``. Columns a particle does not have are
@@ -178,13 +117,13 @@ def run_particle(scn: Scenario, model: str) -> tuple[np.ndarray, np.ndarray]:
         raise ConfigError("actuators.mode", "the particle models fly set-points: use hold or schedule, "
                           "not controller")
     params, flow = scn.params, scn.flow
-    glides: dict[tuple, Glide] = {}
+    glides: dict[tuple, Trim] = {}
 
-    def glide_at(t: float) -> tuple[Glide, np.ndarray]:
+    def glide_at(t: float) -> tuple[Trim, np.ndarray]:
         sp = scn.setpoint_at(t)
         key = tuple(sp)
         if key not in glides:
-            glides[key] = steady_glide(params, sp)
+            glides[key] = setpoint_trim(params, sp)
         return glides[key], sp
 
     psi = quat_to_euler(scn.x0[QUAT])[2]
@@ -219,5 +158,5 @@ def run_particle(scn: Scenario, model: str) -> tuple[np.ndarray, np.ndarray]:
             times.append(t)
             rows.append(_row(t, X, Xdot, Xdot - flow.velocity(X[None, :], t)[0], glide, sp))
         if i < n:
-            y = _rk4(lambda tt, yy: rate(tt, yy, glide, sp), t, y, scn.dt)
+            y = rk4_step(lambda tt, yy: rate(tt, yy, glide, sp), t, y, scn.dt)
     return np.array(times), np.array(rows)

@@ -23,8 +23,8 @@ from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import BatteryState, FluidPressure, Imu, JointState, NavSatFix, NavSatStatus
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 
-from glider_sim.frames import (FrameConvention, body_vector_to_ros, check_convention, euler_to_quat, frame_ids,
-                     gradient_to_ros, quat_to_euler, quat_to_ros, vee, world_vector_to_ros)
+from glider_sim.frames import (FrameConvention, body_vector_to_ros, frame_ids,
+                               gradient_to_ros, half_vorticity, quat_to_ros, world_vector_to_ros)
 from glider_sim.model import OMEGA, POS, QUAT, VEL
 
 JOINT_NAMES = ("moving_mass_position", "moving_mass_roll", "ballast_mass")   # m, rad, kg (relative)
@@ -165,7 +165,7 @@ def current_msg(t: float, V: np.ndarray, G: np.ndarray, convention: FrameConvent
     """Flow at the CB in the world frame: linear = velocity (m/s), angular = half vorticity (rad/s)."""
     msg = _header(TwistStamped(), t, frame_ids(convention)[0])
     _set_xyz(msg.twist.linear, world_vector_to_ros(V, convention))
-    _set_xyz(msg.twist.angular, world_vector_to_ros(0.5 * vee(G - G.T), convention))
+    _set_xyz(msg.twist.angular, world_vector_to_ros(half_vorticity(G), convention))
     return msg
 
 
@@ -197,7 +197,7 @@ def diagnostics_msg(t: float, name: str, level: str, message: str, values: Mappi
 
 
 def simulator_diagnostics(t: float, state: str, problems: Sequence[str], achieved_rtf: float,
-                          config: "SimConfig", sim) -> DiagnosticArray:
+                          config, sim) -> DiagnosticArray:
     """The simulator's status: ERROR when stopped, WARN after actuator_cmd problems, else OK. Keys
     ending in ``(wall clock)`` are wall-clock measurements (the only values that differ between two
     runs of the same scenario)."""

@@ -28,9 +28,8 @@ from std_msgs.msg import Float64MultiArray
 from std_srvs.srv import SetBool, Trigger
 
 from glider_sim.actuators import travel_limits
-from glider_sim.integrate import NonFiniteState
+from glider_sim.errors import ConfigError, NumericalError
 from glider_sim.model import ENERGY
-from glider_sim.params import ConfigError
 from glider_sim.ros import convert as rc
 from glider_sim.ros import parameters as sp
 from glider_sim.ros.spin import RELIABLE, spin
@@ -139,10 +138,11 @@ class Simulator(Node):
         self.publish()
 
     def advance(self) -> None:
-        """One physics step; a non-finite state stops the stepping (ERROR on /diagnostics)."""
+        """One physics step; a numerical failure (a non-finite state, say) stops the stepping, the last
+        state kept (ERROR on /diagnostics)."""
         try:
             self.sim.step()
-        except NonFiniteState as e:
+        except NumericalError as e:
             self._stop(str(e))
 
     def _stop(self, reason: str) -> None:

@@ -1,0 +1,28 @@
+"""The two kinds of failure, kept apart so that every command can say which one happened.
+
+- ``ConfigError``: bad input (a file, a parameter, an option) outside its allowed range; the
+  message names the field. Commands exit with code 2, nodes refuse the parameter.
+- ``NumericalError``: valid input on which the numerics failed (a trim that does not converge,
+  a mass matrix that is not positive definite, a state that blew up). Commands exit with
+  code 1 and one line; the simulator keeps the last finite state.
+"""
+from __future__ import annotations
+
+
+class ConfigError(ValueError):
+    """A configuration value outside its allowed range; ``field`` names it."""
+
+    def __init__(self, field_name: str, message: str):
+        super().__init__(f"{field_name}: {message}")
+        self.field = field_name
+
+
+class NumericalError(ArithmeticError):
+    """A numerical failure on valid input (see the module docstring)."""
+
+
+class NotPositiveDefinite(NumericalError):
+    """The generalised mass Mtot (M6) of a state is not positive definite (a modelling error)."""
+
+    def __init__(self, message: str = "the generalised mass Mtot (M6) is not positive definite"):
+        super().__init__(message)
