@@ -17,9 +17,9 @@ def test_the_cache_follows_any_compiled_source_and_only_those(tmp_path):
     cli.write_text(cli.read_text() + "\n# edited\n")
     assert jit.cache_dir(tmp_path) == first
 
-    controller = tmp_path / "glider_control" / "controller.py"   # compiled code that calls model.kernel
+    observer = tmp_path / "glider_control" / "observer.py"       # compiled code that calls model.kernel
     model = tmp_path / "glider_sim" / "model.py"
-    for edited in (model, controller):
+    for edited in (model, observer):
         original = edited.read_text()
         edited.write_text(original + "\n# edited\n")
         assert jit.cache_dir(tmp_path) != first           # a new cache: callers in other files recompile too
@@ -36,7 +36,7 @@ def test_the_cache_follows_any_compiled_source_and_only_those(tmp_path):
 def test_compiled_functions_are_cached_in_that_directory():
     import numpy as np
 
-    from glider_control.controller import Observer
+    from glider_control.observer import Observer
     from glider_sim.flow import UniformFlow
     from glider_sim.integrate import Plant
     from glider_sim.params import GliderParams
@@ -47,7 +47,7 @@ def test_compiled_functions_are_cached_in_that_directory():
     Observer(GliderParams()).update(1.0, x0[3:7], np.zeros(3), np.array([0.01, 0.0, 1.25]), np.zeros(3), 10.0)
     assert jit.CACHE_DIR == jit.cache_dir(ROOT)
     indexes = {p.name.split("-")[0] for p in Path(jit.CACHE_DIR).rglob("*.nbi")}
-    assert {"model.kernel", "integrate._rk4_affine", "controller._observe"} <= indexes
+    assert {"model.kernel", "integrate._rk4_affine", "observer._observe"} <= indexes
 
 
 def test_without_numba_the_same_code_gives_the_same_trajectory():
