@@ -202,9 +202,8 @@ def ned_frd_quat_to_enu_flu(q_ned_frd: np.ndarray) -> np.ndarray:
     return quat_multiply(quat_multiply(Q_ENU_NED, q_ned_frd), Q_FRD_FLU)
 
 
-def enu_flu_quat_to_ned_frd(q_enu_flu: np.ndarray) -> np.ndarray:
-    """Inverse of ``ned_frd_quat_to_enu_flu``: ``q_ned_frd = q_(NED<-ENU) (x) q_enu_flu (x) q_(FLU<-FRD)``."""
-    return quat_multiply(quat_multiply(quat_conjugate(Q_ENU_NED), q_enu_flu), quat_conjugate(Q_FRD_FLU))
+# its own inverse too: q_(NED<-ENU) = conj(Q_ENU_NED) = -Q_ENU_NED, q_(FLU<-FRD) = -Q_FRD_FLU, and the signs cancel
+enu_flu_quat_to_ned_frd = ned_frd_quat_to_enu_flu
 
 
 def ned_to_enu_gradient(G: np.ndarray) -> np.ndarray:
@@ -252,18 +251,7 @@ def gradient_to_ros(G_ned: np.ndarray, convention: FrameConvention = "enu") -> n
     return ned_to_enu_gradient(G_ned) if check_convention(convention) == "enu" else np.asarray(G_ned, dtype=float)
 
 
-def world_vector_from_ros(v: np.ndarray, convention: FrameConvention = "enu") -> np.ndarray:
-    """Received world vector -> model NED."""
-    return enu_to_ned_vector(v) if check_convention(convention) == "enu" else np.asarray(v, dtype=float)
-
-
-def body_vector_from_ros(v: np.ndarray, convention: FrameConvention = "enu") -> np.ndarray:
-    """Received body vector -> model FRD."""
-    return flu_to_frd_vector(v) if check_convention(convention) == "enu" else np.asarray(v, dtype=float)
-
-
-def quat_from_ros(q: np.ndarray, convention: FrameConvention = "enu") -> np.ndarray:
-    """Received attitude (scalar-first) -> model FRD in NED."""
-    if check_convention(convention) == "enu":
-        return enu_flu_quat_to_ned_frd(q)
-    return np.asarray(q, dtype=float)
+# T and S are their own inverse, so a received value goes back to the model by the same change of axes
+world_vector_from_ros = world_vector_to_ros      # received world vector -> model NED
+body_vector_from_ros = body_vector_to_ros        # received body vector -> model FRD
+quat_from_ros = quat_to_ros                      # received attitude (scalar-first) -> model FRD in NED
