@@ -102,3 +102,18 @@ def test_vehicle_file_errors_name_the_key(tmp_path):
     f.write_text("just: a mapping\n")
     with pytest.raises(ConfigError, match="ros__parameters"):
         load_params(f)
+
+
+def test_parameter_sets_are_equal_by_value_so_derived_caches_are_keyed_by_value():
+    from glider_control.trim import glide_trim
+    from glider_sim.model import constants_of
+
+    a, b = GliderParams(), load_params(share_dir() / "config" / "glider.yaml")   # equal values, two objects
+    c = a.replace({"m_p": 9.5})
+    assert a is not b and a == b and hash(a) == hash(b) and a != c
+    assert constants_of(a) is constants_of(b) and constants_of(c)["m_p"][0] == 9.5
+    assert glide_trim(a, 0.35, np.radians(25.0)) is glide_trim(b, 0.35, np.radians(25.0))
+    # bounded: a stream of parameter sets keeps at most maxsize of them alive
+    for m_p in np.linspace(8.0, 10.0, 100):
+        constants_of(a.replace({"m_p": float(m_p)}))
+    assert constants_of.cache_info().currsize <= constants_of.cache_info().maxsize == 64
