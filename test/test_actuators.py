@@ -87,13 +87,57 @@ def test_lead_screw_and_roll_drive_hold_the_mass_against_gravity_in_a_steady_gli
     assert te.u_px[0] == pytest.approx(-P.vehicle.m_p * P.vehicle.g * k[0], rel=1e-2)
 
 
-def test_energy_counts_hotel_load_drives_and_pumping_out_at_depth(step_response):
+def test_energy_counts_hotel_load_and_pumping_out_at_depth(step_response):
     t, xs, sp, plant = step_response
     hotel = A.hotel_power * t[-1]
     used = xs[-1, ENERGY]
-    # pumping out 0.35 kg at ~50 m depth costs about g zeta dm / eta_pump = 9.81 * 50 * 0.35 / 0.3 J
+    # pumping out 0.35 kg at ~50 m depth costs about g zeta dm / eta_pump = 9.81 * 50 * 0.35 / 0.3 J (the
+    # drives' few joules are within the 10 %; they are checked on their own below)
     pump = P.vehicle.g * 50.0 * 0.35 / A.pump_efficiency
-    assert used - hotel == pytest.approx(pump, rel=0.1)
-    assert used - hotel - pump > 0                               # the drives used something too
+    assert used - hotel == pytest.approx(pump, rel=0.1), f"used {used:.1f} J, hotel {hotel:.1f} J, pump ~{pump:.1f} J"
     held = simulate(plant, glide_state(), 120.0, 0.1, lambda t: glide_state()[[R_PX, MU, M_B]])[1]
     assert held[-1, ENERGY] == pytest.approx(hotel, rel=1e-12)  # nothing moves: hotel load only
+
+
+def m10_loads(te, x):
+    """u_px, u_mu of M10 from the model's accelerations: F_int = m_p (a_p - g k), a_p = vdot + omega x v
+    + omegadot x r_p + omega x (omega x r_p) + 2 omega x rdot_p + rddot_p (written out here, per sample)."""
+    vdot, wdot = te.xdot[:, VEL], te.xdot[:, OMEGA]
+    v, w, r_p = x[:, VEL], x[:, OMEGA], te.r_p
+    e1xr = np.column_stack((np.zeros(len(x)), -r_p[:, 2], r_p[:, 1]))
+    rdot_p = np.outer(x[:, RDOT_PX], [1, 0, 0]) + x[:, MUDOT, None] * e1xr                       # M2
+    rddot_p = (np.outer(te.xdot[:, RDOT_PX], [1, 0, 0]) + te.xdot[:, MUDOT, None] * e1xr
+               - x[:, MUDOT, None] ** 2 * (r_p - np.outer(r_p[:, 0], [1, 0, 0])))
+    a_p = (vdot + np.cross(w, v) + np.cross(wdot, r_p) + np.cross(w, np.cross(w, r_p)) + 2 * np.cross(w, rdot_p)
+           + rddot_p)
+    F_int = P.vehicle.m_p * (a_p - P.vehicle.g * te.k)
+    return F_int[:, 0], np.einsum("ni,ni->n", e1xr, F_int)
+
+
+def test_drive_energy_is_the_integral_of_load_times_rate_over_the_efficiency():
+    """Hotel load off, ballast held: the energy used over a moving-mass manoeuvre (out and back, both
+    drives) is the integral of (|u_px rdot_px| + |u_mu mudot|) / drive_efficiency (section 6), the loads
+    from M10 and the rates from the state, integrated here by the trapezoidal rule on the 0.01 s samples.
+    The drives are not back-drivable: power the mass returns is not credited."""
+    p = P.replace({"hotel_power": 0.0})
+    plant = Plant(p, UniformFlow([0, 0, 0]))
+    x0 = glide_state()
+    out_and_back = lambda t: np.array([-0.01, 0.5, x0[M_B]]) if t < 20.0 else np.array([0.0103, -0.3, x0[M_B]])
+    t, xs = simulate(plant, x0, 40.0, 0.01, out_and_back)
+    te = plant.terms(t, xs, np.array([out_and_back(s) for s in t]))
+    u_px, u_mu = m10_loads(te, xs)
+    assert np.allclose(te.u_px, u_px, rtol=1e-9, atol=1e-9) and np.allclose(te.u_mu, u_mu, rtol=1e-9, atol=1e-11)
+    assert np.ptp(xs[:, M_B]) == 0.0 and np.abs(te.pump_power).max() == 0.0          # the ballast held
+    assert xs[:, RDOT_PX].min() < -0.99 * A.r_px_rate_max and xs[:, RDOT_PX].max() > 0.99 * A.r_px_rate_max
+    assert xs[:, MUDOT].min() < -0.99 * A.mu_rate_max and xs[:, MUDOT].max() > 0.99 * A.mu_rate_max
+    drive = (np.abs(u_px * xs[:, RDOT_PX]) + np.abs(u_mu * xs[:, MUDOT])) / A.drive_efficiency
+    expected = np.trapezoid(drive, t)
+    signed = np.trapezoid(u_px * xs[:, RDOT_PX] + u_mu * xs[:, MUDOT], t) / A.drive_efficiency
+    used = xs[-1, ENERGY] - xs[0, ENERGY]
+    print(f"\ndrive energy: model {used:.6f} J, integral of |load x rate| / efficiency {expected:.6f} J "
+          f"(relative difference {used / expected - 1:.2g}); without the absolute values {signed:.4f} J")
+    assert expected > 1.0, f"the manoeuvre should cost joules, the integral is {expected:.3g} J"
+    # bound: the trapezoidal rule on 0.01 s samples of a power with kinks (servo limits), second order;
+    # measured 4e-6 (5e-4 on 0.1 s samples)
+    assert used == pytest.approx(expected, rel=2e-5), f"model {used:.6f} J against {expected:.6f} J"
+    assert used - signed > 0.2 * used, f"energy given back by the mass is credited ({signed:.4f} J signed)"

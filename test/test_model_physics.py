@@ -5,7 +5,7 @@ import pytest
 from glider_sim.flow import LinearFlow, StagnationFlow, TidalFlow, UniformFlow, VortexFlow
 from glider_sim.frames import euler_to_quat, quat_to_rot
 from glider_sim.integrate import Plant, simulate, simulate_reference
-from glider_sim.model import (M_B, MU, N_INPUT, N_STATE, OMEGA, POS, QUAT, R_PX, VEL, evaluate,
+from glider_sim.model import (M_B, MU, N_INPUT, N_STATE, NU, OMEGA, POS, QUAT, R_PX, VEL, evaluate,
                               mechanical_energy)
 from glider_sim.params import GliderParams
 
@@ -53,6 +53,82 @@ def test_T1_energy_conserved_in_still_water(g):
     assert E[0] > 0.01                                      # a non-trivial motion
     assert np.max(np.abs(E - E[0])) / E[0] < 1e-8
     assert np.ptp(xs[:, OMEGA], axis=0).max() > 0.01        # and the body really tumbles
+
+
+# A full added-mass matrix M_A = [[M_f, C_f^T], [C_f, J_f]]: off-diagonal M_f and J_f, a coupling C_f with
+# every entry non-zero and of the size of the hull's own coupling hat(c) and beyond; symmetric, eigenvalues
+# 0.49 ... 56.4 (positive definite).
+FULL_M_F = np.array([[2.5, 0.8, -0.5], [0.8, 50.0, 3.0], [-0.5, 3.0, 55.0]])
+FULL_J_F = np.array([[0.5, 0.05, -0.03], [0.05, 5.0, 0.4], [-0.03, 0.4, 5.0]])
+FULL_C_F = np.array([[0.1, -0.2, 0.3], [0.5, 0.2, -1.5], [-0.8, 1.2, 0.1]])
+
+
+def hat(a):
+    return np.array([[0.0, -a[2], a[1]], [a[2], 0.0, -a[0]], [-a[1], a[0], 0.0]])
+
+
+def mtot_of_model_md(x, p):
+    """Mtot (M6) and c of section 2, written out here from the parameters (not the model's own)."""
+    vp = p.vehicle
+    r_p = np.array([x[R_PX], -vp.R_p * np.sin(x[MU]), vp.R_p * np.cos(x[MU])])             # M1
+    m = vp.m_rb + vp.m_p + x[M_B]
+    c = vp.m_rb * vp.r_rb + vp.m_p * r_p
+    J = vp.J_rb - vp.m_p * hat(r_p) @ hat(r_p)
+    return np.block([[m * np.eye(3) + vp.M_f, hat(c).T + vp.C_f.T], [hat(c) + vp.C_f, J + vp.J_f]]), c
+
+
+@pytest.fixture(scope="module", params=[9.81, 0.0], ids=["g", "no_g"])
+def full_added_mass_tumble(request):
+    """100 s of a neutral, inviscid tumble in still water with the full M_A above, moving mass fixed."""
+    g = request.param
+    p = GliderParams().replace({**INVISCID, "g": g, "M_f": FULL_M_F, "J_f": FULL_J_F, "C_f": FULL_C_F})
+    assert np.linalg.eigvalsh(p.vehicle.M_A).min() > 0.4                 # definite, not merely semi-definite
+    assert p.vehicle.m_rb + p.vehicle.m_p + p.vehicle.m_b0 == pytest.approx(p.vehicle.mbar)   # mtilde = 0
+    x0 = state(v=(0.3, 0.05, -0.04), omega=(0.05, -0.03, 0.04), r_px=0.012, mu=0.4, m_b=p.vehicle.m_b0)
+    t = np.linspace(0, 100, 11)
+    xs = simulate_reference(Plant(p, UniformFlow([0, 0, 0])), x0, t, hold(x0), rtol=1e-12, atol=1e-13)
+    assert np.ptp(xs[:, OMEGA], axis=0).max() > 0.01, "the body does not tumble"
+    return g, p, t, xs
+
+
+def test_T1_energy_conserved_with_a_full_added_mass_matrix(full_added_mass_tumble):
+    """T1 with the whole of M6: E = 1/2 nu^T Mtot nu + g (|c| - c.k), Mtot with its C_f blocks, is conserved
+    (E computed here from MODEL.md, so a model that dropped C_f from its Mtot would not conserve it)."""
+    g, p, t, xs = full_added_mass_tumble
+    E = []
+    for x in xs:
+        M, c = mtot_of_model_md(x, p)
+        nu, k = x[NU], quat_to_rot(x[QUAT])[2]
+        E.append(0.5 * nu @ M @ nu + g * (np.linalg.norm(c) - c @ k))
+    E = np.array(E)
+    coupling = np.array([x[OMEGA] @ FULL_C_F @ x[VEL] for x in xs])     # the C_f part of 1/2 nu^T Mtot nu
+    drift = np.max(np.abs(E - E[0])) / E[0]
+    print(f"\nfull added mass, g = {g}: E(0) = {E[0]:.6f} J, relative drift {drift:.2g} over {t[-1]:g} s")
+    assert E[0] > 0.01, f"E(0) = {E[0]:.3g} J: not a real motion"
+    assert np.abs(coupling).max() > 0.01 * E[0], f"C_f carries only {np.abs(coupling).max():.3g} J of {E[0]:.3g} J"
+    assert mechanical_energy(xs[0], p) == pytest.approx(E[0], rel=1e-13), "the model's E is not MODEL.md's"
+    assert drift < 1e-8, f"relative energy drift {drift:.3g} over 100 s (E from {E[0]:.6g} to {E[-1]:.6g} J)"
+
+
+def test_T1_impulse_conserved_with_a_full_added_mass_matrix(full_added_mass_tumble):
+    """Energy cannot see P and H (the Kirchhoff terms -omega x P, -omega x H - v_r x P do no work whatever P
+    and H are); the impulse can. With no net force (mtilde = 0) the inertial impulse R [Mtot nu]_v is
+    conserved, and so is the angular impulse R [Mtot nu]_omega + X x R [Mtot nu]_v about the origin, all of
+    it with g = 0, its vertical component with gravity (whose moment is horizontal)."""
+    g, p, t, xs = full_added_mass_tumble
+    lin, ang = [], []
+    for x in xs:
+        M, _ = mtot_of_model_md(x, p)
+        R, pi = quat_to_rot(x[QUAT]), M @ x[NU]
+        lin.append(R @ pi[:3])
+        ang.append(R @ pi[3:] + np.cross(x[POS], R @ pi[:3]))
+    lin, ang = np.array(lin), np.array(ang)
+    axes = [0, 1, 2] if g == 0 else [2]
+    d_lin = np.abs(lin - lin[0]).max() / np.linalg.norm(lin[0])
+    d_ang = np.abs(ang[:, axes] - ang[0, axes]).max() / np.linalg.norm(ang[0])
+    print(f"\nfull added mass, g = {g}: impulse drift {d_lin:.2g}, angular impulse (axes {axes}) drift {d_ang:.2g}")
+    assert d_lin < 1e-9, f"linear impulse drifts by {d_lin:.3g} of |p| = {np.linalg.norm(lin[0]):.4g} kg m/s"
+    assert d_ang < 1e-9, f"angular impulse (axes {axes}) drifts by {d_ang:.3g} of |h| = {np.linalg.norm(ang[0]):.4g}"
 
 
 # ---------------------------------------------------------------- T2
