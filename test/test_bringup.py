@@ -8,8 +8,11 @@ a check).
 import re
 import subprocess
 import sys
+from pathlib import Path
 
+import numpy as np
 import pytest
+from matplotlib.image import imread
 from rosbags.highlevel import AnyReader
 from rosbags.typesys import Stores, get_typestore
 
@@ -20,6 +23,24 @@ STEPS = int(DURATION / 0.1)
 TYPESTORE = get_typestore(Stores.ROS2_JAZZY)
 FIGURES = ("depth", "attitude", "glide", "actuators", "track", "energy")
 WALL_CLOCK = "(wall clock)"           # diagnostics keys measured on the wall clock (docs/ros.md)
+RUNS = ("run a", "run b (other core busy)")
+
+
+def assert_figure_has_content(path: Path) -> None:
+    """A PNG of non-trivial size and pixel count, not one colour, with data drawn in it: more than 0.1 %
+    of its pixels in saturated colours (the data lines; axes, text and the pale phase bands are not)."""
+    size = path.stat().st_size
+    assert size > 10_000, f"{path.name}: {size} bytes"
+    rgb = imread(path)[..., :3]
+    height, width = rgb.shape[:2]
+    assert min(height, width) >= 300, f"{path.name}: {width} x {height} pixels"
+    pixels = (rgb.reshape(-1, 3) * 255).round().astype(np.int32)
+    colours, counts = np.unique((pixels[:, 0] << 16) | (pixels[:, 1] << 8) | pixels[:, 2], return_counts=True)
+    background = colours[counts.argmax()]
+    drawn = 1.0 - counts.max() / len(pixels)
+    assert drawn > 0.02, f"{path.name}: {drawn:.2%} of the pixels differ from the background #{background:06x}"
+    coloured = np.mean(pixels.max(axis=1) - pixels.min(axis=1) > 0.3 * 255)
+    assert coloured > 1e-3, f"{path.name}: only {coloured:.3%} of the pixels are in colour: no data drawn?"
 
 
 def bringup(out, busy: bool = False) -> subprocess.CompletedProcess:
@@ -63,34 +84,52 @@ def messages(bag):
     return raw, diagnostics
 
 
-def test_bringup_exits_0_and_leaves_a_bag_and_figures(runs):
-    for out, result in runs:
-        assert result.returncode == 0, result.stdout[-2000:] + result.stderr[-4000:]
-        assert (out / "bag" / "metadata.yaml").is_file()
-        assert list((out / "bag").glob("*.mcap"))
-        for name in FIGURES:
-            assert (out / f"{name}.png").stat().st_size > 10_000, name
+def test_bringup_exits_0(runs):
+    for label, (_, result) in zip(RUNS, runs):
+        assert result.returncode == 0, (f"{label}: exit code {result.returncode}\n"
+                                        + result.stdout[-2000:] + result.stderr[-4000:])
+
+
+def test_bringup_leaves_a_bag(runs):
+    for label, (out, _) in zip(RUNS, runs):
+        assert (out / "bag" / "metadata.yaml").is_file(), f"{label}: no {out / 'bag' / 'metadata.yaml'}"
+        assert list((out / "bag").glob("*.mcap")), f"{label}: no .mcap file in {out / 'bag'}"
+
+
+def test_bringup_leaves_figures_with_data_in_them(runs):
+    out, _ = runs[0]
+    for name in FIGURES:
+        assert (out / f"{name}.png").is_file(), f"run a: no {name}.png in {out}"
+        assert_figure_has_content(out / f"{name}.png")
 
 
 def test_bag_has_every_simulator_message_of_the_run(runs):
     raw, diagnostics = messages(runs[0][0] / "bag")
+    counts = {topic: len(messages) for topic, messages in raw.items()}
     for topic in ("imu", "pressure", "actuator_states", "ground_truth/odom", "ground_truth/current",
                   "ground_truth/flow_gradient"):
-        assert len(raw[f"/glider/{topic}"]) == STEPS + 1, topic
-    assert len(raw["/clock"]) == STEPS + 1
-    assert len(raw["/glider/battery"]) == DURATION + 1
+        assert counts.get(f"/glider/{topic}") == STEPS + 1, \
+            f"/glider/{topic}: {counts.get(f'/glider/{topic}')} messages in {DURATION:g} s, expected {STEPS + 1}"
+    assert counts.get("/clock") == STEPS + 1, f"/clock: {counts.get('/clock')} messages, expected {STEPS + 1}"
+    assert counts.get("/glider/battery") == DURATION + 1, \
+        f"/glider/battery: {counts.get('/glider/battery')} messages, expected {DURATION + 1:g} (1 Hz)"
     simulator = [d for d in diagnostics if d[3][0][0] == "simulator: physics"]
-    assert len(simulator) == DURATION + 1
-    assert "/glider/actuator_cmd" in raw, "the set-points (controller or schedule) are recorded"
+    assert len(simulator) == DURATION + 1, f"'simulator: physics' diagnostics: {len(simulator)}, expected {DURATION + 1:g}"
+    assert "/glider/actuator_cmd" in raw, f"the set-points (controller or schedule) are not recorded: {sorted(raw)}"
     stamps = [stamp for stamp, _ in raw["/clock"]]
-    assert stamps == [round(k * 0.1 * 1e9) for k in range(STEPS + 1)], "bag time is sim time, one step apart"
+    wrong = next((k for k, stamp in enumerate(stamps) if stamp != round(k * 0.1 * 1e9)), None)
+    assert wrong is None, f"bag time is not sim time one step apart: /clock message {wrong} at {stamps[wrong]} ns"
 
 
 def test_same_seed_gives_the_same_bag_even_on_a_loaded_machine(runs):
     (raw_a, diag_a), (raw_b, diag_b) = (messages(out / "bag") for out, _ in runs)
-    assert raw_a.keys() == raw_b.keys()
+    assert raw_a.keys() == raw_b.keys(), f"topics only in one run: {sorted(raw_a.keys() ^ raw_b.keys())}"
     for topic in raw_a:
-        assert len(raw_a[topic]) == len(raw_b[topic]), topic
+        assert len(raw_a[topic]) == len(raw_b[topic]), f"{topic}: {len(raw_a[topic])} against {len(raw_b[topic])} messages"
         first = next((i for i, (a, b) in enumerate(zip(raw_a[topic], raw_b[topic])) if a != b), None)
-        assert first is None, f"{topic}: message {first} differs between the two runs"
-    assert diag_a == diag_b
+        assert first is None, (f"{topic}: message {first} (bag time {raw_a[topic][first][0] * 1e-9:.1f} s) differs "
+                               f"between the two runs")
+    assert len(diag_a) == len(diag_b), f"/diagnostics: {len(diag_a)} against {len(diag_b)} messages"
+    first = next((i for i, (a, b) in enumerate(zip(diag_a, diag_b)) if a != b), None)
+    assert first is None, f"/diagnostics message {first} (bag time {diag_a[first][0] * 1e-9:.1f} s) differs: " \
+                          f"{diag_a[first]} against {diag_b[first]}"

@@ -61,43 +61,71 @@ def legs(controller, result):
     return out
 
 
-def test_glide_angle_inflections_and_actuators(mission):
-    name, scn, controller, result, gamma = mission
-    t, states = result.times, np.array(result.mission_states)
-    assert [b.value for _, _, b, _ in controller.mission.transitions] == ["CLIMB", "DIVE"] * 2 + ["CLIMB", "SURFACE"]
-    steady = np.zeros(len(t), dtype=bool)
-    errors = []
-    for state, t0, t1, t_infl, z_infl in legs(controller, result):
-        steady |= (t >= t_infl + STEADY_AFTER) & (t < t1)
-        if t0 > 0:                        # a dive ends in a climb's inflection and vice versa
-            errors.append(z_infl - (100.0 if state == "CLIMB" else 5.0))
-    reference = np.where(states == "DIVE", 25.0, -25.0)
+def test_mission_flies_three_cycles_then_surfaces(mission):
+    name, _, controller, result, _ = mission
+    transitions = [(round(ts), b.value) for ts, _, b, _ in controller.mission.transitions]
+    assert [b for _, b in transitions] == ["CLIMB", "DIVE"] * 2 + ["CLIMB", "SURFACE"], \
+        f"{name}: mission transitions (s, state) {transitions}"
+    final_state, final_depth = result.mission_states[-1], result.states[-1, 2]
+    assert final_state == "SURFACE" and final_depth < 0.5, \
+        f"{name}: at t = {result.times[-1]:.0f} s the mission is {final_state} at depth {final_depth:.2f} m"
+
+
+def test_glide_angle_rms_error_in_steady_legs_under_1_deg(mission):
+    name, _, controller, result, gamma = mission
+    t = result.times
+    per_leg, steady = [], np.zeros(len(t), dtype=bool)
+    for state, _, t1, t_infl, _ in legs(controller, result):
+        w = (t >= t_infl + STEADY_AFTER) & (t < t1)
+        steady |= w
+        error = gamma[w] - (25.0 if state == "DIVE" else -25.0)
+        per_leg.append(f"{state} {t_infl + STEADY_AFTER:.0f}-{t1:.0f} s: {np.sqrt(np.mean(error ** 2)):.3f} deg")
+    reference = np.where(np.array(result.mission_states) == "DIVE", 25.0, -25.0)
     rms = np.sqrt(np.mean((gamma[steady] - reference[steady]) ** 2))
-    print(f"\n{name}: glide angle RMS error {rms:.3f} deg over {steady.sum()} s of steady legs; "
-          f"inflection depth errors {np.round(errors, 2)} m")
-    assert steady.sum() > 3000 and rms < 1.0
-    assert len(errors) == 5 and np.abs(errors).max() < 2.0
+    print(f"\n{name}: glide angle RMS error {rms:.3f} deg over {steady.sum()} s of steady legs ({'; '.join(per_leg)})")
+    assert steady.sum() > 3000, f"{name}: only {steady.sum()} s of steady legs"
+    assert rms < 1.0, f"{name}: glide angle RMS error {rms:.3f} deg in steady legs; per leg: {'; '.join(per_leg)}"
+
+
+def test_inflections_within_2_m_of_the_commanded_depths(mission):
+    name, _, controller, result, _ = mission
+    errors = []
+    for state, t0, _, t_infl, z_infl in legs(controller, result):
+        if t0 > 0:                        # a dive ends in a climb's inflection and vice versa
+            target = 100.0 if state == "CLIMB" else 5.0
+            errors.append((t_infl, target, z_infl - target))
+    text = "; ".join(f"t = {t:.0f} s: {z:+.2f} m from {target:g} m" for t, target, z in errors)
+    print(f"\n{name}: inflection depth errors: {text}")
+    assert len(errors) == 5, f"{name}: {len(errors)} inflections ({text}), expected 5"
+    assert max(abs(z) for _, _, z in errors) < 2.0, f"{name}: inflection depth errors {text}"
+
+
+def test_set_points_and_actuators_stay_within_travel(mission):
+    name, scn, _, result, _ = mission
     lo, hi = travel_limits(scn.params.actuators, scn.params.vehicle)
-    for a in (result.setpoints, result.states[:, [R_PX, MU, M_B]]):
-        assert np.all(a >= lo - 1e-12) and np.all(a <= hi + 1e-12)
-    assert states[-1] == "SURFACE" and result.states[-1, 2] < 0.5             # floats at the end
+    for what, a in (("set-point", result.setpoints), ("actuator", result.states[:, [R_PX, MU, M_B]])):
+        outside = np.nonzero(np.any((a < lo - 1e-12) | (a > hi + 1e-12), axis=1))[0]
+        assert not len(outside), (f"{name}: {what} [r_px, mu, m_b] outside [{lo}, {hi}] at {len(outside)} samples, "
+                                  f"first at t = {result.times[outside[0]]:.0f} s: {a[outside[0]]}")
 
 
-def test_heading_changes_settle_within_3_minutes_with_little_overshoot(mission):
+@pytest.mark.parametrize("change", range(len(HEADINGS)), ids=[f"{h:g}deg_at_{t:g}s" for t, h in HEADINGS])
+def test_heading_change_settles_within_3_minutes_with_little_overshoot(mission, change):
     name, _, _, result, _ = mission
     t, psi = result.times, np.degrees(quat_to_euler(result.states[:, QUAT])[:, 2])
-    previous = 0.0
-    for t_change, target in HEADINGS:
-        w = (t >= t_change) & (t < t_change + 400.0)
-        error = (psi[w] - target + 180.0) % 360.0 - 180.0
-        direction = np.sign(target - previous)
-        overshoot = max(0.0, (direction * error).max())
-        outside = np.nonzero(np.abs(error) > 5.0)[0]
-        settle = t[w][outside[-1]] + 1.0 - t_change
-        print(f"{name}: heading {previous:g} -> {target:g} deg at {t_change:g} s: settles (+-5 deg) in "
-              f"{settle:.0f} s, overshoot {overshoot:.2f} deg")
-        assert settle < 180.0 and overshoot < 10.0
-        previous = target
+    t_change, target = HEADINGS[change]
+    previous = HEADINGS[change - 1][1] if change else MISSION["heading_deg"]
+    w = (t >= t_change) & (t < t_change + 400.0)
+    error = (psi[w] - target + 180.0) % 360.0 - 180.0
+    direction = np.sign(target - previous)
+    overshoot = max(0.0, (direction * error).max())
+    outside = np.nonzero(np.abs(error) > 5.0)[0]
+    settle = t[w][outside[-1]] + 1.0 - t_change
+    what = f"{name}: heading {previous:g} -> {target:g} deg at {t_change:g} s"
+    print(f"\n{what}: settles (+-5 deg) in {settle:.0f} s, overshoot {overshoot:.2f} deg")
+    assert settle < 180.0, f"{what}: still {error[outside[-1]]:+.1f} deg off at {t[w][outside[-1]]:.0f} s " \
+                           f"(settles in {settle:.0f} s, limit 180 s)"
+    assert overshoot < 10.0, f"{what}: overshoot {overshoot:.2f} deg (limit 10)"
 
 
 def test_integral_action_removes_the_bias_of_a_miscalibrated_vehicle():
@@ -112,7 +140,8 @@ def test_integral_action_removes_the_bias_of_a_miscalibrated_vehicle():
     result = run_scenario(scn, controller)
     plant = Plant(scn.params, scn.flow)
     second = [leg for leg in legs(controller, result) if leg[1] > 1200.0]
-    assert [leg[0] for leg in second] == ["DIVE", "CLIMB"]
+    assert [leg[0] for leg in second] == ["DIVE", "CLIMB"], \
+        f"legs after 1200 s: {[(leg[0], round(leg[1])) for leg in second]}, expected a DIVE and a CLIMB"
     for state, _, t1, t_infl, _ in second:
         gammas, speeds = [], []
         for t, x, sp in zip(result.times, result.states, result.setpoints):
@@ -121,10 +150,13 @@ def test_integral_action_removes_the_bias_of_a_miscalibrated_vehicle():
                 gammas.append(math.degrees(math.asin(quat_to_rot(x[QUAT])[2] @ v_r / np.linalg.norm(v_r))))
                 speeds.append(np.linalg.norm(v_r))
         error = np.array(gammas) - (25.0 if state == "DIVE" else -25.0)
-        print(f"\nmiscalibrated, cycle 2 {state}: glide angle error mean {error.mean():.3f} deg, "
-              f"RMS {np.sqrt(np.mean(error ** 2)):.3f} deg; speed {np.mean(speeds):.4f} m/s")
-        assert len(error) > 30 and abs(error.mean()) < 0.2 and np.sqrt(np.mean(error ** 2)) < 0.5
-        assert np.mean(speeds) == pytest.approx(0.35, abs=0.005)
+        what = (f"miscalibrated, cycle 2 {state} ({t_infl + STEADY_AFTER:.0f}-{t1:.0f} s): glide angle error mean "
+                f"{error.mean():.3f} deg, RMS {np.sqrt(np.mean(error ** 2)):.3f} deg; speed {np.mean(speeds):.4f} m/s")
+        print("\n" + what)
+        assert len(error) > 30, f"{what}: only {len(error)} samples"
+        assert abs(error.mean()) < 0.2, f"{what}: mean error beyond 0.2 deg"
+        assert np.sqrt(np.mean(error ** 2)) < 0.5, f"{what}: RMS beyond 0.5 deg"
+        assert np.mean(speeds) == pytest.approx(0.35, abs=0.005), f"{what}: speed not 0.35 +- 0.005 m/s"
 
 
 def fly_with_failure(kind: str, t_fail: float = 200.0, duration: float = 700.0):
@@ -155,15 +187,24 @@ def fly_with_failure(kind: str, t_fail: float = 200.0, duration: float = 700.0):
 @pytest.mark.parametrize("kind", ["imu", "pressure", "nan"])
 def test_stale_or_nan_input_aborts_within_the_timeout_and_the_glider_rises_to_the_surface(kind):
     controller, t, z, states = fly_with_failure(kind)
+    early = sorted(set(states[t < 200.0]))
+    assert early == ["DIVE"], f"{kind}: mission states before the failure at 200 s: {early}"
+    assert states[-1] == "ABORT", f"{kind}: the mission ends in {states[-1]}, not ABORT"
     t_abort = t[np.argmax(states == "ABORT")]
-    assert np.all(states[t < 200.0] == "DIVE") and states[-1] == "ABORT"
-    assert 200.0 < t_abort <= 200.0 + 5.0 + 1.0                        # timeout, then the next control step
-    assert ("imu" if kind != "pressure" else "pressure") in controller.mission.reason
+    assert 200.0 < t_abort <= 200.0 + 5.0 + 1.0, f"{kind}: ABORT at {t_abort:.1f} s (timeout 5 s after 200 s)"
+    source = "imu" if kind != "pressure" else "pressure"
+    assert source in controller.mission.reason, f"{kind}: abort reason {controller.mission.reason!r}"
+    z_abort = z[t == t_abort][0]
+    assert z_abort > 20.0, f"{kind}: only {z_abort:.1f} m deep at the abort"
     surfaced = np.nonzero((t > t_abort) & (z < 0.5))[0]
-    assert z[t == t_abort][0] > 20.0 and len(surfaced) and z[-1] < 0.5           # rises from depth to the surface
+    assert len(surfaced), f"{kind}: never shallower than 0.5 m after the abort (deepest then {z[t > t_abort].min():.2f} m)"
+    assert z[-1] < 0.5, f"{kind}: at {t[-1]:.0f} s back at {z[-1]:.2f} m depth"
     rising = (t > t_abort + 30.0) & (t <= t[surfaced[0]])
-    assert rising.sum() > 30 and np.all(np.diff(z[rising]) < 0.0)                # all the way, and floats there
-    np.testing.assert_allclose(controller.setpoint, controller.safe_setpoint)
+    sinking = np.nonzero(np.diff(z[rising]) >= 0.0)[0]
+    assert rising.sum() > 30, f"{kind}: surfaced {t[surfaced[0]] - t_abort:.0f} s after the abort"
+    assert not len(sinking), f"{kind}: not rising at t = {t[rising][sinking[0]]:.0f} s (depth {z[rising][sinking[0]]:.2f} m)"
+    np.testing.assert_allclose(controller.setpoint, controller.safe_setpoint,
+                               err_msg=f"{kind}: the set-point after the abort is not the safe one")
 
 
 def test_run_time_set_point_changes_are_checked():

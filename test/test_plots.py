@@ -3,9 +3,12 @@
 The bag comes from an in-process ``bringup.run`` of a scheduled (open-loop) scenario; what the plots
 read from it must be the trajectory the headless loop flies for the same scenario.
 """
+from pathlib import Path
+
 import numpy as np
 import pytest
 import rclpy
+from matplotlib.image import imread
 from rosbags.highlevel import AnyReader
 from rosbags.rosbag2 import StoragePlugin, Writer
 from rosbags.typesys import Stores, get_typestore
@@ -18,6 +21,23 @@ from ros_helpers import write_scenario
 TYPESTORE = get_typestore(Stores.ROS2_JAZZY)
 FIGURES = ("depth", "attitude", "glide", "actuators", "track", "energy")    # without an estimate
 SCHEDULE = [[0.0, {"r_px": 0.0103}], [40.0, {"mu": 0.4}], [80.0, {"m_b": 0.8, "r_px": -0.012}]]
+
+
+def assert_figure_has_content(path: Path) -> None:
+    """A PNG of non-trivial size and pixel count, not one colour, with data drawn in it: more than 0.1 %
+    of its pixels in saturated colours (the data lines; axes, text and the pale phase bands are not)."""
+    size = path.stat().st_size
+    assert size > 10_000, f"{path.name}: {size} bytes"
+    rgb = imread(path)[..., :3]
+    height, width = rgb.shape[:2]
+    assert min(height, width) >= 300, f"{path.name}: {width} x {height} pixels"
+    pixels = (rgb.reshape(-1, 3) * 255).round().astype(np.int32)
+    colours, counts = np.unique((pixels[:, 0] << 16) | (pixels[:, 1] << 8) | pixels[:, 2], return_counts=True)
+    background = colours[counts.argmax()]
+    drawn = 1.0 - counts.max() / len(pixels)
+    assert drawn > 0.02, f"{path.name}: {drawn:.2%} of the pixels differ from the background #{background:06x}"
+    coloured = np.mean(pixels.max(axis=1) - pixels.min(axis=1) > 0.3 * 255)
+    assert coloured > 1e-3, f"{path.name}: only {coloured:.3%} of the pixels are in colour: no data drawn?"
 
 
 @pytest.fixture(scope="module")
@@ -50,12 +70,12 @@ def test_bag_reads_back_as_the_headless_trajectory(flown):
     assert cmd["moving_mass_roll"][1] == 0.4 and cmd["ballast_mass"][2] == pytest.approx(0.8 - scn.params.vehicle.m_b0)
 
 
-def test_figures_are_written(flown, tmp_path):
+def test_figures_are_written_with_data_in_them(flown, tmp_path):
     _, bag = flown
     paths = plots.plot_bag(bag, tmp_path)
     assert sorted(p.name for p in paths) == sorted(f"{n}.png" for n in FIGURES)
     for path in paths:
-        assert path.stat().st_size > 10_000, path
+        assert_figure_has_content(path)
 
 
 def test_flow_gradient_figure_when_the_bag_holds_an_estimate(flown, tmp_path):
@@ -80,5 +100,22 @@ def test_flow_gradient_figure_when_the_bag_holds_an_estimate(flown, tmp_path):
                 msg = Float64MultiArray(layout=layout, data=np.concatenate([mean.ravel(), sigma.ravel()]))
                 writer.write(estimate, stamp, TYPESTORE.serialize_cdr(msg, "std_msgs/msg/Float64MultiArray"))
     paths = plots.plot_bag(copy, tmp_path)
-    assert tmp_path / "flow_gradient.png" in paths
-    assert (tmp_path / "flow_gradient.png").stat().st_size > 10_000
+    assert tmp_path / "flow_gradient.png" in paths, f"figures written: {sorted(p.name for p in paths)}"
+    assert_figure_has_content(tmp_path / "flow_gradient.png")
+
+
+def test_the_content_check_refuses_blank_and_empty_figures(tmp_path):
+    """What assert_figure_has_content is for: a one-colour image and axes with nothing drawn fail it."""
+    from matplotlib.figure import Figure
+    fig = Figure(figsize=(10, 4.5))
+    ax = fig.subplots()
+    ax.plot([], [], color="tab:blue", label="depth (truth)")
+    ax.set(xlabel="time (min)", ylabel="depth (m)", title="Depth")
+    ax.grid(alpha=0.3)
+    ax.legend(loc="lower right", fontsize=8)
+    fig.savefig(tmp_path / "empty.png", dpi=110)
+    with pytest.raises(AssertionError, match="in colour"):
+        assert_figure_has_content(tmp_path / "empty.png")
+    Figure(figsize=(10, 4.5)).savefig(tmp_path / "blank.png", dpi=110)
+    with pytest.raises(AssertionError, match="bytes|background"):
+        assert_figure_has_content(tmp_path / "blank.png")
