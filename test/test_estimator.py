@@ -16,9 +16,12 @@ import numpy as np
 import pytest
 from scipy.stats import chi2
 
-from glider_estimation.estimator import (ActuatorTrack, EstimatorConfig, FlowEstimator, Layout, measure,
-                                         propagate)
+from glider_estimation.actuator_track import ActuatorTrack
+from glider_estimation.config import EstimatorConfig
+from glider_estimation.estimator import FlowEstimator
 from glider_estimation.flow_models import make_flow_model
+from glider_estimation.layout import Layout
+from glider_estimation.models import measure, propagate
 from glider_sim.apps.estimate import Recorder, nuisance_truth, run
 from glider_control.controller import scenario_controller
 from glider_sim.flow import LinearFlow, StagnationFlow
@@ -312,7 +315,7 @@ def test_process_model_reproduces_the_simulator(flow_model, flow, every):
     x[layout.v_r] = sim.terms().v_r[0]
     x[layout.theta] = sim.flow_sample().G[0].reshape(9)[list(fm.entries)]
     if fm.local_flow:
-        x[layout.local] = sim.flow_sample().V[0]
+        x[layout.V_c] = sim.flow_sample().V[0]
     measurements = [sim.measure()]
     for k in range(1500):
         if k == 300:                                  # pitch up, roll: r_px, mu and ballast move (an inflection)

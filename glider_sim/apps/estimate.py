@@ -32,7 +32,8 @@ from glider_sim.params import GliderParams
 from glider_sim.scenario import Scenario, load_scenario, run_scenario, write_csv
 from glider_sim.share import share_dir
 
-from glider_estimation.estimator import EstimatorConfig, FlowEstimator
+from glider_estimation.config import EstimatorConfig
+from glider_estimation.estimator import FlowEstimator
 
 
 def default_config_path() -> Path:

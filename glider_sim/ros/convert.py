@@ -17,14 +17,14 @@ from typing import Mapping, Sequence
 import numpy as np
 from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
-from geometry_msgs.msg import TwistStamped
+from geometry_msgs.msg import TwistStamped, TwistWithCovarianceStamped
 from nav_msgs.msg import Odometry
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import BatteryState, FluidPressure, Imu, JointState, NavSatFix, NavSatStatus
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 
 from glider_sim.frames import (FrameConvention, body_vector_to_ros, frame_ids,
-                               gradient_to_ros, half_vorticity, quat_to_ros, world_vector_to_ros)
+                               gradient_to_ros, half_vorticity, quat_to_ros, quat_to_rot, world_vector_to_ros)
 from glider_sim.model import OMEGA, POS, QUAT, VEL
 
 JOINT_NAMES = ("moving_mass_position", "moving_mass_roll", "ballast_mass")   # m, rad, kg (relative)
@@ -283,4 +283,62 @@ def joint_state_cmd(t: float, setpoint: np.ndarray, m_b0: float) -> JointState:
     msg.header.stamp = stamp(t)
     msg.name = list(JOINT_NAMES)
     msg.position = to_joint_positions(setpoint, m_b0).tolist()
+    return msg
+
+
+# ---------------------------------------------------------------- the estimator's outputs
+
+UNKNOWN_POSITION_VARIANCE = 1e6        # m^2: the estimator does not estimate the position
+
+
+def _set_twist_with_covariance(field, linear: np.ndarray, angular: np.ndarray, linear_cov: np.ndarray,
+                               angular_cov: np.ndarray) -> None:
+    """Fill a geometry_msgs/TwistWithCovariance (cross-covariances zero)."""
+    _set_xyz(field.twist.linear, linear)
+    _set_xyz(field.twist.angular, angular)
+    cov = np.zeros((6, 6))
+    cov[:3, :3], cov[3:, 3:] = linear_cov, angular_cov
+    field.covariance = cov.reshape(36).tolist()
+
+
+def flow_gradient_msg(G: np.ndarray, G_std: np.ndarray, convention: FrameConvention) -> Float64MultiArray:
+    """The estimated gradient dV_i/dX_j (1/s, world axes) and its standard deviation, shape (2, 3, 3),
+    dims ``field``, ``row``, ``col``: field 0 the gradient, field 1 the standard deviation (-1: not estimated)."""
+    axes = np.abs(world_vector_to_ros(np.eye(3), convention)).T      # |T|: the axis permutation
+    msg = Float64MultiArray()
+    msg.layout.dim = [MultiArrayDimension(label="field", size=2, stride=18),
+                      MultiArrayDimension(label="row", size=3, stride=9),
+                      MultiArrayDimension(label="col", size=3, stride=3)]
+    msg.data = np.concatenate((gradient_to_ros(G, convention).reshape(9),
+                               (axes @ G_std @ axes.T).reshape(9))).tolist()
+    return msg
+
+
+def estimated_current_msg(t: float, V: np.ndarray, V_cov: np.ndarray, omega_f: np.ndarray,
+                          omega_f_cov: np.ndarray, convention: FrameConvention) -> TwistWithCovarianceStamped:
+    """The estimated flow at the vehicle in the world frame: linear = current V (NED m/s), angular = half
+    vorticity omega_f (rad/s, NED axes), with their 3x3 covariances."""
+    msg = _header(TwistWithCovarianceStamped(), t, frame_ids(convention)[0])
+    _set_twist_with_covariance(msg.twist, world_vector_to_ros(V, convention), world_vector_to_ros(omega_f, convention),
+                               gradient_to_ros(V_cov, convention), gradient_to_ros(omega_f_cov, convention))
+    return msg
+
+
+def estimator_odom_msg(t: float, q: np.ndarray, attitude_cov: np.ndarray, v_r: np.ndarray, v_r_cov: np.ndarray,
+                       omega: np.ndarray, omega_cov: np.ndarray, convention: FrameConvention) -> Odometry:
+    """The estimated attitude q (NED <- FRD; covariance of the body rotation-vector error, rad^2) with the
+    position unknown (zero, variance UNKNOWN_POSITION_VARIANCE), and the flow-relative velocity v_r (m/s)
+    and rate omega (rad/s) in body axes, with their covariances."""
+    world, body = frame_ids(convention)
+    msg = _header(Odometry(), t, world)
+    msg.child_frame_id = body
+    _set_quat(msg.pose.pose.orientation, quat_to_ros(q, convention))
+    R = quat_to_rot(q)
+    pose_cov = np.zeros((6, 6))
+    pose_cov[:3, :3] = UNKNOWN_POSITION_VARIANCE * np.eye(3)
+    pose_cov[3:, 3:] = gradient_to_ros(R @ attitude_cov @ R.T, convention)      # rotations about world axes
+    msg.pose.covariance = pose_cov.reshape(36).tolist()
+    S = body_vector_to_ros(np.eye(3), convention)                               # FRD -> body frame
+    _set_twist_with_covariance(msg.twist, body_vector_to_ros(v_r, convention), body_vector_to_ros(omega, convention),
+                               S @ v_r_cov @ S.T, S @ omega_cov @ S.T)
     return msg

@@ -1,0 +1,35 @@
+"""The measured actuator read-outs as known inputs of the process model."""
+from __future__ import annotations
+
+import numpy as np
+
+from glider_sim.simulation import Measurement
+
+
+class ActuatorTrack:
+    """The measured actuator read-outs as known inputs: [r_px, mu, m_b] (m, rad, kg) and their rates
+    at the sample times, joined by cubic Hermite pieces (positions and rates match every sample).
+
+    ``at(t)`` gives positions, rates and the model input u = [rddot_px, muddot, mdot_b] at time t,
+    so the propagation sees the actuators where they were, at every RK4 stage, however long the step.
+    """
+
+    def __init__(self, samples: list[Measurement]):
+        self.t = np.array([m.t for m in samples])
+        self.p = np.array([m.actuators for m in samples])
+        self.v = np.array([m.actuator_rates for m in samples])
+
+    def at(self, t) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Positions, rates and u at time(s) t (s): each (3,) for a scalar t, (M, 3) for M times."""
+        t = np.asarray(t, dtype=float)
+        j = np.clip(np.searchsorted(self.t, t, side="right") - 1, 0, len(self.t) - 2)
+        h = (self.t[j + 1] - self.t[j])[..., None]
+        s = (t - self.t[j])[..., None]
+        s = s / h
+        p0, p1, m0, m1 = self.p[j], self.p[j + 1], h * self.v[j], h * self.v[j + 1]
+        position = ((2 * s**3 - 3 * s**2 + 1) * p0 + (s**3 - 2 * s**2 + s) * m0
+                    + (-2 * s**3 + 3 * s**2) * p1 + (s**3 - s**2) * m1)
+        rate = ((6 * s**2 - 6 * s) * p0 + (3 * s**2 - 4 * s + 1) * m0
+                + (-6 * s**2 + 6 * s) * p1 + (3 * s**2 - 2 * s) * m1) / h
+        accel = ((12 * s - 6) * p0 + (6 * s - 4) * m0 + (-12 * s + 6) * p1 + (6 * s - 2) * m1) / h**2
+        return position, rate, np.concatenate((accel[..., :2], rate[..., 2:]), axis=-1)
