@@ -1,4 +1,4 @@
-# Flow-gradient estimator settings (glider_estimation.estimator.EstimatorConfig; docs/estimator.md).
+# Flow-gradient estimator settings (glider_estimation.config.EstimatorConfig; docs/estimator.md).
 # ROS 2 parameter-file form for the `estimator` node, also read by `glider-sim estimate`
 # (a scenario's `estimator:` block overrides these keys). The sensor noise the filter assumes
 # comes from the vehicle file (config/glider.yaml). NED/FRD, SI units, angles in rad.

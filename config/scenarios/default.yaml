@@ -21,5 +21,5 @@ output_rate: 1.0
 control_rate: 1.0
 seed: 0
 # The filter takes 5 measurements (10 Hz) per update, averaged: a fifth of the cost of one update per
-# measurement, and within 0.6 standard deviations of it (docs/estimator.md, "Rates and cost").
+# measurement, and within one standard deviation of it (0.6 measured; docs/estimator.md, "Rates and cost").
 estimator: {measurements_per_update: 5}
