@@ -1,19 +1,12 @@
-"""Scenario files: schema, validation, and the headless loop that runs one end to end.
+"""Scenario files: the schema and its validation (``glider_sim.headless`` runs one end to end).
 
 A scenario names the vehicle file, a flow, the initial state, how the
 actuators are driven (hold, a schedule of set-points, or a closed-loop
 controller) and the time grid. Unknown keys are refused, and every error
 names the key (``initial.euler_deg: ...``). Vectors NED/FRD, SI; angles in
-the file in degrees where the key says ``_deg``, otherwise rad.
-
-The headless loop steps a ``Simulation`` at ``dt``; a controller (if any) is
-given the sensors' measurement every ``1 / control_rate`` s and an estimator
-(if any) every ``1 / estimator_rate`` s. Controller and estimator are objects
-passed in by the caller (the CLI builds them from ``glider_control`` and
-``glider_estimation``; this core module does not import them):
-
-    controller.update(m: Measurement) -> set-point [r_px, mu, m_b]; controller.state -> str
-    estimator.update(m: Measurement) -> None;  estimator.estimate() -> object
+the file in degrees where the key says ``_deg``, otherwise rad. The simulator
+node reads its initial state and flow through the same ``initial_state`` and
+``flow_of`` (glider_sim.ros.parameters).
 """
 from __future__ import annotations
 
@@ -26,12 +19,10 @@ import numpy as np
 
 from .actuators import SETPOINT_NAMES, travel_limits
 from .flow import Flow, load_flow, make_flow
-from .frames import euler_to_quat, quat_to_euler, quat_to_rot
-from .integrate import Plant
-from .model import ENERGY, M_B, MU, N_STATE, OMEGA, POS, QUAT, R_PX, VEL
+from .frames import euler_to_quat, quat_to_rot
+from .model import M_B, MU, N_STATE, OMEGA, POS, QUAT, R_PX, VEL
 from .params import ConfigError, GliderParams, as_float, as_seed, as_vector, load_params, read_yaml
 from .share import share_dir
-from .simulation import Simulation
 
 ACTUATOR_MODES = ("hold", "schedule", "controller")
 _KEYS = {"vehicle", "vehicle_overrides", "truth_overrides", "flow", "initial", "actuators", "mission",
@@ -234,80 +225,3 @@ def load_scenario(path: str | Path) -> Scenario:
 
 def default_scenario_path() -> Path:
     return share_dir() / "config" / "scenarios" / "default.yaml"
-
-
-# ---------------------------------------------------------------- the headless loop
-
-CSV_COLUMNS = ("t,xi,eta,zeta,q_w,q_x,q_y,q_z,u,v,w,p,q,r,r_px,mu,rdot_px,mudot,m_b,"
-               "phi,theta,psi,V,alpha,beta,energy").split(",")
-
-
-@dataclass
-class Result:
-    """Output rows of a run: times (M,), states (M,19), set-points (M,3), and what the loop's
-    controller and estimator reported at those times (empty lists when absent)."""
-
-    times: np.ndarray
-    states: np.ndarray
-    setpoints: np.ndarray
-    mission_states: list[str]
-    estimates: list[Any]
-
-
-def every(rate: float, dt: float, name: str) -> int:
-    """Steps between two samples at ``rate`` Hz; the period must be a multiple of dt."""
-    k = max(1, int(round(1.0 / (rate * dt))))
-    if abs(k * dt * rate - 1.0) > 1e-6:
-        raise ConfigError(name, f"1/{name} must be a multiple of dt = {dt} s, got {rate} Hz")
-    return k
-
-
-def run_scenario(scn: Scenario, controller=None, estimator=None) -> Result:
-    """Run the scenario to its end; rows every 1/output_rate s (t = 0 included)."""
-    sim = Simulation(scn.params, scn.flow, scn.x0, scn.dt, seed=scn.seed, zero_noise=scn.zero_noise)
-    n = int(round(scn.duration / scn.dt))
-    out_k = every(scn.output_rate, scn.dt, "output_rate")
-    ctrl_k = every(scn.control_rate, scn.dt, "control_rate") if controller is not None else 0
-    est_k = every(scn.estimator_rate, scn.dt, "estimator_rate") if estimator is not None else 0
-    events = [k for k in (out_k, ctrl_k, est_k) if k] + ([1] if controller is None and scn.schedule else [])
-    times, states, setpoints, modes, estimates = [], [], [], [], []
-    i = 0
-    while True:
-        m = None
-        if (ctrl_k and i % ctrl_k == 0) or (est_k and i % est_k == 0):
-            m = sim.measure()
-        if est_k and i % est_k == 0:
-            estimator.update(m)
-        if ctrl_k and i % ctrl_k == 0:
-            sim.set_setpoint(controller.update(m))
-        elif controller is None and scn.schedule:
-            sim.set_setpoint(scn.setpoint_at(sim.t))
-        if i % out_k == 0:
-            times.append(sim.t)
-            states.append(sim.x.copy())
-            setpoints.append(sim.setpoint.copy())
-            if controller is not None:
-                modes.append(controller.state)
-            if estimator is not None:
-                estimates.append(estimator.estimate())
-        if i == n:
-            break
-        i_next = min([n] + [(i // k + 1) * k for k in events])    # the physics runs unbroken in between
-        sim.step(i_next - i)
-        i = i_next
-    return Result(np.array(times), np.array(states), np.array(setpoints), modes, estimates)
-
-
-def csv_rows(result: Result, scn: Scenario) -> np.ndarray:
-    """The CSV table (M, 26) of a run, columns CSV_COLUMNS (NED/FRD, SI, angles in rad)."""
-    x = result.states
-    te = Plant(scn.params, scn.flow).terms(result.times, x, result.setpoints)    # all rows in one call
-    return np.column_stack((result.times, x[:, :ENERGY], quat_to_euler(x[:, QUAT]), te.V, te.alpha, te.beta,
-                            x[:, ENERGY]))
-
-
-def write_csv(path: str | Path, table: np.ndarray, columns=CSV_COLUMNS) -> None:
-    """Write a numeric table with a header line (full double precision, deterministic)."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    np.savetxt(path, table, delimiter=",", header=",".join(columns), comments="", fmt="%.10g")

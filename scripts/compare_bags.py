@@ -2,8 +2,8 @@
 
 For checking that a change of the code leaves ``bringup``'s output as it was: both bags must hold
 the same topics with the same number of messages, and each pair of messages (in order) the same
-fields, every float within ``--tol`` (absolute, or relative to its size when larger than 1),
-every other value equal. Diagnostic values measured on the wall clock (keys ending in
+fields, every float within ``--tol`` (absolute, or relative to its size when larger than 1; the
+numbers that diagnostics carry as text too), every other value equal. Diagnostic values measured on the wall clock (keys ending in
 ``(wall clock)``) are skipped. Prints one line per topic and exits 1 on any difference.
 """
 from __future__ import annotations
@@ -49,8 +49,17 @@ def differences(a, b, path: str, tol: float):
             return
         for name in fields:
             yield from differences(getattr(a, name), getattr(b, name), f"{path}.{name}", tol)
+    elif isinstance(a, str) and isinstance(b, str) and _number(a) is not None and _number(b) is not None:
+        yield from differences(_number(a), _number(b), path, tol)     # diagnostics values are formatted floats
     elif a != b:
         yield path, a, b
+
+
+def _number(text: str) -> float | None:
+    try:
+        return float(text)
+    except ValueError:
+        return None
 
 
 def main(argv=None) -> int:

@@ -8,14 +8,12 @@ a check).
 import re
 import subprocess
 import sys
-from pathlib import Path
 
-import numpy as np
 import pytest
-from matplotlib.image import imread
 from rosbags.highlevel import AnyReader
 from rosbags.typesys import Stores, get_typestore
 
+from figure_checks import assert_figure_has_content
 from ros_helpers import REPO, ros_env
 
 DURATION = 30.0                       # s of the default scenario
@@ -24,23 +22,6 @@ TYPESTORE = get_typestore(Stores.ROS2_JAZZY)
 FIGURES = ("depth", "attitude", "glide", "actuators", "track", "energy")
 WALL_CLOCK = "(wall clock)"           # diagnostics keys measured on the wall clock (docs/ros.md)
 RUNS = ("run a", "run b (other core busy)")
-
-
-def assert_figure_has_content(path: Path) -> None:
-    """A PNG of non-trivial size and pixel count, not one colour, with data drawn in it: more than 0.1 %
-    of its pixels in saturated colours (the data lines; axes, text and the pale phase bands are not)."""
-    size = path.stat().st_size
-    assert size > 10_000, f"{path.name}: {size} bytes"
-    rgb = imread(path)[..., :3]
-    height, width = rgb.shape[:2]
-    assert min(height, width) >= 300, f"{path.name}: {width} x {height} pixels"
-    pixels = (rgb.reshape(-1, 3) * 255).round().astype(np.int32)
-    colours, counts = np.unique((pixels[:, 0] << 16) | (pixels[:, 1] << 8) | pixels[:, 2], return_counts=True)
-    background = colours[counts.argmax()]
-    drawn = 1.0 - counts.max() / len(pixels)
-    assert drawn > 0.02, f"{path.name}: {drawn:.2%} of the pixels differ from the background #{background:06x}"
-    coloured = np.mean(pixels.max(axis=1) - pixels.min(axis=1) > 0.3 * 255)
-    assert coloured > 1e-3, f"{path.name}: only {coloured:.3%} of the pixels are in colour: no data drawn?"
 
 
 def bringup(out, busy: bool = False) -> subprocess.CompletedProcess:

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 import yaml
 
-from glider_sim.scenario import CSV_COLUMNS
+from glider_sim.headless import CSV_COLUMNS
 from glider_sim.share import share_dir
 
 SCENARIO = share_dir() / "config" / "scenarios" / "open_loop_glide.yaml"

@@ -1,4 +1,4 @@
-"""Closed-loop missions, headless (glider_sim.scenario.run_scenario with glider_control.Controller).
+"""Closed-loop missions, headless (glider_sim.headless.run_scenario with glider_control.Controller).
 
 A 3-cycle 5-100 m saw-tooth at 25 deg and 0.35 m/s, default vehicle, noisy sensors, control at 1 Hz,
 in still water and in a linear shear of 2 mm/s per metre, with three 90-degree heading changes (two in
@@ -21,7 +21,8 @@ from glider_sim.frames import euler_to_quat, quat_to_euler, quat_to_rot
 from glider_sim.integrate import Plant
 from glider_sim.model import M_B, MU, POS, QUAT, R_PX, VEL
 from glider_sim.params import ConfigError, GliderParams
-from glider_sim.scenario import parse_scenario, run_scenario
+from glider_sim.headless import run_scenario
+from glider_sim.scenario import parse_scenario
 from glider_sim.simulation import Simulation
 
 FLOWS = {"still": {"type": "uniform", "V": [0.0, 0.0, 0.0]},

@@ -13,7 +13,10 @@ from glider_sim.apps.compare import PAIRS, compare, compare_main, add_compare_ar
 from glider_sim.frames import quat_to_rot
 from glider_sim.model import M_B, MU, R_PX
 from glider_control.trim import setpoint_trim
-from glider_sim.scenario import CSV_COLUMNS, load_scenario, parse_scenario
+from glider_sim.headless import CSV_COLUMNS
+from glider_sim.scenario import load_scenario, parse_scenario
+
+from figure_checks import assert_figure_has_content
 
 ROOT = Path(__file__).resolve().parent.parent
 SCENARIOS = ROOT / "config" / "scenarios"
@@ -104,7 +107,7 @@ def test_the_comparison_is_deterministic(tmp_path):
     for name in ("trajectories.csv", "differences.csv", "summary.json"):
         assert (tmp_path / "a" / name).read_bytes() == (tmp_path / "b" / name).read_bytes()
     for name in ("tracks.png", "differences.png"):
-        assert (tmp_path / "a" / name).stat().st_size > 10_000
+        assert_figure_has_content(tmp_path / "a" / name)
     summary = json.loads((tmp_path / "a" / "summary.json").read_text())
     assert list(summary) == ["pairs"]
     assert list(summary["pairs"]) == ["full-dynamic_particle", "full-kinematic_particle",

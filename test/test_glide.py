@@ -12,7 +12,8 @@ from glider_sim.frames import euler_to_quat
 from glider_sim.integrate import Plant
 from glider_sim.model import M_B, N_INPUT, N_STATE, NU, POS, QUAT, R_PX, VEL, evaluate
 from glider_sim.params import GliderParams
-from glider_sim.scenario import parse_scenario, run_scenario
+from glider_sim.headless import run_scenario
+from glider_sim.scenario import parse_scenario
 from glider_sim.share import share_dir
 
 SCENARIO = share_dir() / "config" / "scenarios" / "open_loop_glide.yaml"

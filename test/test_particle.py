@@ -13,7 +13,8 @@ from glider_sim.model import M_B, MU, N_STATE, QUAT, R_PX, VEL
 from glider_sim.params import ConfigError, GliderParams
 from glider_control.trim import TrimNotConverged, setpoint_trim
 from glider_sim.apps.particle import dynamic_acceleration, path_added_mass, run_particle
-from glider_sim.scenario import CSV_COLUMNS, parse_scenario
+from glider_sim.headless import CSV_COLUMNS
+from glider_sim.scenario import parse_scenario
 
 P = GliderParams()
 DIVE = np.array([0.0103, 0.0, 1.25])

@@ -3,41 +3,24 @@
 The bag comes from an in-process ``bringup.run`` of a scheduled (open-loop) scenario; what the plots
 read from it must be the trajectory the headless loop flies for the same scenario.
 """
-from pathlib import Path
 
 import numpy as np
 import pytest
 import rclpy
-from matplotlib.image import imread
 from rosbags.highlevel import AnyReader
 from rosbags.rosbag2 import StoragePlugin, Writer
 from rosbags.typesys import Stores, get_typestore
 
 from glider_sim.apps import bringup, plots
 from glider_sim.model import POS, QUAT
-from glider_sim.scenario import load_scenario, run_scenario
+from glider_sim.headless import run_scenario
+from glider_sim.scenario import load_scenario
+from figure_checks import assert_figure_has_content
 from ros_helpers import write_scenario
 
 TYPESTORE = get_typestore(Stores.ROS2_JAZZY)
 FIGURES = ("depth", "attitude", "glide", "actuators", "track", "energy")    # without an estimate
 SCHEDULE = [[0.0, {"r_px": 0.0103}], [40.0, {"mu": 0.4}], [80.0, {"m_b": 0.8, "r_px": -0.012}]]
-
-
-def assert_figure_has_content(path: Path) -> None:
-    """A PNG of non-trivial size and pixel count, not one colour, with data drawn in it: more than 0.1 %
-    of its pixels in saturated colours (the data lines; axes, text and the pale phase bands are not)."""
-    size = path.stat().st_size
-    assert size > 10_000, f"{path.name}: {size} bytes"
-    rgb = imread(path)[..., :3]
-    height, width = rgb.shape[:2]
-    assert min(height, width) >= 300, f"{path.name}: {width} x {height} pixels"
-    pixels = (rgb.reshape(-1, 3) * 255).round().astype(np.int32)
-    colours, counts = np.unique((pixels[:, 0] << 16) | (pixels[:, 1] << 8) | pixels[:, 2], return_counts=True)
-    background = colours[counts.argmax()]
-    drawn = 1.0 - counts.max() / len(pixels)
-    assert drawn > 0.02, f"{path.name}: {drawn:.2%} of the pixels differ from the background #{background:06x}"
-    coloured = np.mean(pixels.max(axis=1) - pixels.min(axis=1) > 0.3 * 255)
-    assert coloured > 1e-3, f"{path.name}: only {coloured:.3%} of the pixels are in colour: no data drawn?"
 
 
 @pytest.fixture(scope="module")

@@ -25,7 +25,8 @@ from glider_control.controller import scenario_controller
 from glider_sim.errors import ConfigError, NumericalError
 from glider_sim.apps import compare, estimate, sweep
 from glider_sim.apps.particle import run_particle
-from glider_sim.scenario import Scenario, csv_rows, default_scenario_path, load_scenario, run_scenario, write_csv
+from glider_sim.headless import csv_rows, run_scenario, write_csv
+from glider_sim.scenario import Scenario, default_scenario_path, load_scenario
 
 MODELS = ("full", "dynamic_particle", "kinematic_particle")
 RUNS = 3                 # whole-scenario runs of ``bench``; it reports the fastest and lists them all

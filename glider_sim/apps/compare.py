@@ -29,7 +29,8 @@ from glider_sim.frames import euler_to_quat, quat_to_euler, quat_to_rot
 from glider_sim.model import M_B, MU, QUAT, R_PX, VEL
 from glider_control.trim import setpoint_trim
 from glider_sim.apps.particle import run_particle
-from glider_sim.scenario import CSV_COLUMNS, Scenario, csv_rows, load_scenario, run_scenario, write_csv
+from glider_sim.headless import CSV_COLUMNS, csv_rows, run_scenario, write_csv
+from glider_sim.scenario import Scenario, load_scenario
 
 MODELS = ("full", "dynamic_particle", "kinematic_particle")
 PAIRS = (("full", "dynamic_particle"), ("full", "kinematic_particle"),

@@ -3,7 +3,7 @@
     glider-sim estimate SCENARIO.yaml --out est.csv [--config config/estimator.yaml]
     glider-sim estimate SCENARIO.yaml --bench        (wall time per filter step, printed)
 
-The scenario is flown headless (glider_sim.scenario.run_scenario, closed loop
+The scenario is flown headless (glider_sim.headless.run_scenario, closed loop
 when the scenario says so); the filter sees only the measurements (seeded
 sensor noise from the vehicle file). The estimator settings are the config
 file's (default ``config/estimator.yaml``), overridden by the scenario's
@@ -29,7 +29,8 @@ import numpy as np
 from glider_control.controller import scenario_controller
 from glider_sim.integrate import Plant
 from glider_sim.params import GliderParams
-from glider_sim.scenario import Scenario, load_scenario, run_scenario, write_csv
+from glider_sim.headless import run_scenario, write_csv
+from glider_sim.scenario import Scenario, load_scenario
 from glider_sim.share import share_dir
 
 from glider_estimation.config import EstimatorConfig

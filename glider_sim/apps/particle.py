@@ -15,8 +15,8 @@ the command's. Inertial NED, SI, angles in rad; the glide path angle
   level, pitch = trim alpha - path angle, yaw = heading of v_r).
 
 Both are stepped with classical RK4 at the scenario's ``dt`` and report rows
-with the full model's CSV columns (see ``run_particle``). P1 and P2 are this
-module's labels for the two equations (MODEL.md section 10 does not number them).
+with the full model's CSV columns (see ``run_particle``). P1 and P2 are the
+equations of MODEL.md section 10.
 """
 from __future__ import annotations
 
@@ -28,7 +28,8 @@ from glider_sim.frames import euler_to_quat, quat_to_euler, quat_to_rot
 from glider_sim.integrate import rk4_step
 from glider_sim.model import QUAT, VEL
 from glider_sim.params import ConfigError, GliderParams
-from glider_sim.scenario import Scenario, every
+from glider_sim.headless import every
+from glider_sim.scenario import Scenario
 
 PARTICLE_MODELS = ("dynamic_particle", "kinematic_particle")
 _E3 = np.array([0.0, 0.0, 1.0])
@@ -37,9 +38,8 @@ _E3 = np.array([0.0, 0.0, 1.0])
 def kinematic_velocity(fs: FlowSample, glide: Trim, psi: float) -> np.ndarray:
     """Xdot (N, 3) of the kinematic particle (P1), NED m/s.
 
-    MODEL.md section 10 writes the vertical component as ``-sin gamma``; with gamma
-    positive diving and zeta positive down (NED) a dive must have zeta increasing, so
-    the correct component is ``+sin gamma``, used here.
+    The vertical component is ``+sin gamma``: gamma is positive diving and zeta positive down
+    (NED), so a dive has zeta increasing (the correction noted at P1 in MODEL.md section 10).
     """
     cg = np.cos(glide.gamma)
     direction = np.array([cg * np.cos(psi), cg * np.sin(psi), np.sin(glide.gamma)])

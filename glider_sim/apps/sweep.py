@@ -36,7 +36,8 @@ from glider_sim.apps.compare import METRICS, PAIRS, compare, pair_name, start_at
 from glider_sim.model import M_B, MU, R_PX
 from glider_sim.params import ConfigError, as_float, read_yaml
 from glider_control.trim import setpoint_trim
-from glider_sim.scenario import parse_scenario, write_csv
+from glider_sim.headless import write_csv
+from glider_sim.scenario import parse_scenario
 
 EXECUTORS = ("process", "dask", "ray")
 _KEYS = {"scenario", "grid", "set", "start_at_trim", "description"}
