@@ -279,7 +279,7 @@ class FlowEstimator:
             cov_min_eig=float(min_eig), cov_condition=float(condition), gps_cycles=self.current.cycles)
 
 
-@functools.lru_cache(maxsize=None)
+@functools.lru_cache(maxsize=1024)
 def nis_bounds(w: int) -> tuple[float, float]:
     """95 % interval of the mean of w NIS values of a consistent filter (chi-square, N_MEAS w dof, / w)."""
     return chi2.ppf(0.025, N_MEAS * w) / w, chi2.ppf(0.975, N_MEAS * w) / w
