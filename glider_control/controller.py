@@ -59,7 +59,8 @@ import numpy as np
 from glider_sim.actuators import clamp_setpoint, travel_limits
 from glider_sim.frames import quat_to_euler, wrap
 from glider_sim.model import M_B, MU, MUDOT, OMEGA, R_PX, RDOT_PX, VEL
-from glider_sim.params import ConfigError, GliderParams
+from glider_sim.errors import ConfigError
+from glider_sim.params import GliderParams
 from glider_sim.scenario import Scenario
 from glider_sim.sensors import depth_from_pressure
 from glider_sim.simulation import Measurement

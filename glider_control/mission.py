@@ -23,7 +23,8 @@ from dataclasses import dataclass
 from enum import Enum
 from typing import Any, Mapping
 
-from glider_sim.params import ConfigError, as_float
+from glider_sim.errors import ConfigError
+from glider_sim.params import as_float
 
 LOG = logging.getLogger(__name__)
 

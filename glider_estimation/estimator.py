@@ -26,7 +26,8 @@ import numpy as np
 from scipy.stats import chi2
 
 from glider_sim.frames import half_vorticity, quat_to_euler, quat_to_rot, wrap
-from glider_sim.params import ConfigError, GliderParams
+from glider_sim.errors import ConfigError
+from glider_sim.params import GliderParams
 from glider_sim.simulation import Measurement
 
 from .actuator_track import ActuatorTrack

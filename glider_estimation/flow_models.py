@@ -31,7 +31,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from glider_sim.params import ConfigError
+from glider_sim.errors import ConfigError
 
 DEPTH_SHEAR_ENTRIES = (2, 5)          # G[0,2] = dU/dz, G[1,2] = dV/dz (row-major 3 i + j)
 ENTRY_NAMES = ("dU_dx", "dU_dy", "dU_dz", "dV_dx", "dV_dy", "dV_dz", "dW_dx", "dW_dy", "dW_dz")

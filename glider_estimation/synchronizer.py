@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import math
 
-from glider_sim.params import ConfigError
+from glider_sim.errors import ConfigError
 from glider_sim.sensors import depth_from_pressure
 from glider_sim.simulation import Measurement
 

@@ -24,7 +24,7 @@ from typing import Literal
 
 import numpy as np
 
-from .params import ConfigError
+from .errors import ConfigError
 
 # ---------------------------------------------------------------- quaternions and rotations
 

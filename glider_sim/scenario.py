@@ -21,7 +21,8 @@ from .actuators import SETPOINT_NAMES, travel_limits
 from .flow import Flow, load_flow, make_flow
 from .frames import euler_to_quat, quat_to_rot
 from .model import M_B, MU, N_STATE, OMEGA, POS, QUAT, R_PX, VEL
-from .params import ConfigError, GliderParams, as_float, as_seed, as_vector, load_params, read_yaml
+from .errors import ConfigError
+from .params import GliderParams, as_float, as_seed, as_vector, load_params, read_yaml
 from .share import share_dir
 
 ACTUATOR_MODES = ("hold", "schedule", "controller")

@@ -20,7 +20,8 @@ from glider_sim.flow import UniformFlow
 from glider_sim.frames import euler_to_quat, quat_to_euler, quat_to_rot
 from glider_sim.integrate import Plant
 from glider_sim.model import M_B, MU, POS, QUAT, R_PX, VEL
-from glider_sim.params import ConfigError, GliderParams
+from glider_sim.errors import ConfigError
+from glider_sim.params import GliderParams
 from glider_sim.headless import run_scenario
 from glider_sim.scenario import parse_scenario
 from glider_sim.simulation import Simulation

@@ -28,7 +28,8 @@ from glider_sim.flow import LinearFlow, StagnationFlow
 from glider_sim.frames import euler_to_quat
 from glider_sim.integrate import Plant
 from glider_sim.model import M_B, MU, OMEGA, POS, QUAT, R_PX
-from glider_sim.params import ConfigError, GliderParams
+from glider_sim.errors import ConfigError
+from glider_sim.params import GliderParams
 from glider_sim.headless import run_scenario
 from glider_sim.scenario import parse_scenario
 from glider_sim.simulation import Measurement, Simulation

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from glider_sim.flow import FlowSample, GridFlow, load_flow, make_flow
-from glider_sim.params import ConfigError
+from glider_sim.errors import ConfigError
 
 ROOT = Path(__file__).resolve().parent.parent
 FLOWS = ROOT / "config" / "flows"

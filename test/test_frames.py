@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from glider_sim import frames as fr
-from glider_sim.params import ConfigError
+from glider_sim.errors import ConfigError
 
 DEG = math.pi / 180.0
 TOL = 1e-12

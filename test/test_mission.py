@@ -5,7 +5,7 @@ import math
 import pytest
 
 from glider_control.mission import Mission, MissionConfig, MissionState
-from glider_sim.params import ConfigError
+from glider_sim.errors import ConfigError
 
 DIVE, CLIMB, SURFACE, ABORT = MissionState.DIVE, MissionState.CLIMB, MissionState.SURFACE, MissionState.ABORT
 

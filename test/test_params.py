@@ -5,7 +5,8 @@ import numpy as np
 import pytest
 import yaml
 
-from glider_sim.params import ConfigError, GliderParams, load_params
+from glider_sim.errors import ConfigError
+from glider_sim.params import GliderParams, load_params
 from glider_sim.share import share_dir
 
 

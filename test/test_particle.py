@@ -10,7 +10,8 @@ from glider_sim.flow import FlowSample, StagnationFlow, UniformFlow
 from glider_sim.frames import quat_to_euler
 from glider_sim.integrate import Plant, simulate
 from glider_sim.model import M_B, MU, N_STATE, QUAT, R_PX, VEL
-from glider_sim.params import ConfigError, GliderParams
+from glider_sim.errors import ConfigError
+from glider_sim.params import GliderParams
 from glider_control.trim import TrimNotConverged, setpoint_trim
 from glider_sim.apps.particle import dynamic_acceleration, path_added_mass, run_particle
 from glider_sim.headless import CSV_COLUMNS

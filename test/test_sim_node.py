@@ -21,7 +21,8 @@ from glider_sim import frames
 from glider_sim.ros import convert as rc
 from glider_sim.model import N_STATE, OMEGA, POS, QUAT, VEL
 from glider_sim.ros.simulator_node import Simulator
-from glider_sim.params import ConfigError, GliderParams
+from glider_sim.errors import ConfigError
+from glider_sim.params import GliderParams
 from ros_helpers import all_finite, ros_args, spin_for, spin_until, stamp_seconds, start, stop, write_scenario
 
 NS = "/sim_test"

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 import yaml
 
-from glider_sim.params import ConfigError
+from glider_sim.errors import ConfigError
 from glider_sim.apps.sweep import load_sweep, run_sweep, set_path
 
 ROOT = Path(__file__).resolve().parent.parent

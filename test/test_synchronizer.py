@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from glider_estimation.synchronizer import MeasurementSynchronizer
-from glider_sim.params import ConfigError
+from glider_sim.errors import ConfigError
 from glider_sim.sensors import depth_from_pressure
 
 P_ATM, RHO, G = 101325.0, 1025.0, 9.81

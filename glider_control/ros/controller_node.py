@@ -27,7 +27,8 @@ from std_msgs.msg import String
 
 from glider_sim.ros import convert as rc
 from glider_sim.frames import body_vector_from_ros, check_convention, quat_from_ros
-from glider_sim.params import ConfigError, GliderParams
+from glider_sim.errors import ConfigError
+from glider_sim.params import GliderParams
 from glider_sim.ros.spin import RELIABLE, spin
 
 from glider_control.controller import Controller

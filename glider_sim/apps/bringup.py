@@ -44,7 +44,7 @@ from sensor_msgs.msg import JointState
 
 from glider_control.ros.controller_node import ControllerNode
 from glider_estimation.ros.estimator_node import EstimatorNode
-from glider_sim.params import ConfigError
+from glider_sim.errors import ConfigError
 from glider_sim.ros import convert as rc
 from glider_sim.ros.parameters import node_parameters
 from glider_sim.ros.recorder import Recorder

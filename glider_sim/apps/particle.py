@@ -27,7 +27,8 @@ from glider_sim.flow import FlowSample
 from glider_sim.frames import euler_to_quat, quat_to_euler, quat_to_rot
 from glider_sim.integrate import rk4_step
 from glider_sim.model import QUAT, VEL
-from glider_sim.params import ConfigError, GliderParams
+from glider_sim.errors import ConfigError
+from glider_sim.params import GliderParams
 from glider_sim.headless import every
 from glider_sim.scenario import Scenario
 

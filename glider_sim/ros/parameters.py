@@ -17,7 +17,8 @@ from glider_sim.actuators import SETPOINT_NAMES
 from glider_sim.flow import Flow
 from glider_sim.frames import FrameConvention, check_convention, quat_to_euler
 from glider_sim.model import M_B, MU, OMEGA, POS, QUAT, R_PX, VEL
-from glider_sim.params import ConfigError, GliderParams, as_float, as_seed, as_vector, check_positive
+from glider_sim.errors import ConfigError
+from glider_sim.params import GliderParams, as_float, as_seed, as_vector, check_positive
 from glider_sim.ros.convert import from_joint_positions, to_joint_positions
 from glider_sim.scenario import STILL_WATER, Scenario, flow_of, initial_state
 

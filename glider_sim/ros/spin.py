@@ -11,7 +11,7 @@ from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rclpy.signals import SignalHandlerOptions
 
-from glider_sim.params import ConfigError
+from glider_sim.errors import ConfigError
 
 # sensors, truth and commands (INTERFACES.md): reliable, keep-last 10
 RELIABLE = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
