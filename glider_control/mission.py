@@ -24,7 +24,7 @@ from enum import Enum
 from typing import Any, Mapping
 
 from glider_sim.errors import ConfigError
-from glider_sim.params import as_float
+from glider_sim.checks import as_float
 
 LOG = logging.getLogger(__name__)
 

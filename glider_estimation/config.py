@@ -10,7 +10,7 @@ from typing import Any, Mapping
 import numpy as np
 
 from glider_sim.errors import ConfigError
-from glider_sim.params import as_float, read_yaml, ros_parameters
+from glider_sim.checks import as_float, read_yaml, ros_parameters
 
 from .flow_models import make_flow_model
 

@@ -30,7 +30,7 @@ import numpy as np
 
 from glider_sim.jit import njit
 from glider_sim.errors import ConfigError
-from glider_sim.params import as_float, as_matrix3, as_vector, check_positive, read_yaml
+from glider_sim.checks import as_float, as_matrix3, as_vector, check_positive, read_yaml
 
 
 @dataclass(frozen=True)

@@ -16,73 +16,9 @@ from pathlib import Path
 from typing import Any, Mapping
 
 import numpy as np
-import yaml
 
+from .checks import as_float, as_matrix3, as_vector, check_positive, check_spd, read_yaml, ros_parameters
 from .errors import ConfigError
-
-
-# ---------------------------------------------------------------- checks
-
-
-def as_float(name: str, value: Any) -> float:
-    """A finite float, or ConfigError naming ``name``."""
-    if isinstance(value, bool):
-        raise ConfigError(name, f"must be a finite number, got {value!r}")
-    try:
-        x = float(value)
-    except (TypeError, ValueError):
-        raise ConfigError(name, f"must be a finite number, got {value!r}") from None
-    if not math.isfinite(x):
-        raise ConfigError(name, f"must be a finite number, got {value!r}")
-    return x
-
-
-def as_vector(name: str, value: Any, n: int = 3) -> np.ndarray:
-    """A finite float vector of length ``n`` (read-only)."""
-    try:
-        a = np.array(value, dtype=float).reshape(-1)
-    except (TypeError, ValueError):
-        raise ConfigError(name, f"must be a list of {n} finite numbers, got {value!r}") from None
-    if a.size != n or not np.all(np.isfinite(a)):
-        raise ConfigError(name, f"must be a list of {n} finite numbers, got {value!r}")
-    a.setflags(write=False)
-    return a
-
-
-def as_matrix3(name: str, value: Any) -> np.ndarray:
-    """A finite 3x3 matrix from a nested 3x3 or a flat row-major 9-list (read-only)."""
-    try:
-        a = np.array(value, dtype=float)
-    except (TypeError, ValueError):
-        raise ConfigError(name, f"must be a 3x3 matrix (nested, or 9 numbers row-major), got {value!r}") from None
-    if a.size != 9 or a.shape not in ((9,), (3, 3)) or not np.all(np.isfinite(a)):
-        raise ConfigError(name, f"must be a 3x3 matrix (nested, or 9 numbers row-major) of finite numbers, got {value!r}")
-    a = a.reshape(3, 3)
-    a.setflags(write=False)
-    return a
-
-
-def as_seed(name: str, value: Any) -> int:
-    """A random seed: an integer >= 0, or ConfigError naming ``name``."""
-    if not isinstance(value, int) or isinstance(value, bool) or value < 0:
-        raise ConfigError(name, f"must be an integer >= 0, got {value!r}")
-    return value
-
-
-def check_positive(name: str, x: float, allow_zero: bool = False) -> None:
-    if x < 0 or (x == 0 and not allow_zero):
-        raise ConfigError(name, f"must be {'>= 0' if allow_zero else '> 0'}, got {x}")
-
-
-def check_spd(name: str, a: np.ndarray, semi: bool = False) -> None:
-    """Symmetric positive definite (or semi-definite with ``semi``), or ConfigError."""
-    kind = "positive semi-definite" if semi else "positive definite"
-    scale = max(1.0, np.abs(a).max())
-    if not np.allclose(a, a.T, rtol=0, atol=1e-12 * scale):
-        raise ConfigError(name, f"must be symmetric {kind} (it is not symmetric)")
-    lowest = np.linalg.eigvalsh(a).min()
-    if lowest < -1e-12 * scale if semi else lowest <= 0:
-        raise ConfigError(name, f"must be symmetric {kind} (lowest eigenvalue {lowest:.3g})")
 
 
 # ---------------------------------------------------------------- dataclasses
@@ -263,25 +199,6 @@ def _normalise(obj) -> None:
 _FIELD_GROUP = {f.name: g.name
                 for g in dataclasses.fields(GliderParams)
                 for f in dataclasses.fields(g.default_factory)}
-
-
-def ros_parameters(doc: Any, source: str) -> dict[str, Any]:
-    """The ``ros__parameters`` mapping of a ROS 2 parameter file (first node entry, e.g. ``/**``)."""
-    if not isinstance(doc, dict) or not doc:
-        raise ConfigError(source, "must be a ROS 2 parameter file: '/**: ros__parameters: {...}'")
-    entry = next(iter(doc.values()))
-    if not isinstance(entry, dict) or not isinstance(entry.get("ros__parameters"), dict):
-        raise ConfigError(source, "must be a ROS 2 parameter file: '/**: ros__parameters: {...}'")
-    return entry["ros__parameters"]
-
-
-def read_yaml(path: str | Path, what: str, field_name: str | None = None) -> Any:
-    """The YAML document in ``path``; ConfigError (naming ``field_name``, default the path) if unreadable."""
-    path = Path(path)
-    try:
-        return yaml.safe_load(path.read_text())
-    except (OSError, yaml.YAMLError) as e:
-        raise ConfigError(field_name or str(path), f"cannot read {what} {path}: {e}") from None
 
 
 def load_params(path: str | Path, overrides: Mapping[str, Any] | None = None) -> GliderParams:

@@ -22,7 +22,8 @@ from .flow import Flow, load_flow, make_flow
 from .frames import euler_to_quat, quat_to_rot
 from .model import M_B, MU, N_STATE, OMEGA, POS, QUAT, R_PX, VEL
 from .errors import ConfigError
-from .params import GliderParams, as_float, as_seed, as_vector, load_params, read_yaml
+from .checks import as_float, as_seed, as_vector, read_yaml
+from .params import GliderParams, load_params
 from .share import share_dir
 
 ACTUATOR_MODES = ("hold", "schedule", "controller")

@@ -37,7 +37,8 @@ from sensor_msgs.msg import FluidPressure, Imu, JointState, NavSatFix
 from std_msgs.msg import Float64MultiArray
 
 from glider_sim.frames import body_vector_from_ros, check_convention, quat_from_ros
-from glider_sim.params import GliderParams, as_float
+from glider_sim.checks import as_float
+from glider_sim.params import GliderParams
 from glider_sim.ros import convert as rc
 from glider_sim.ros.spin import RELIABLE, spin
 from glider_sim.sensors import local_from_geodetic

@@ -35,7 +35,7 @@ import numpy as np
 from glider_sim.apps.compare import METRICS, PAIRS, compare, pair_name, start_at_trim
 from glider_sim.model import M_B, MU, R_PX
 from glider_sim.errors import ConfigError
-from glider_sim.params import as_float, read_yaml
+from glider_sim.checks import as_float, read_yaml
 from glider_control.trim import setpoint_trim
 from glider_sim.headless import write_csv
 from glider_sim.scenario import parse_scenario

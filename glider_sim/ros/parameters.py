@@ -18,7 +18,8 @@ from glider_sim.flow import Flow
 from glider_sim.frames import FrameConvention, check_convention, quat_to_euler
 from glider_sim.model import M_B, MU, OMEGA, POS, QUAT, R_PX, VEL
 from glider_sim.errors import ConfigError
-from glider_sim.params import GliderParams, as_float, as_seed, as_vector, check_positive
+from glider_sim.checks import as_float, as_seed, as_vector, check_positive
+from glider_sim.params import GliderParams
 from glider_sim.ros.convert import from_joint_positions, to_joint_positions
 from glider_sim.scenario import STILL_WATER, Scenario, flow_of, initial_state
 

@@ -1,0 +1,160 @@
+"""The one validation layer: every value read from a file, an option or a parameter goes through here.
+
+Each check returns the value in the type the code uses or raises ``ConfigError`` naming the field
+(``flow.V0``, ``vehicle_overrides.m_p``, ``physics_rate``), the value and the allowed range, in
+one line. Files are read as regular UTF-8 files of bounded size, YAML strictly (no key twice, no
+nesting deeper than MAX_YAML_DEPTH, no empty document).
+"""
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import yaml
+
+from .errors import ConfigError
+
+MAX_FILE_BYTES = 10 * 2 ** 20      # a scenario, vehicle, flow or parameter file (grids: flow.py)
+MAX_YAML_DEPTH = 32                # nesting levels of a YAML document
+
+
+def as_float(name: str, value: Any) -> float:
+    """A finite float, or ConfigError naming ``name``."""
+    if isinstance(value, bool):
+        raise ConfigError(name, f"must be a finite number, got {value!r}")
+    try:
+        x = float(value)
+    except (TypeError, ValueError):
+        raise ConfigError(name, f"must be a finite number, got {value!r}") from None
+    if not math.isfinite(x):
+        raise ConfigError(name, f"must be a finite number, got {value!r}")
+    return x
+
+
+def as_vector(name: str, value: Any, n: int = 3) -> np.ndarray:
+    """A finite float vector of length ``n`` (read-only)."""
+    try:
+        a = np.array(value, dtype=float).reshape(-1)
+    except (TypeError, ValueError):
+        raise ConfigError(name, f"must be a list of {n} finite numbers, got {value!r}") from None
+    if a.size != n or not np.all(np.isfinite(a)):
+        raise ConfigError(name, f"must be a list of {n} finite numbers, got {value!r}")
+    a.setflags(write=False)
+    return a
+
+
+def as_matrix3(name: str, value: Any) -> np.ndarray:
+    """A finite 3x3 matrix from a nested 3x3 or a flat row-major 9-list (read-only)."""
+    try:
+        a = np.array(value, dtype=float)
+    except (TypeError, ValueError):
+        raise ConfigError(name, f"must be a 3x3 matrix (nested, or 9 numbers row-major), got {value!r}") from None
+    if a.size != 9 or a.shape not in ((9,), (3, 3)) or not np.all(np.isfinite(a)):
+        raise ConfigError(name, f"must be a 3x3 matrix (nested, or 9 numbers row-major) of finite numbers, got {value!r}")
+    a = a.reshape(3, 3)
+    a.setflags(write=False)
+    return a
+
+
+def as_seed(name: str, value: Any) -> int:
+    """A random seed: an integer >= 0, or ConfigError naming ``name``."""
+    if not isinstance(value, int) or isinstance(value, bool) or value < 0:
+        raise ConfigError(name, f"must be an integer >= 0, got {value!r}")
+    return value
+
+
+def check_positive(name: str, x: float, allow_zero: bool = False) -> None:
+    """x > 0 (x >= 0 with ``allow_zero``), or ConfigError naming ``name``."""
+    if x < 0 or (x == 0 and not allow_zero):
+        raise ConfigError(name, f"must be {'>= 0' if allow_zero else '> 0'}, got {x}")
+
+
+def check_spd(name: str, a: np.ndarray, semi: bool = False) -> None:
+    """Symmetric positive definite (or semi-definite with ``semi``), or ConfigError."""
+    kind = "positive semi-definite" if semi else "positive definite"
+    scale = max(1.0, np.abs(a).max())
+    if not np.allclose(a, a.T, rtol=0, atol=1e-12 * scale):
+        raise ConfigError(name, f"must be symmetric {kind} (it is not symmetric)")
+    lowest = np.linalg.eigvalsh(a).min()
+    if lowest < -1e-12 * scale if semi else lowest <= 0:
+        raise ConfigError(name, f"must be symmetric {kind} (lowest eigenvalue {lowest:.3g})")
+
+
+def ros_parameters(doc: Any, source: str) -> dict[str, Any]:
+    """The ``ros__parameters`` mapping of a ROS 2 parameter file (first node entry, e.g. ``/**``)."""
+    if not isinstance(doc, dict) or not doc:
+        raise ConfigError(source, "must be a ROS 2 parameter file: '/**: ros__parameters: {...}'")
+    entry = next(iter(doc.values()))
+    if not isinstance(entry, dict) or not isinstance(entry.get("ros__parameters"), dict):
+        raise ConfigError(source, "must be a ROS 2 parameter file: '/**: ros__parameters: {...}'")
+    return entry["ros__parameters"]
+
+
+def read_text(path: str | Path, what: str, field_name: str | None = None, max_bytes: int = MAX_FILE_BYTES) -> str:
+    """The text of a regular UTF-8 file of at most ``max_bytes``; ConfigError naming ``field_name`` (default
+    the path) otherwise: missing, not a regular file (a FIFO, a folder, a device), too large, not UTF-8."""
+    path = Path(path)
+    name = field_name or str(path)
+    try:
+        if not path.is_file():
+            raise ConfigError(name, f"{what} {path}: " + ("not a regular file" if path.exists() else "no such file"))
+        size = path.stat().st_size
+        if size > max_bytes:
+            raise ConfigError(name, f"{what} {path}: {size} bytes, more than the {max_bytes} allowed")
+        data = path.read_bytes()
+    except OSError as e:
+        raise ConfigError(name, f"cannot read {what} {path}: {e.strerror or e}") from None
+    try:
+        return data.decode("utf-8")
+    except UnicodeDecodeError as e:
+        raise ConfigError(name, f"{what} {path} is not UTF-8 text (byte {e.start}: {data[e.start:e.start + 1]!r})"
+                          ) from None
+
+
+class _StrictLoader(yaml.SafeLoader):
+    """YAML's safe loader that refuses a key given twice in one mapping, and nesting deeper than MAX_YAML_DEPTH."""
+
+    def compose_node(self, parent, index):
+        self._depth = getattr(self, "_depth", 0) + 1
+        try:
+            if self._depth > MAX_YAML_DEPTH:
+                mark = self.peek_event().start_mark
+                raise yaml.YAMLError(f"nested deeper than {MAX_YAML_DEPTH} levels (line {mark.line + 1})")
+            return super().compose_node(parent, index)
+        finally:
+            self._depth -= 1
+
+    def construct_mapping(self, node, deep=False):
+        seen = set()
+        for key_node, _ in node.value:
+            key = self.construct_object(key_node, deep=deep)
+            if key in seen:
+                raise yaml.YAMLError(f"key {key!r} given twice (line {key_node.start_mark.line + 1})")
+            seen.add(key)
+        return super().construct_mapping(node, deep=deep)
+
+
+def parse_yaml(text: str, what: str, field_name: str) -> Any:
+    """The document of YAML ``text``; ConfigError naming ``field_name`` in one line if it is malformed,
+    holds a key twice or nests too deep."""
+    try:
+        return yaml.load(text, Loader=_StrictLoader)
+    except yaml.MarkedYAMLError as e:
+        mark = e.problem_mark
+        where = f"line {mark.line + 1}, column {mark.column + 1}: " if mark is not None else ""
+        raise ConfigError(field_name, f"{what} is not valid YAML ({where}{e.problem or e.context})") from None
+    except (yaml.YAMLError, RecursionError) as e:
+        reason = str(e) if isinstance(e, yaml.YAMLError) else f"nested deeper than {MAX_YAML_DEPTH} levels"
+        raise ConfigError(field_name, f"{what} is not valid YAML ({reason})") from None
+
+
+def read_yaml(path: str | Path, what: str, field_name: str | None = None) -> Any:
+    """The YAML document in ``path`` (read_text, parse_yaml); an empty document (nothing, or only comments)
+    is refused too. ConfigError names ``field_name`` (default the path)."""
+    name = field_name or str(path)
+    doc = parse_yaml(read_text(path, what, name), f"{what} {path}", name)
+    if doc is None:
+        raise ConfigError(name, f"{what} {path} is empty")
+    return doc

@@ -1,0 +1,59 @@
+"""The validation layer's file reading (glider_sim.checks): every bad file is one ConfigError line naming it."""
+import os
+
+import pytest
+
+from glider_sim.checks import MAX_YAML_DEPTH, parse_yaml, read_yaml
+from glider_sim.errors import ConfigError
+
+
+def refused(path, match):
+    with pytest.raises(ConfigError, match=match) as e:
+        read_yaml(path, "scenario", "scenario")
+    assert e.value.field == "scenario" and "\n" not in str(e.value)
+    return str(e.value)
+
+
+def test_good_yaml_reads_as_before(tmp_path):
+    f = tmp_path / "s.yaml"
+    f.write_text("duration: 60  # s\ninitial: {position: [0, 0, 1]}\n")
+    assert read_yaml(f, "scenario") == {"duration": 60, "initial": {"position": [0, 0, 1]}}
+
+
+@pytest.mark.parametrize("text, match", [
+    ("", "is empty"),
+    ("# only a comment\n", "is empty"),
+    ("duration: 60\nduration: 90\n", "key 'duration' given twice \\(line 2\\)"),
+    ("a: {b: 1, b: 2}\n", "key 'b' given twice"),
+    ("duration: [1, 2\n", "not valid YAML \\(line"),
+    ("a: b: c\n", "not valid YAML \\(line 1, column 5"),
+])
+def test_bad_yaml_is_one_line(tmp_path, text, match):
+    f = tmp_path / "s.yaml"
+    f.write_text(text)
+    refused(f, match)
+
+
+def test_nesting_is_bounded_also_far_beyond_the_recursion_limit(tmp_path):
+    f = tmp_path / "deep.yaml"
+    for depth in (MAX_YAML_DEPTH + 1, 5000):
+        f.write_text("[" * depth + "]" * depth + "\n")
+        refused(f, f"nested deeper than {MAX_YAML_DEPTH} levels")
+    assert parse_yaml("[" * MAX_YAML_DEPTH + "]" * MAX_YAML_DEPTH, "x", "x") is not None
+
+
+def test_only_regular_utf8_files_of_bounded_size(tmp_path):
+    refused(tmp_path / "missing.yaml", "no such file")
+    refused(tmp_path, "not a regular file")
+    fifo = tmp_path / "fifo.yaml"
+    os.mkfifo(fifo)
+    refused(fifo, "not a regular file")          # never blocks waiting for a writer
+    latin1 = tmp_path / "latin1.yaml"
+    latin1.write_bytes("description: caf\xe9\n".encode("latin-1"))
+    refused(latin1, "not UTF-8 text \\(byte 16")
+    utf16 = tmp_path / "utf16.yaml"
+    utf16.write_text("duration: 60\n", encoding="utf-16")
+    refused(utf16, "not UTF-8")
+    big = tmp_path / "big.yaml"
+    big.write_text("# " + "x" * (11 * 2 ** 20))
+    refused(big, "more than the 10485760 allowed")
