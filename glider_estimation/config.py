@@ -52,6 +52,10 @@ class EstimatorConfig:
     gps_gap: float = 30.0                    # s, fixes further apart than this close a dive cycle
     current_prior_std: float = 1.0           # m/s, std of the current before a cycle closed
     nis_window: int = 100                    # filter steps in the NIS average
+    gate_probability: float = 1e-4           # a consistent innovation is refused with this probability
+    max_gated_steps: int = 10                # this many gated filter steps in a row restart the vehicle states
+    jump_confirmations: int = 5              # measurements in a row that confirm a stamp jump or an actuator jump
+    actuator_rate_margin: float = 2.0        # read-outs moving faster than this times the servo limits are refused
 
     def __post_init__(self):
         for f in dataclasses.fields(self):
@@ -66,13 +70,18 @@ class EstimatorConfig:
                     raise ConfigError(name, f"must be {'> 0' if f.name in _STRICTLY_POSITIVE else '>= 0'}, "
                                       f"got {value}")
             object.__setattr__(self, f.name, value)
-        for name in ("nis_window", "measurements_per_update"):
+        for name in ("nis_window", "measurements_per_update", "max_gated_steps", "jump_confirmations"):
             value = getattr(self, name)
             if not isinstance(value, (int, np.integer)) or isinstance(value, bool) or value < 1:
                 raise ConfigError(f"estimator.{name}", f"must be an integer >= 1, got {value!r}")
         if self.measurements_per_update % 2 == 0:
             raise ConfigError("estimator.measurements_per_update",
                               f"must be odd (1, 3, 5, ...), got {self.measurements_per_update}")
+        if not self.gate_probability < 1:
+            raise ConfigError("estimator.gate_probability", "must be in [0, 1) (0: no gate), "
+                              f"got {self.gate_probability}")
+        if not self.actuator_rate_margin >= 1:
+            raise ConfigError("estimator.actuator_rate_margin", f"must be >= 1, got {self.actuator_rate_margin}")
         if not 0 < self.ukf_alpha <= 1:
             raise ConfigError("estimator.ukf_alpha", f"must be in (0, 1], got {self.ukf_alpha}")
         entries = np.atleast_1d(np.array(self.linear_entries, dtype=object))

@@ -42,6 +42,10 @@ class DepthAveragedCurrent:
             self.cycles += 1
         self.last_fix = (t, np.asarray(position, dtype=float), self.dr.copy(), self.dr_std, self.depth_integral)
 
+    def break_cycle(self) -> None:
+        """Forget the last fix: the track has a hole (a time jump), so no cycle closes across it."""
+        self.last_fix = None
+
     def current_at(self, depth: float, shear: np.ndarray, shear_cov: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Current (3,) NED m/s at ``depth`` and its covariance, from the shear [dU/dz, dV/dz] (1/s)."""
         V = np.zeros(3)

@@ -41,18 +41,22 @@ from .ukf import FilterDivergence, UnscentedKalmanFilter
 
 @dataclass(frozen=True)
 class Diagnostics:
-    """Filter health: counts, innovation consistency (NIS), covariance condition."""
+    """Filter health: counts, innovation consistency (NIS), covariance condition. A value not available
+    yet (before the first accepted update) is None, never NaN."""
 
     running: bool                       # False before the first submerged measurement and at the surface
-    n_updates: int
+    n_updates: int                      # accepted measurement updates
+    n_gated: int                        # filter steps whose innovation the chi-square gate refused
     n_dropped_nonfinite: int
     n_dropped_out_of_order: int
+    n_rejected_stamp: int               # stamped more than max_gap from the filter's time (unconfirmed)
+    n_rejected_actuators: int           # actuator read-outs moving faster than the servos can
     n_resets: int
     last_reset_reason: str
-    nis: float                          # last normalised innovation squared (chi-square, N_MEAS dof)
-    nis_mean: float                     # mean over the last nis_window updates
+    nis: float | None                   # NIS of the latest filter step, gated or not (chi-square, N_MEAS dof)
+    nis_mean: float | None              # mean over the last nis_window accepted updates
     nis_bounds: tuple[float, float]     # 95 % chi-square interval of that mean for a consistent filter
-    innovation_rms: np.ndarray          # (7,) RMS of each innovation / its std over the window (about 1)
+    innovation_rms: np.ndarray | None   # (7,) RMS of each innovation / its std over the window (about 1)
     cov_min_eig: float
     cov_condition: float
     gps_cycles: int                     # dive cycles closed by GPS (depth-averaged current available)
@@ -103,9 +107,22 @@ class FlowEstimator:
         self._Q_rate = self._tangent_vector(config.attitude_process_noise, config.omega_process_noise,
                                             config.v_r_process_noise, config.depth_process_noise,
                                             config.local_flow_random_walk, config.flow_random_walk, 0.0) ** 2
+        for name, noise in (("attitude_noise", s.attitude_noise), ("gyro_noise", s.gyro_noise),
+                            ("depth_noise", s.depth_noise)):
+            if not noise > 0:
+                raise ConfigError(name, f"must be > 0 for the estimator, got {noise}: the filter needs a "
+                                  "positive-definite measurement covariance")
+        a = model_params.actuators
+        self._actuator_rate_max = config.actuator_rate_margin * np.array([a.r_px_rate_max, a.mu_rate_max,
+                                                                          a.mdot_b_max])
+        self._gate = float(chi2.isf(config.gate_probability, N_MEAS)) if config.gate_probability > 0 else math.inf
         self.n_dropped_nonfinite = self.n_dropped_out_of_order = self.n_resets = self.n_updates = 0
+        self.n_gated = self.n_rejected_stamp = self.n_rejected_actuators = 0
+        self._gated_in_a_row = 0
+        self._stamp_run: list[Measurement] = []      # measurements outside the window, in a row
+        self._actuator_run: list[Measurement] = []   # implausible actuator read-outs, in a row
         self.last_reset_reason = ""
-        self.last_nis = math.nan                    # NIS of the latest filter step
+        self.last_nis = math.nan                    # NIS of the latest filter step (gated or not)
         self.ukf: UnscentedKalmanFilter | None = None
         self._t = math.nan                          # time of the estimate, s
         self.running = False                        # False before the start and at the surface
@@ -127,30 +144,58 @@ class FlowEstimator:
     # ------------------------------------------------------------ input handling
 
     def update(self, m: Measurement) -> None:
-        """Take one measurement set (non-finite or out-of-order ones are dropped and counted).
+        """Take one measurement set (non-finite, out-of-order, mis-stamped or implausible ones are
+        dropped and counted).
 
         Every ``measurements_per_update`` (odd N) accepted measurements make one filter
         step at the time of the middle one: attitude and depth averaged over the N
         (noise variance / N), the gyro rates of the middle one (they are precise and
         change too fast to average), and the prediction through all N actuator readings.
-        Shallower than ``min_depth`` (at the surface, where the hull leaves the water:
-        M13) the filter pauses: the flow and nuisance parameters are held, the track is
-        dead-reckoned with the last flow-relative velocity, and the vehicle states restart
-        from the measurements on the next dive. A gap longer than ``max_gap`` restarts the
-        vehicle states too; a covariance that is no longer positive definite resets
-        everything to the priors. Both are counted, with the reason.
+        The update is gated: an innovation whose NIS exceeds the chi-square quantile of
+        ``gate_probability`` is refused (the prediction stands), and ``max_gated_steps``
+        refused in a row restart the vehicle states. Shallower than ``min_depth`` (at the
+        surface, where the hull leaves the water: M13) the filter pauses: the flow and
+        nuisance parameters are held, the track is dead-reckoned with the last
+        flow-relative velocity, and the vehicle states restart from the measurements on
+        the next dive. A measurement stamped more than ``max_gap`` from the last accepted
+        one is refused unless ``jump_confirmations`` such measurements in a row, each
+        following the previous by at most max_gap, confirm the new time: then the
+        vehicle states restart (a gap, or a clock that went back). An actuator read-out
+        that moves faster than ``actuator_rate_margin`` times the servo limits is refused
+        the same way (confirmed in a row: a real jump, the vehicle states restart). A
+        covariance that is no longer positive definite resets everything to the priors.
+        Each is counted, a restart or reset with the reason.
         """
         if not _finite(m):
             self.n_dropped_nonfinite += 1
             return
-        previous = self._last
-        if previous is not None and not m.t > previous.t:
-            self.n_dropped_out_of_order += 1
-            return
+        c, previous, reason = self.config, self._last, None
+        if previous is not None:
+            dt = m.t - previous.t
+            if abs(dt) > c.max_gap:
+                if not self._confirmed(self._stamp_run, m, lambda a, b: 0.0 < b.t - a.t <= c.max_gap):
+                    self.n_rejected_stamp += 1
+                    return
+                reason = (f"gap of {dt:.1f} s in the measurements" if dt > 0 else
+                          f"stamps went back by {-dt:.1f} s") + (f" (max_gap {c.max_gap} s, {c.jump_confirmations} "
+                                                                 "in a row): vehicle states restarted")
+                self.current.break_cycle()          # no dead reckoning across the jump
+                previous = None
+            elif not dt > 0:
+                self.n_dropped_out_of_order += 1
+                return
+            elif not self._actuators_plausible(previous, m):
+                if not self._confirmed(self._actuator_run, m, self._actuators_plausible):
+                    self.n_rejected_actuators += 1
+                    return
+                reason = (f"actuator read-outs jumped beyond {c.actuator_rate_margin:g} x the servo rates "
+                          f"({c.jump_confirmations} in a row): vehicle states restarted")
+        self._stamp_run.clear()
+        self._actuator_run.clear()
         self._last = m
         if m.gps is not None:
             self.current.fix(m.t, np.array(m.gps))
-        if m.depth < self.config.min_depth:
+        if m.depth < c.min_depth:
             if previous is not None:
                 self._dead_reckon(m.t - previous.t, m.q, m.depth)
             self.running = False
@@ -159,19 +204,37 @@ class FlowEstimator:
             self._start(m)
         elif not self.running:
             self._restart(m)
-        elif m.t - previous.t > self.config.max_gap:
-            self._log_reset(f"gap of {m.t - previous.t:.1f} s in the measurements (max_gap "
-                            f"{self.config.max_gap} s): vehicle states restarted")
+        elif reason is not None:
+            self._log_reset(reason)
             self._restart(m)
         else:
             self._track.append(m)
             self._window.append(m)
-            if len(self._window) == self.config.measurements_per_update:
+            if len(self._window) == c.measurements_per_update:
                 try:
                     self._step()
                 except FilterDivergence as e:
                     self._log_reset(f"filter diverged at t = {m.t:.1f} s: {e}; reset to the priors")
                     self._start(m)
+
+    def _confirmed(self, run: list[Measurement], m: Measurement, follows) -> bool:
+        """Add m to a run of refused measurements (restarted unless ``follows(last of run, m)``);
+        True when the run reaches jump_confirmations (the run is then emptied)."""
+        if run and not follows(run[-1], m):
+            run.clear()
+        run.append(m)
+        if len(run) < self.config.jump_confirmations:
+            return False
+        run.clear()
+        return True
+
+    def _actuators_plausible(self, a: Measurement, b: Measurement) -> bool:
+        """b's actuator read-outs reachable from a's within the servo rate limits (times the margin)."""
+        dt = b.t - a.t
+        limit = self._actuator_rate_max
+        jump = np.asarray(b.actuators, dtype=float) - np.asarray(a.actuators, dtype=float)
+        return bool(dt > 0 and np.all(np.abs(np.asarray(b.actuator_rates, dtype=float)) <= limit)
+                    and np.all(np.abs(jump) <= limit * dt))
 
     def _log_reset(self, reason: str) -> None:
         self.n_resets += 1
@@ -212,6 +275,7 @@ class FlowEstimator:
         self.running = True
         self._track = [m]           # actuator readings from the filter time on
         self._window = []           # measurements for the next filter step
+        self._gated_in_a_row = 0
         self._t = m.t
 
     def _step(self) -> None:
@@ -227,11 +291,23 @@ class FlowEstimator:
         euler = quat_to_euler(np.array([m.q for m in window]))
         euler = euler[0] + wrap(euler - euler[0])              # unwrapped about the first
         z = np.concatenate((euler.mean(axis=0), mid.omega, [np.mean([m.depth for m in window])]))
-        innovation = self.ukf.update(z, lambda X: measure(X, L), self.R, measurement_diff)
-        i = self.n_updates % self.config.nis_window
-        self._nis[i] = self.last_nis = innovation.nis
-        self._nu2[i] = innovation.nu ** 2 / np.diag(innovation.S)
-        self.n_updates += 1
+        innovation = self.ukf.update(z, lambda X: measure(X, L), self.R, measurement_diff, self._gate)
+        self.last_nis = innovation.nis
+        if innovation.accepted:
+            i = self.n_updates % self.config.nis_window
+            self._nis[i] = innovation.nis
+            self._nu2[i] = innovation.nu ** 2 / np.diag(innovation.S)
+            self.n_updates += 1
+            self._gated_in_a_row = 0
+        else:
+            self.n_gated += 1
+            self._gated_in_a_row += 1
+            if self._gated_in_a_row >= self.config.max_gated_steps:
+                self._log_reset(f"{self._gated_in_a_row} filter steps in a row gated at t = {mid.t:.1f} s (NIS "
+                                f"{innovation.nis:.3g} > {self._gate:.3g}): vehicle states restarted")
+                self._dead_reckon(dt, self.ukf.x[L.q], self.ukf.x[L.depth])
+                self._restart(window[-1])
+                return
         self._t = mid.t
         self._track = self._track[k:]
         self._window = []
@@ -270,13 +346,14 @@ class FlowEstimator:
     def _diagnostics(self, min_eig: float, condition: float) -> Diagnostics:
         w = min(self.n_updates, self.config.nis_window)
         return Diagnostics(
-            running=self.running, n_updates=self.n_updates,
+            running=self.running, n_updates=self.n_updates, n_gated=self.n_gated,
             n_dropped_nonfinite=self.n_dropped_nonfinite, n_dropped_out_of_order=self.n_dropped_out_of_order,
+            n_rejected_stamp=self.n_rejected_stamp, n_rejected_actuators=self.n_rejected_actuators,
             n_resets=self.n_resets, last_reset_reason=self.last_reset_reason,
-            nis=float(self._nis[(self.n_updates - 1) % self.config.nis_window]) if w else math.nan,
-            nis_mean=float(np.nanmean(self._nis)) if w else math.nan,
+            nis=float(self.last_nis) if math.isfinite(self.last_nis) else None,
+            nis_mean=float(np.nanmean(self._nis)) if w else None,
             nis_bounds=nis_bounds(max(w, 1)),
-            innovation_rms=np.sqrt(np.nanmean(self._nu2, axis=0)) if w else np.full(N_MEAS, math.nan),
+            innovation_rms=np.sqrt(np.nanmean(self._nu2, axis=0)) if w else None,
             cov_min_eig=float(min_eig), cov_condition=float(condition), gps_cycles=self.current.cycles)
 
 

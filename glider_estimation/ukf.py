@@ -63,11 +63,13 @@ def cholesky(P: np.ndarray) -> np.ndarray:
 
 @dataclass(frozen=True)
 class Innovation:
-    """One measurement update: residual nu = z [-] z_hat, its covariance S and nu^T S^-1 nu (NIS)."""
+    """One measurement update: residual nu = z [-] z_hat, its covariance S and nu^T S^-1 nu (NIS);
+    ``accepted`` False when the gate refused it (the state left as predicted)."""
 
     nu: np.ndarray
     S: np.ndarray
     nis: float
+    accepted: bool = True
 
 
 class UnscentedKalmanFilter:
@@ -112,8 +114,11 @@ class UnscentedKalmanFilter:
         self._set(x, (self.Wc[:, None] * dX).T @ dX + Q)
 
     def update(self, z: np.ndarray, hx: Callable[[np.ndarray], np.ndarray], R: np.ndarray,
-               z_diff: Diff = vector_diff) -> Innovation:
-        """Measurement update with z = hx(x) + noise of covariance R; returns the innovation."""
+               z_diff: Diff = vector_diff, gate: float = np.inf) -> Innovation:
+        """Measurement update with z = hx(x) + noise of covariance R; returns the innovation.
+
+        An innovation whose NIS exceeds ``gate`` (a chi-square quantile of the measurement
+        dimension) is refused: x and P stay as predicted and the Innovation says ``accepted=False``."""
         L = cholesky(self.P)
         X, dX = self.sigma_points(L)
         Z = hx(X)
@@ -123,12 +128,15 @@ class UnscentedKalmanFilter:
         S = Pzz + R
         nu = z_diff(z, z_hat)
         S_factor = (cholesky(S), True)
+        nis = float(nu @ scipy.linalg.cho_solve(S_factor, nu))
+        if not nis <= gate:
+            return Innovation(nu, S, nis, accepted=False)
         K = scipy.linalg.cho_solve(S_factor, Pxz.T).T                  # K = Pxz S^-1
         H = scipy.linalg.cho_solve((L, True), Pxz).T                   # H = Pxz^T P^-1
         R_eff = S - H @ self.P @ H.T
         I_KH = np.eye(self.n) - K @ H
         self._set(self.add(self.x, K @ nu), I_KH @ self.P @ I_KH.T + K @ (0.5 * (R_eff + R_eff.T)) @ K.T)
-        return Innovation(nu, S, float(nu @ scipy.linalg.cho_solve(S_factor, nu)))
+        return Innovation(nu, S, nis)
 
     def _set(self, x: np.ndarray, P: np.ndarray) -> None:
         """Accept a new state and covariance (symmetrised) only if the covariance is SPD."""

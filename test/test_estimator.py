@@ -411,9 +411,10 @@ def test_a_broken_covariance_resets_with_a_reason_and_a_gap_restarts_the_vehicle
     for m in dive[205:300]:
         est.update(m)
     theta = est.estimate().flow_params.copy()
-    est.update(dataclasses.replace(dive[400], t=dive[300].t + 60.0))
+    for i, m in enumerate(dive[400:405]):             # a gap is believed when 5 measurements in a row confirm it
+        est.update(dataclasses.replace(m, t=dive[300].t + 60.0 + 0.1 * i))
     d = est.estimate().diagnostics
-    assert d.n_resets == 2 and "gap of 60" in d.last_reset_reason
+    assert d.n_resets == 2 and "gap of 60" in d.last_reset_reason and d.n_rejected_stamp == 4
     np.testing.assert_array_equal(est.estimate().flow_params, theta)     # the parameters are kept
 
 
