@@ -8,6 +8,7 @@ nesting deeper than MAX_YAML_DEPTH, no empty document).
 from __future__ import annotations
 
 import math
+import os
 from pathlib import Path
 from typing import Any
 
@@ -71,6 +72,36 @@ def check_positive(name: str, x: float, allow_zero: bool = False) -> None:
         raise ConfigError(name, f"must be {'>= 0' if allow_zero else '> 0'}, got {x}")
 
 
+def check_range(name: str, value: Any, lo: float = -math.inf, hi: float = math.inf, unit: str = "",
+                lo_open: bool = False, hi_open: bool = False) -> None:
+    """``value`` (a number, or every entry of an array) within [lo, hi] (an open end with ``lo_open`` /
+    ``hi_open``), or ConfigError naming ``name`` with the range and the offending value."""
+    a = np.asarray(value, dtype=float)
+    bad = (a < lo) | (a > hi) | ((a == lo) & lo_open) | ((a == hi) & hi_open)
+    if np.any(bad):
+        x = a[bad].flat[0]
+        if math.isinf(hi):
+            rng = f"{'>' if lo_open else '>='} {lo:g}"
+        elif math.isinf(lo):
+            rng = f"{'<' if hi_open else '<='} {hi:g}"
+        else:
+            rng = f"in {'(' if lo_open else '['}{lo:g}, {hi:g}{')' if hi_open else ']'}"
+        what = "must be" if a.ndim == 0 else "must have every entry"
+        raise ConfigError(name, f"{what} {rng}{' ' + unit if unit else ''}, got {x:g}")
+
+
+def as_real_array(name: str, value: Any, what: str, finite: bool = True) -> np.ndarray:
+    """A real (integer or float) array as float, finite unless ``finite`` is false; ConfigError naming ``name``
+    for strings, complex, booleans, objects or non-finite entries (``what`` names the array in the message)."""
+    a = np.asarray(value)
+    if a.dtype.kind not in "iuf":
+        raise ConfigError(name, f"{what} must hold real numbers, got dtype {a.dtype}")
+    a = a.astype(float)
+    if finite and not np.all(np.isfinite(a)):
+        raise ConfigError(name, f"{what} contains non-finite values")
+    return a
+
+
 def check_spd(name: str, a: np.ndarray, semi: bool = False) -> None:
     """Symmetric positive definite (or semi-definite with ``semi``), or ConfigError."""
     kind = "positive semi-definite" if semi else "positive definite"
@@ -80,6 +111,24 @@ def check_spd(name: str, a: np.ndarray, semi: bool = False) -> None:
     lowest = np.linalg.eigvalsh(a).min()
     if lowest < -1e-12 * scale if semi else lowest <= 0:
         raise ConfigError(name, f"must be symmetric {kind} (lowest eigenvalue {lowest:.3g})")
+
+
+def check_output(name: str, path: str | Path, folder: bool = False) -> Path:
+    """An output file (or, with ``folder``, a folder) that can be written: its folder is created if missing;
+    ConfigError naming ``name`` (the option) if the path names a folder (a file), or cannot be written."""
+    path = Path(path)
+    where = path if folder else path.parent
+    if folder and path.exists() and not path.is_dir():
+        raise ConfigError(name, f"{path} exists and is not a folder")
+    if not folder and path.is_dir():
+        raise ConfigError(name, f"{path} is a folder, not a file")
+    try:
+        where.mkdir(parents=True, exist_ok=True)
+    except OSError as e:
+        raise ConfigError(name, f"cannot create the folder {where}: {e.strerror or e}") from None
+    if not os.access(where, os.W_OK | os.X_OK) or (path.exists() and not os.access(path, os.W_OK)):
+        raise ConfigError(name, f"{path if path.exists() else where} is not writable")
+    return path
 
 
 def ros_parameters(doc: Any, source: str) -> dict[str, Any]:
@@ -97,20 +146,26 @@ def read_text(path: str | Path, what: str, field_name: str | None = None, max_by
     the path) otherwise: missing, not a regular file (a FIFO, a folder, a device), too large, not UTF-8."""
     path = Path(path)
     name = field_name or str(path)
+    subject = _subject(path, what, name)
     try:
         if not path.is_file():
-            raise ConfigError(name, f"{what} {path}: " + ("not a regular file" if path.exists() else "no such file"))
+            raise ConfigError(name, f"{subject}: " + ("not a regular file" if path.exists() else "no such file"))
         size = path.stat().st_size
         if size > max_bytes:
-            raise ConfigError(name, f"{what} {path}: {size} bytes, more than the {max_bytes} allowed")
+            raise ConfigError(name, f"{subject}: {size} bytes, more than the {max_bytes} allowed")
         data = path.read_bytes()
     except OSError as e:
-        raise ConfigError(name, f"cannot read {what} {path}: {e.strerror or e}") from None
+        raise ConfigError(name, f"cannot read {subject}: {e.strerror or e}") from None
     try:
         return data.decode("utf-8")
     except UnicodeDecodeError as e:
-        raise ConfigError(name, f"{what} {path} is not UTF-8 text (byte {e.start}: {data[e.start:e.start + 1]!r})"
+        raise ConfigError(name, f"{subject} is not UTF-8 text (byte {e.start}: {data[e.start:e.start + 1]!r})"
                           ) from None
+
+
+def _subject(path: Path, what: str, field_name: str) -> str:
+    """How a message names the file: ``what`` and the path, unless the field already names the path."""
+    return what if str(path) in field_name else f"{what} {path}"
 
 
 class _StrictLoader(yaml.SafeLoader):
@@ -154,7 +209,8 @@ def read_yaml(path: str | Path, what: str, field_name: str | None = None) -> Any
     """The YAML document in ``path`` (read_text, parse_yaml); an empty document (nothing, or only comments)
     is refused too. ConfigError names ``field_name`` (default the path)."""
     name = field_name or str(path)
-    doc = parse_yaml(read_text(path, what, name), f"{what} {path}", name)
+    subject = _subject(Path(path), what, name)
+    doc = parse_yaml(read_text(path, what, name), subject, name)
     if doc is None:
-        raise ConfigError(name, f"{what} {path} is empty")
+        raise ConfigError(name, f"{subject} is empty")
     return doc

@@ -22,6 +22,8 @@ Keys are refused if unknown; a bad value raises ``ConfigError`` naming it
 from __future__ import annotations
 
 import math
+import zipfile
+import zlib
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Mapping, Sequence
@@ -30,7 +32,13 @@ import numpy as np
 
 from glider_sim.jit import njit
 from glider_sim.errors import ConfigError
-from glider_sim.checks import as_float, as_matrix3, as_vector, check_positive, read_yaml
+from glider_sim.checks import as_float, as_matrix3, as_real_array, as_vector, check_positive, check_range, read_yaml
+
+
+MIN_CORE_RADIUS = 1.0           # m: a vortex narrower than a glider is outside a model that samples the flow at its CB
+MIN_PERIOD = 1.0                # s, of a tidal flow
+MAX_GRID_BYTES = 2 ** 30        # an .npz grid, on disk and uncompressed
+MAX_GRID_POINTS = 10 ** 7       # nodes of a grid (all axes together)
 
 
 @dataclass(frozen=True)
@@ -92,6 +100,7 @@ class TidalFlow(Flow):
         self.V_amp = as_vector(f"{name}.V_amp", V_amp)
         self.period = as_float(f"{name}.period", period)
         check_positive(f"{name}.period", self.period)
+        check_range(f"{name}.period", self.period, MIN_PERIOD, unit="s")
         self.phase = as_float(f"{name}.phase", phase)
         self._omega = 2.0 * math.pi / self.period
         self._dV_amp = self._omega * self.V_amp       # amplitude of dV/dt, m/s^2
@@ -166,6 +175,8 @@ class VortexFlow(Flow):
         self.circulation = as_float(f"{name}.circulation", circulation)
         self.core_radius = as_float(f"{name}.core_radius", core_radius)
         check_positive(f"{name}.core_radius", self.core_radius)
+        check_range(f"{name}.core_radius", self.core_radius, MIN_CORE_RADIUS, unit="m (the vortex must be wider "
+                    "than the glider)")
         self._k = self.circulation / (2.0 * math.pi * self.core_radius**2)
 
     def sample(self, X, t) -> FlowSample:
@@ -223,7 +234,7 @@ class SumFlow(Flow):
 
 def _axis(name: str, key: str, a: Any) -> np.ndarray:
     """A 1-D strictly increasing finite axis of at least 2 points."""
-    a = np.ascontiguousarray(a, dtype=float)
+    a = np.ascontiguousarray(as_real_array(name, a, f"array '{key}'", finite=False))
     if a.ndim != 1 or a.size < 2 or not np.all(np.isfinite(a)) or not np.all(np.diff(a) > 0):
         raise ConfigError(name, f"array '{key}' must be 1-D, finite, strictly increasing, "
                           f"with at least 2 points (got shape {a.shape})")
@@ -246,7 +257,7 @@ class GridFlow(Flow):
     def __init__(self, xi, eta, zeta, V, t=None, name: str = "flow"):
         self.xi, self.eta, self.zeta = (_axis(name, k, a) for k, a in (("xi", xi), ("eta", eta), ("zeta", zeta)))
         nxi, neta, nzeta = len(self.xi), len(self.eta), len(self.zeta)
-        V = np.asarray(V, dtype=float)
+        V = as_real_array(name, V, "array 'V'")
         if t is None:
             if V.shape != (nxi, neta, nzeta, 3):
                 raise ConfigError(name, f"array 'V' must have shape (nxi, neta, nzeta, 3) = "
@@ -270,17 +281,30 @@ class GridFlow(Flow):
     def from_file(cls, path: str | Path, name: str = "flow") -> "GridFlow":
         """Read an ``.npz`` with arrays xi, eta, zeta, V and optional t."""
         allowed = ("xi", "eta", "zeta", "t", "V")
+        size = Path(path).stat().st_size
+        if size > MAX_GRID_BYTES:
+            raise ConfigError(name, f"grid file {str(path)!r}: {size} bytes, more than the {MAX_GRID_BYTES} allowed")
         try:
-            with np.load(path, allow_pickle=False) as data:
+            data = np.load(path, allow_pickle=False)
+            if not isinstance(data, np.lib.npyio.NpzFile):
+                raise ValueError("not an .npz archive of named arrays")
+            with data:
+                unpacked = sum(info.file_size for info in data.zip.infolist())
+                if unpacked > MAX_GRID_BYTES:
+                    raise ValueError(f"{unpacked} bytes uncompressed, more than the {MAX_GRID_BYTES} allowed")
                 arrays = {k: data[k] for k in data.files}
-        except (OSError, ValueError) as e:
-            raise ConfigError(name, f"cannot read grid file {str(path)!r}: {e}") from None
+        except (OSError, ValueError, EOFError, KeyError, zipfile.BadZipFile, zlib.error) as e:
+            reason = str(e).splitlines()[0] if str(e) else type(e).__name__
+            raise ConfigError(name, f"cannot read grid file {str(path)!r}: {reason}") from None
         for k in arrays:
             if k not in allowed:
                 raise ConfigError(name, f"{path}: unknown array {k!r} (allowed: {', '.join(allowed)})")
         for k in ("xi", "eta", "zeta", "V"):
             if k not in arrays:
                 raise ConfigError(name, f"{path}: array {k!r} missing (needs xi, eta, zeta, V; t optional)")
+        points = int(np.prod([arrays[k].size for k in ("xi", "eta", "zeta", "t") if k in arrays]))
+        if points > MAX_GRID_POINTS:
+            raise ConfigError(name, f"{path}: {points} grid nodes, more than the {MAX_GRID_POINTS} allowed")
         return cls(**arrays, name=name)
 
     def sample(self, X, t) -> FlowSample:
@@ -345,10 +369,11 @@ def make_flow(spec: Mapping[str, Any], base_dir: Path | None = None) -> Flow:
     return _build(spec, base_dir, "flow")
 
 
-def load_flow(path: str | Path) -> Flow:
-    """Build a flow from a YAML file holding one spec mapping (files relative to it)."""
+def load_flow(path: str | Path, name: str = "flow") -> Flow:
+    """Build a flow from a YAML file holding one spec mapping (files relative to it); ConfigError names
+    ``name`` and the key (a scenario's flow file: ``flow (../flows/x.yaml).V``)."""
     path = Path(path)
-    return make_flow(read_yaml(path, "flow file"), path.parent)
+    return _build(read_yaml(path, "flow file", name), path.parent, name)
 
 
 def _build(spec: Any, base_dir: Path | None, name: str) -> Flow:

@@ -17,12 +17,15 @@ from typing import Any
 
 import numpy as np
 
-from .errors import ConfigError
-from .frames import quat_to_euler
+from .errors import NumericalError
+from .flow import Flow
+from .frames import quat_to_euler, quat_to_rot
 from .integrate import Plant
-from .model import ENERGY, QUAT
-from .scenario import Scenario
+from .model import ENERGY, POS, QUAT, VEL
+from .scenario import MAX_DEPTH, Scenario, steps_between
 from .simulation import Simulation
+
+MAX_SPEED = 10.0         # m/s through the water: beyond any glider's (they fly at 0.2-1 m/s)
 
 CSV_COLUMNS = ("t,xi,eta,zeta,q_w,q_x,q_y,q_z,u,v,w,p,q,r,r_px,mu,rdot_px,mudot,m_b,"
                "phi,theta,psi,V,alpha,beta,energy").split(",")
@@ -41,11 +44,35 @@ class Result:
 
 
 def every(rate: float, dt: float, name: str) -> int:
-    """Steps between two samples at ``rate`` Hz; the period must be a multiple of dt."""
-    k = max(1, int(round(1.0 / (rate * dt))))
-    if abs(k * dt * rate - 1.0) > 1e-6:
-        raise ConfigError(name, f"1/{name} must be a multiple of dt = {dt} s, got {rate} Hz")
-    return k
+    """Steps between two samples at ``rate`` Hz; the period must be a multiple of dt (else ConfigError)."""
+    return steps_between(name, rate, dt)
+
+
+def check_physical(t: float, X: np.ndarray, v_r: np.ndarray, hull_diameter: float, what: str = "the glider") -> None:
+    """NumericalError (one line: the time and the problem) unless the position X (NED, m) and the flow-relative
+    velocity v_r (m/s) are finite and physical: in the water (no higher than one hull diameter above the
+    surface, M13), no deeper than the deepest ocean, slower than MAX_SPEED through the water. Checked once
+    per output row, so a run that blows up or flies out of the sea stops there instead of writing it."""
+    with np.errstate(all="ignore"):
+        speed = float(np.linalg.norm(v_r))
+    if not (np.all(np.isfinite(X)) and np.isfinite(speed)):
+        problem = f"non-finite state (position {np.array2string(np.asarray(X), precision=4)}, speed {speed:.4g} m/s)"
+    elif X[2] < -hull_diameter:
+        problem = (f"{what} is {-X[2]:.4g} m above the sea surface, more than one hull diameter "
+                   f"({hull_diameter:g} m, M13): it has left the water")
+    elif X[2] > MAX_DEPTH:
+        problem = f"{what} is {X[2]:.4g} m deep, deeper than the deepest ocean ({MAX_DEPTH:g} m)"
+    elif speed > MAX_SPEED:
+        problem = f"{what} moves at {speed:.4g} m/s through the water, beyond any glider's ({MAX_SPEED:g} m/s)"
+    else:
+        return
+    raise NumericalError(f"unphysical state at t = {t:.3f} s: {problem}; the simulation is stopped")
+
+
+def flow_relative_velocity(flow: Flow, t: float, x: np.ndarray) -> np.ndarray:
+    """The full model's flow-relative velocity (NED, m/s) at state x (19,): R v - V_f(X, t)."""
+    with np.errstate(all="ignore"):          # a blown-up state is reported by check_physical, not warned of
+        return quat_to_rot(x[QUAT]) @ x[VEL] - flow.velocity(x[None, POS], t)[0]
 
 
 def run_scenario(scn: Scenario, controller=None, estimator=None) -> Result:
@@ -69,6 +96,8 @@ def run_scenario(scn: Scenario, controller=None, estimator=None) -> Result:
         elif controller is None and scn.schedule:
             sim.set_setpoint(scn.setpoint_at(sim.t))
         if i % out_k == 0:
+            check_physical(sim.t, sim.x[POS], flow_relative_velocity(scn.flow, sim.t, sim.x),
+                           scn.params.vehicle.hull_diameter)
             times.append(sim.t)
             states.append(sim.x.copy())
             setpoints.append(sim.setpoint.copy())

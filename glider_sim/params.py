@@ -17,8 +17,51 @@ from typing import Any, Mapping
 
 import numpy as np
 
-from .checks import as_float, as_matrix3, as_vector, check_positive, check_spd, read_yaml, ros_parameters
+from .checks import as_float, as_matrix3, as_vector, check_positive, check_range, check_spd, read_yaml, ros_parameters
 from .errors import ConfigError
+
+
+# ---------------------------------------------------------------- physical ranges
+
+# (lo, hi, unit, lo_open) of each field, entries of vectors and matrices alike: wide enough for any glider
+# (a 50 kg coastal glider to a 1000 kg one), narrow enough that the numerics stay finite.
+MASS = (0.0, 1e4, "kg", True)
+GAIN = (-1e6, 1e6, "", False)
+_VEHICLE_RANGES = {
+    "mbar": MASS, "m_rb": MASS, "m_p": MASS, "m_b0": MASS,
+    "r_rb": (-10.0, 10.0, "m", False), "R_p": (0.0, 10.0, "m", False),
+    "J_rb": (-1e6, 1e6, "kg m^2", False), "M_f": (-1e6, 1e6, "kg", False), "J_f": (-1e6, 1e6, "kg m^2", False),
+    "C_f": (-1e6, 1e6, "kg m", False),
+    **{k: GAIN for k in ("K_L0", "K_L", "K_beta", "K_M0", "K_M", "K_q", "K_MY", "K_r", "K_MR", "K_p")},
+    "K_D0": (0.0, 1e6, "", False), "K_D": (0.0, 1e6, "", False),
+    "d_v": (0.0, 1e6, "N s/m", False), "d_w": (0.0, 1e6, "N m s", False),
+    "hull_diameter": (0.0, 10.0, "m", True),
+    "rho": (0.0, 2000.0, "kg/m^3", True),
+    "g": (0.0, 100.0, "m/s^2", False),   # 0 for the physics checks (MODEL.md T1); a flying glider: flight_checks
+}
+_ACTUATOR_RANGES = {
+    "r_px_min": (-1.0, 1.0, "m", False), "r_px_max": (-1.0, 1.0, "m", False),
+    "r_px_rate_max": (0.0, 10.0, "m/s", True), "r_px_accel_max": (0.0, 100.0, "m/s^2", True),
+    "mu_rate_max": (0.0, 100.0, "rad/s", True), "mu_accel_max": (0.0, 1000.0, "rad/s^2", True),
+    "m_b_min": (-1e4, 1e4, "kg", False), "m_b_max": (-1e4, 1e4, "kg", False),
+    "mdot_b_max": (0.0, 100.0, "kg/s", True), "pump_time_constant": (0.0, 1e4, "s", True),
+    "hotel_power": (0.0, 1e4, "W", False),
+}
+_SENSOR_RANGES = {
+    "attitude_noise": (0.0, math.pi, "rad", False), "gyro_noise": (0.0, 10.0, "rad/s", False),
+    "accel_noise": (0.0, 100.0, "m/s^2", False), "depth_noise": (0.0, 1000.0, "m", False),
+    "gps_noise": (0.0, 1e4, "m", False),
+    "attitude_bias": (-math.pi, math.pi, "rad", False), "gyro_bias": (-10.0, 10.0, "rad/s", False),
+    "depth_bias": (-1000.0, 1000.0, "m", False), "actuator_bias": (-10.0, 10.0, "m, rad, kg", False),
+    "imu_rate": (0.0, 1000.0, "Hz", True), "pressure_rate": (0.0, 1000.0, "Hz", True),
+    "gps_rate": (0.0, 1000.0, "Hz", True), "gps_max_depth": (0.0, 1000.0, "m", True),
+    "p_atm": (0.0, 1e7, "Pa", True),
+}
+
+
+def _check_ranges(obj, ranges) -> None:
+    for name, (lo, hi, unit, lo_open) in ranges.items():
+        check_range(name, getattr(obj, name), lo, hi, unit, lo_open=lo_open)
 
 
 # ---------------------------------------------------------------- dataclasses
@@ -66,6 +109,7 @@ class Vehicle:
             check_positive(name, getattr(self, name))
         for name in ("R_p", "g", "d_v", "d_w", "K_D0", "K_D"):
             check_positive(name, getattr(self, name), allow_zero=True)
+        _check_ranges(self, _VEHICLE_RANGES)
         check_spd("J_rb", self.J_rb)
         # Added mass may be singular (a sphere has J_f = 0, a body of revolution no added roll
         # inertia), never indefinite; the total Mtot of M6 stays definite through J_rb and m.
@@ -115,6 +159,7 @@ class Actuators:
             if not 0 < x <= 1:
                 raise ConfigError(name, f"must be in (0, 1], got {x}")
         check_positive("hotel_power", self.hotel_power, allow_zero=True)
+        _check_ranges(self, _ACTUATOR_RANGES)
 
 
 @dataclass(frozen=True, eq=False)
@@ -142,6 +187,7 @@ class Sensors:
             check_positive(name, getattr(self, name), allow_zero=True)
         for name in ("imu_rate", "pressure_rate", "gps_rate", "gps_max_depth", "p_atm"):
             check_positive(name, getattr(self, name))
+        _check_ranges(self, _SENSOR_RANGES)
 
 
 @dataclass(frozen=True, eq=False)
@@ -154,6 +200,11 @@ class GliderParams:
     sensors: Sensors = field(default_factory=Sensors)
 
     def __post_init__(self):
+        vp, ap = self.vehicle, self.actuators
+        for name, limit in (("m_b_min", ap.m_b_min), ("m_b_max", ap.m_b_max)):   # the absolute ballast travel
+            if not 0.0 <= vp.m_b0 + limit <= vp.mbar:
+                raise ConfigError(name, f"the absolute ballast m_b0 + {name} = {vp.m_b0:g} + ({limit:g}) = "
+                                  f"{vp.m_b0 + limit:g} kg must be within [0, mbar = {vp.mbar:g}] kg")
         key = tuple((name, tuple(v) if isinstance(v, list) else v) for name, v in self.flat().items())
         object.__setattr__(self, "_key", key)
         object.__setattr__(self, "_hash", hash(key))
@@ -201,9 +252,31 @@ _FIELD_GROUP = {f.name: g.name
                 for f in dataclasses.fields(g.default_factory)}
 
 
-def load_params(path: str | Path, overrides: Mapping[str, Any] | None = None) -> GliderParams:
-    """Read a vehicle file (ROS parameter-file form) and apply optional flat overrides."""
-    doc = read_yaml(path, "vehicle file")
-    values = dict(ros_parameters(doc, str(path)))
-    values.update(overrides or {})
-    return GliderParams().replace(values)
+def flight_checks(p: GliderParams) -> GliderParams:
+    """The ranges of a vehicle that flies (the files' and scenarios' vehicles; the dataclasses also allow the
+    limits the physics checks of MODEL.md use): gravity, parasitic drag and lift > 0. Returns ``p``."""
+    for name in ("g", "K_D0", "K_L"):
+        if not getattr(p.vehicle, name) > 0:
+            raise ConfigError(name, f"must be > 0 for a glider that flies, got {getattr(p.vehicle, name):g}")
+    return p
+
+
+def load_params(path: str | Path, overrides: Mapping[str, Any] | None = None, name: str | None = None
+                ) -> GliderParams:
+    """Read a vehicle file (ROS parameter-file form) and apply optional flat overrides. A bad value in the
+    file is a ConfigError naming ``name`` (default ``vehicle (<path>)``) and the key, e.g.
+    ``vehicle (config/x.yaml).K_D``; a bad override ``vehicle_overrides.<key>``."""
+    name = name or f"vehicle ({path})"
+    doc = read_yaml(path, "vehicle file", name)
+    try:
+        params = flight_checks(GliderParams().replace(dict(ros_parameters(doc, name))))
+    except ConfigError as e:
+        if e.field == name:
+            raise
+        raise ConfigError(f"{name}.{e.field}", str(e).split(": ", 1)[-1]) from None
+    if not overrides:
+        return params
+    try:
+        return flight_checks(params.replace(overrides))
+    except ConfigError as e:
+        raise ConfigError(f"vehicle_overrides.{e.field}", str(e).split(": ", 1)[-1]) from None

@@ -11,7 +11,7 @@ node reads its initial state and flow through the same ``initial_state`` and
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any, Callable, Mapping
 
@@ -22,8 +22,8 @@ from .flow import Flow, load_flow, make_flow
 from .frames import euler_to_quat, quat_to_rot
 from .model import M_B, MU, N_STATE, OMEGA, POS, QUAT, R_PX, VEL
 from .errors import ConfigError
-from .checks import as_float, as_seed, as_vector, read_yaml
-from .params import GliderParams, load_params
+from .checks import as_float, as_seed, as_vector, check_range, read_yaml
+from .params import GliderParams, flight_checks, load_params
 from .share import share_dir
 
 ACTUATOR_MODES = ("hold", "schedule", "controller")
@@ -32,6 +32,16 @@ _KEYS = {"vehicle", "vehicle_overrides", "truth_overrides", "flow", "initial", "
          "zero_noise", "description"}
 _INITIAL_KEYS = {"position", "euler_deg", "velocity", "velocity_frame", "angular_velocity", "actuators"}
 STILL_WATER = {"type": "uniform", "V": [0.0, 0.0, 0.0]}
+
+# The time grid's bounds: a run never takes more than MAX_STEPS RK4 steps nor writes more than MAX_ROWS rows.
+DT_RANGE = (1e-3, 10.0)            # s, the RK4 step
+MAX_STEPS = 10 ** 8                # RK4 steps of a run (116 days at dt = 0.1 s)
+STEPS_PER_WALL_S = 2e4             # roughly what the headless loop does on one core (README), for messages
+MAX_ROWS = 10 ** 6                 # output rows of a run
+RATE_RANGE = (1e-6, 1000.0)        # Hz, output_rate and estimator_rate
+CONTROL_RATE_RANGE = (0.1, 100.0)  # Hz, control_rate (the controller's LQR design range)
+MAX_DEPTH = 11000.0                # m, the deepest ocean
+MAX_RANGE = 2e7                    # m, horizontal distance from the origin (half the Earth's circumference)
 
 
 @dataclass(frozen=True, eq=False)
@@ -123,8 +133,8 @@ def flow_of(spec: Any, base: Path | None, name: str = "flow") -> Flow:
         return make_flow(spec, base)
     shipped = share_dir() / "config" / "flows" / f"{spec}.yaml"
     if spec and "/" not in spec and not spec.endswith(".yaml") and shipped.is_file():
-        return load_flow(shipped)
-    return load_flow(_resolve(spec, base, name))
+        return load_flow(shipped, f"{name} ({spec})")
+    return load_flow(_resolve(spec, base, name), f"{name} ({spec})")
 
 
 def initial_state(spec: Mapping[str, Any], params: GliderParams, flow: Flow,
@@ -135,6 +145,9 @@ def initial_state(spec: Mapping[str, Any], params: GliderParams, flow: Flow,
     in errors."""
     x0 = np.zeros(N_STATE)
     x0[POS] = as_vector(key("position"), spec.get("position", [0.0, 0.0, 0.0]))
+    check_range(key("position"), x0[:2], -MAX_RANGE, MAX_RANGE, "m (north, east)")
+    check_range(key("position"), x0[2], -params.vehicle.hull_diameter, MAX_DEPTH,
+                "m of depth (from one hull diameter above the surface to the deepest ocean)")
     euler = np.radians(as_vector(key("euler_deg"), spec.get("euler_deg", [0.0, 0.0, 0.0])))
     x0[QUAT] = euler_to_quat(*euler)
     x0[OMEGA] = as_vector(key("angular_velocity"), spec.get("angular_velocity", [0.0, 0.0, 0.0]))
@@ -153,11 +166,13 @@ def initial_state(spec: Mapping[str, Any], params: GliderParams, flow: Flow,
 def parse_scenario(doc: Any, base: Path | None = None, path: Path | None = None) -> Scenario:
     """Validate a scenario mapping; files are resolved relative to ``base``, then the share dir."""
     doc = _mapping("scenario", doc, _KEYS)
-    vehicle_file = _resolve(doc.get("vehicle", "config/glider.yaml"), base, "vehicle")
+    vehicle = doc.get("vehicle", "config/glider.yaml")
+    vehicle_file = _resolve(vehicle, base, "vehicle")
     overrides = dict(_mapping("vehicle_overrides", doc.get("vehicle_overrides")))
     truth = dict(_mapping("truth_overrides", doc.get("truth_overrides")))
-    model_params = _prefixed("vehicle_overrides", lambda: load_params(vehicle_file, overrides))
-    params = _prefixed("truth_overrides", lambda: model_params.replace(truth)) if truth else model_params
+    model_params = load_params(vehicle_file, overrides, name=f"vehicle ({vehicle})")
+    params = _prefixed("truth_overrides", lambda: flight_checks(model_params.replace(truth))) if truth \
+        else model_params
 
     flow_spec = doc.get("flow", STILL_WATER)
     flow = flow_of(flow_spec, base)
@@ -187,13 +202,13 @@ def parse_scenario(doc: Any, base: Path | None = None, path: Path | None = None)
     elif "schedule" in act:
         raise ConfigError("actuators.schedule", "only allowed with mode: schedule")
 
-    duration = _positive("duration", doc.get("duration", 3600.0))
-    dt = _positive("dt", doc.get("dt", 0.1))
-    if abs(round(duration / dt) * dt - duration) > 1e-9 * duration:
-        raise ConfigError("dt", f"must divide duration {duration} s, got {dt}")
-    output_rate = _positive("output_rate", doc.get("output_rate", 1.0))
-    control_rate = _positive("control_rate", doc.get("control_rate", 1.0))
-    estimator_rate = _positive("estimator_rate", doc.get("estimator_rate", 10.0))
+    dt = as_float("dt", doc.get("dt", 0.1))
+    check_range("dt", dt, *DT_RANGE, "s (the RK4 step)")
+    output_rate = _rate("output_rate", doc.get("output_rate", 1.0), RATE_RANGE)
+    duration = check_duration("duration", doc.get("duration", 3600.0), dt, output_rate)
+    control_rate = _rate("control_rate", doc.get("control_rate", 1.0), CONTROL_RATE_RANGE)
+    estimator_rate = _rate("estimator_rate", doc.get("estimator_rate", 10.0), RATE_RANGE)
+    steps_between("output_rate", output_rate, dt)
     seed = as_seed("seed", doc.get("seed", 0))
     zero_noise = doc.get("zero_noise", False)
     if not isinstance(zero_noise, bool):
@@ -209,6 +224,45 @@ def parse_scenario(doc: Any, base: Path | None = None, path: Path | None = None)
                     duration=duration, dt=dt, output_rate=output_rate, control_rate=control_rate,
                     estimator_rate=estimator_rate, seed=seed, zero_noise=zero_noise, actuator_mode=mode,
                     schedule=tuple(schedule), mission=mission, estimator=estimator, flow_spec=flow_spec)
+
+
+def _rate(name: str, value: Any, bounds: tuple[float, float]) -> float:
+    x = as_float(name, value)
+    check_range(name, x, *bounds, "Hz")
+    return x
+
+
+def steps_between(name: str, rate: float, dt: float) -> int:
+    """RK4 steps between two samples at ``rate`` Hz; ConfigError unless 1/rate is a multiple of dt."""
+    ratio = 1.0 / (rate * dt)
+    k = max(1, round(ratio)) if math.isfinite(ratio) and ratio <= MAX_STEPS else 0
+    if not k or abs(k * dt * rate - 1.0) > 1e-6:
+        raise ConfigError(name, f"1/{name} must be a multiple of dt = {dt:g} s (at most {MAX_STEPS:.0e} steps), "
+                          f"got {rate:g} Hz")
+    return k
+
+
+def check_duration(name: str, value: Any, dt: float, output_rate: float) -> float:
+    """A run's duration (s): > 0, a multiple of dt, at most MAX_STEPS RK4 steps and MAX_ROWS output rows."""
+    duration = _positive(name, value)
+    steps = duration / dt
+    if steps > MAX_STEPS:
+        hours = steps / STEPS_PER_WALL_S / 3600.0
+        raise ConfigError(name, f"{duration:g} s at dt = {dt:g} s is {steps:.3g} RK4 steps, more than the "
+                          f"{MAX_STEPS:.0e} allowed (about {hours:.3g} h of wall time at "
+                          f"{STEPS_PER_WALL_S:.0e} steps/s): shorten it or raise dt")
+    if abs(round(steps) * dt - duration) > 1e-9 * duration:
+        raise ConfigError("dt", f"must divide {name} {duration:g} s, got {dt:g}")
+    rows = duration * output_rate + 1
+    if rows > MAX_ROWS:
+        raise ConfigError(name, f"{duration:g} s at output_rate {output_rate:g} Hz is {rows:.3g} rows, more than "
+                          f"the {MAX_ROWS:.0e} allowed: lower output_rate")
+    return duration
+
+
+def with_duration(scn: Scenario, duration: Any, name: str = "--duration") -> Scenario:
+    """The scenario run for ``duration`` s instead (a command's ``--duration``), checked as the file's is."""
+    return replace(scn, duration=check_duration(name, duration, scn.dt, scn.output_rate))
 
 
 def _prefixed(prefix: str, build):

@@ -59,16 +59,23 @@ def test_a_bad_scenario_gets_one_line_naming_the_key_and_exit_2(tmp_path, change
 
 def test_a_run_that_blows_up_is_one_line_and_exit_1(tmp_path):
     doc = yaml.safe_load(SCENARIO.read_text())
-    doc["initial"]["velocity"] = [1e100, 0.0, 0.0]             # finite, so valid; drag overflows at once
+    doc["initial"]["angular_velocity"] = [1e100, 0.0, 0.0]     # finite, so valid; the first step overflows
     r = glider_sim("run", short_scenario(tmp_path, initial=doc["initial"]), "--out", tmp_path / "x.csv")
     assert r.returncode == 1 and "Traceback" not in r.stderr
     assert len(r.stderr.strip().splitlines()) == 1 and "non-finite state in the step after t = 0.000 s" in r.stderr
 
 
+def test_an_initial_speed_beyond_any_gliders_is_one_line_and_exit_1(tmp_path):
+    doc = yaml.safe_load(SCENARIO.read_text())
+    doc["initial"]["velocity"] = [1e100, 0.0, 0.0]             # finite, so valid; unphysical from the start
+    r = glider_sim("run", short_scenario(tmp_path, initial=doc["initial"]), "--out", tmp_path / "x.csv")
+    assert r.returncode == 1 and "Traceback" not in r.stderr
+    assert len(r.stderr.strip().splitlines()) == 1
+    assert "unphysical state at t = 0.000 s: the glider moves at 1e+100 m/s through the water" in r.stderr
+    assert not (tmp_path / "x.csv").exists()
+
+
 @pytest.mark.parametrize("change, message", [
-    # a negative total mass (ballast far below zero): the generalised mass of M6 is not positive definite
-    ({"vehicle_overrides": {"m_b_min": -100.0}, "initial": {"actuators": {"m_b": -60.0}}},
-     "not positive definite"),
     # the particle's glide: this set-point has no trim on the small-alpha branch
     ({"initial": {"actuators": {"r_px": -0.03, "mu": 0.0, "m_b": 1.25}}, "--model": "kinematic_particle"},
      "no trim on the small-alpha branch"),

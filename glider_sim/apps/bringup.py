@@ -44,13 +44,15 @@ from sensor_msgs.msg import JointState
 
 from glider_control.ros.controller_node import ControllerNode
 from glider_estimation.ros.estimator_node import EstimatorNode
-from glider_sim.errors import ConfigError
+from glider_sim.apps.checked import check_scenario
+from glider_sim.checks import check_output
+from glider_sim.errors import ConfigError, NumericalError
 from glider_sim.ros import convert as rc
 from glider_sim.ros.parameters import node_parameters
 from glider_sim.ros.recorder import Recorder
 from glider_sim.ros.simulator_node import Simulator
 from glider_sim.ros.spin import RELIABLE
-from glider_sim.scenario import Scenario, default_scenario_path, load_scenario
+from glider_sim.scenario import Scenario, default_scenario_path, load_scenario, with_duration
 
 NAMESPACE = "/glider"
 RECORDED_GLOBALS = ("/clock", "/diagnostics")
@@ -230,10 +232,13 @@ def main(argv=None) -> int:
     parser.add_argument("--no-estimator", action="store_true", help="leave the estimator out (faster)")
     args = parser.parse_args(argv)
     try:
-        scn = load_scenario(args.scenario or default_scenario_path())
-        duration = scn.duration if args.duration is None else args.duration
-        if not duration > 0:
-            raise ConfigError("--duration", f"must be > 0 s, got {duration}")
+        scn = check_scenario(load_scenario(args.scenario or default_scenario_path()))
+        if args.duration is not None:           # finite, > 0, within the step bound: it caps the run
+            scn = with_duration(scn, args.duration)
+        duration = scn.duration
+        check_output("--out", args.out, folder=True)
+        if (args.out / "bag").exists() and not (args.out / "bag" / "metadata.yaml").is_file():
+            raise ConfigError("--out", f"{args.out / 'bag'} exists and is not a bag; not replacing it")
         rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
         try:
             summary = run(scn, args.out, duration, args.storage, estimator=not args.no_estimator)
@@ -242,6 +247,9 @@ def main(argv=None) -> int:
     except ConfigError as e:
         print(f"bringup: error: {e}", file=sys.stderr)
         return 2
+    except NumericalError as e:        # valid input on which the numerics failed (a trim, a blow-up)
+        print(f"bringup: error: {e}", file=sys.stderr)
+        return 1
     print(f"bringup: {', '.join(summary['nodes'])}: simulated {summary['simulated_s']:.1f} s in "
           f"{summary['wall_s']:.1f} s wall = {summary['real_time_factor']:.1f}x real time; "
           f"bag {summary['bag']} ({sum(summary['counts'].values())} messages)")

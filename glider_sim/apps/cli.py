@@ -1,14 +1,16 @@
 """``glider-sim``: the headless command line (no ROS needed).
 
-    glider-sim run SCENARIO.yaml --out run.csv [--model full|dynamic_particle|kinematic_particle]
+    glider-sim run SCENARIO.yaml --out run.csv [--model full|dynamic_particle|kinematic_particle] [--duration S]
     glider-sim bench [--json FILE]
     glider-sim estimate SCENARIO.yaml --out est.csv      (the flow-gradient filter on simulated data)
     glider-sim compare SCENARIO.yaml --out DIR           (full vs particle models)
     glider-sim sweep SWEEP.yaml --out table.csv          (a parameter grid in parallel)
 
-A bad scenario gets one line naming the key, and exit code 2 (glider_sim.errors.ConfigError); a
-numerical failure (a state that blows up, a trim that does not converge, a mass matrix that is not
-positive definite: glider_sim.errors.NumericalError) one line, and exit code 1.
+Every command checks the whole scenario at start-up (glider_sim.apps.checked: also its mission and
+estimator blocks) and its options. A bad scenario or option gets one line naming the key, and exit code 2
+(glider_sim.errors.ConfigError); a numerical failure (a state that blows up or leaves the water, a trim that
+does not converge, a mass matrix that is not positive definite: glider_sim.errors.NumericalError) one line,
+and exit code 1.
 """
 from __future__ import annotations
 
@@ -22,11 +24,13 @@ from pathlib import Path
 import numpy as np
 
 from glider_control.controller import scenario_controller
+from glider_sim.checks import check_output
 from glider_sim.errors import ConfigError, NumericalError
 from glider_sim.apps import compare, estimate, sweep
+from glider_sim.apps.checked import load_checked
 from glider_sim.apps.particle import run_particle
 from glider_sim.headless import csv_rows, run_scenario, write_csv
-from glider_sim.scenario import Scenario, default_scenario_path, load_scenario
+from glider_sim.scenario import Scenario, default_scenario_path, load_scenario, with_duration
 
 MODELS = ("full", "dynamic_particle", "kinematic_particle")
 RUNS = 3                 # whole-scenario runs of ``bench``; it reports the fastest and lists them all
@@ -38,7 +42,9 @@ def run_full(scn: Scenario) -> np.ndarray:
 
 
 def cmd_run(args) -> int:
-    scn = load_scenario(args.scenario)
+    scn = load_checked(args.scenario)
+    if args.duration is not None:
+        scn = with_duration(scn, args.duration)
     if args.model == "full":
         table = run_full(scn)
     else:
@@ -100,6 +106,7 @@ def main(argv=None) -> int:
     p.add_argument("scenario")
     p.add_argument("--out", default="run.csv")
     p.add_argument("--model", choices=MODELS, default="full")
+    p.add_argument("--duration", type=float, help="simulated seconds (default: the scenario's)")
     p.set_defaults(func=cmd_run)
     p = sub.add_parser("bench", help="benchmark the model and the default scenario")
     p.add_argument("--json", help="also write the numbers to this JSON file")
@@ -108,6 +115,7 @@ def main(argv=None) -> int:
     _add_external(sub)
     args = parser.parse_args(argv)
     try:
+        check_options(args)
         return args.func(args)
     except ConfigError as e:
         print(f"glider-sim: error: {e}", file=sys.stderr)
@@ -116,6 +124,22 @@ def main(argv=None) -> int:
         print(f"glider-sim: error: {e} (check the scenario's initial state and vehicle_overrides)",
               file=sys.stderr)
         return 1
+
+
+# where each command writes: (option attribute, a folder?)
+_OUTPUTS = {"run": ("out", False), "estimate": ("out", False), "compare": ("out", True), "sweep": ("out", False),
+            "bench": ("json", False)}
+
+
+def check_options(args) -> None:
+    """Refuse at start-up what a command would fail on later: a scenario that is not valid as a whole
+    (also the blocks the command does not run) and an output it cannot write."""
+    scenario = getattr(args, "scenario", None)
+    if scenario is not None:
+        load_checked(scenario)
+    attr, folder = _OUTPUTS.get(args.command, (None, False))
+    if attr and getattr(args, attr, None) is not None and not getattr(args, "bench", False):
+        check_output(f"--{attr}", getattr(args, attr), folder)
 
 
 def _add_external(sub) -> None:

@@ -29,7 +29,7 @@ from glider_sim.integrate import rk4_step
 from glider_sim.model import QUAT, VEL
 from glider_sim.errors import ConfigError
 from glider_sim.params import GliderParams
-from glider_sim.headless import every
+from glider_sim.headless import check_physical, every
 from glider_sim.scenario import Scenario
 
 PARTICLE_MODELS = ("dynamic_particle", "kinematic_particle")
@@ -151,13 +151,17 @@ def run_particle(scn: Scenario, model: str) -> tuple[np.ndarray, np.ndarray]:
     n = int(round(scn.duration / scn.dt))
     out_k = every(scn.output_rate, scn.dt, "output_rate")
     times, rows = [], []
-    for i in range(n + 1):
-        t = i * scn.dt
-        glide, sp = glide_at(t)
-        if i % out_k == 0:
-            X, Xdot = position_velocity(t, y, glide, sp)
-            times.append(t)
-            rows.append(_row(t, X, Xdot, Xdot - flow.velocity(X[None, :], t)[0], glide, sp))
-        if i < n:
-            y = rk4_step(lambda tt, yy: rate(tt, yy, glide, sp), t, y, scn.dt)
+    what = model.replace("_", " ")
+    with np.errstate(all="ignore"):       # a blow-up is reported by check_physical (one line), not warned of
+        for i in range(n + 1):
+            t = i * scn.dt
+            glide, sp = glide_at(t)
+            if i % out_k == 0:
+                X, Xdot = position_velocity(t, y, glide, sp)
+                v_r = Xdot - flow.velocity(X[None, :], t)[0]
+                check_physical(t, X, v_r, vp.hull_diameter, f"the {what}")
+                times.append(t)
+                rows.append(_row(t, X, Xdot, v_r, glide, sp))
+            if i < n:
+                y = rk4_step(lambda tt, yy: rate(tt, yy, glide, sp), t, y, scn.dt)
     return np.array(times), np.array(rows)
