@@ -41,9 +41,10 @@ reverses (``trim.inflection``), so the inflections fall on the commanded
 depths. SURFACE and ABORT hold full buoyancy (``m_b`` at its minimum), the
 moving mass fully aft (``r_px`` at its minimum: nose up) and ``mu = 0``.
 ABORT (latched) when the imu, pressure or actuator read-out has had no valid
-sample for ``sensor_timeout`` (samples with non-finite values, wrong sizes
-or a non-unit quaternion are rejected, so a stream of garbage ends there
-too), when the depth passes ``max_depth``, or when the estimate goes
+sample for ``sensor_timeout`` (samples with non-finite values, wrong sizes,
+a non-unit quaternion or a non-physical pressure -- not positive, or a depth
+outside [DEPTH_MIN, DEPTH_MAX] -- are rejected, so a stream of garbage ends
+there too), when the depth passes ``max_depth``, or when the estimate goes
 non-finite. Trims are solved when the controller is made and when a
 set-point changes: an infeasible set-point is refused (ConfigError with the
 reason and the nearest feasible trim) and the previous one kept, so no trim
@@ -81,6 +82,9 @@ TURN_MARGIN = 0.9                     # fraction of the feasible turn rate used 
 SETTLE_PITCH = math.radians(3.0)      # feedback starts when the pitch is this close to the leg's trim...
 FEEDFORWARD_MAX = 60.0                # s: ...or this long after the leg started
 OBSERVER_WARMUP = 30.0                # s of observer updates before the feedback may use its estimate
+# m: the depths a pressure reading may give; shallower is not water (1 m of margin for waves and noise at
+# the surface), deeper is below the deepest ocean (about 10 935 m)
+DEPTH_MIN, DEPTH_MAX = -1.0, 11000.0
 # a leg's reference table holds, per trim, the REGULATED deviations' reference: [phi, theta] and these
 # model state entries; the set-point [r_px, mu, m_b] sits at columns _SETPOINT of it
 _REFERENCE = [*range(VEL.start, VEL.stop), *range(OMEGA.start, OMEGA.stop), R_PX, MU, RDOT_PX, MUDOT, M_B]
@@ -205,11 +209,13 @@ class Controller:
         self.imu.offer(t, (q / norm, omega) if ok else None)
 
     def on_pressure(self, t: float, pressure: float) -> None:
-        """Absolute pressure (Pa) at time t (s); depth = (p - p_atm) / (rho g)."""
-        p = _vector(pressure, 1)
-        vp = self.params.vehicle
-        self.pressure.offer(t, None if p is None else
-                            (float(depth_from_pressure(p[0], self.params.sensors.p_atm, vp.rho, vp.g)),))
+        """Absolute pressure (Pa) at time t (s); depth = (p - p_atm) / (rho g). Rejected unless finite,
+        positive and of a depth within [DEPTH_MIN, DEPTH_MAX]."""
+        p, depth = _vector(pressure, 1), None
+        if p is not None and p[0] > 0.0:
+            vp = self.params.vehicle
+            depth = float(depth_from_pressure(p[0], self.params.sensors.p_atm, vp.rho, vp.g))
+        self.pressure.offer(t, (depth,) if depth is not None and DEPTH_MIN <= depth <= DEPTH_MAX else None)
 
     def on_actuators(self, t: float, positions, rates) -> None:
         """Measured [r_px m, mu rad, m_b kg absolute] and their rates, at time t (s)."""
@@ -289,11 +295,13 @@ class Controller:
         self.mission.configure(config, legs[MissionState.DIVE].lead, legs[MissionState.CLIMB].lead)
 
     def status(self) -> dict:
-        """Diagnostics: state, reason, estimates, saturation, input ages (s) and rejected samples."""
+        """Diagnostics: state, reason, estimates, saturation, input ages (s) and rejected samples. The
+        estimates (V, alpha_deg, gamma_deg) are there only once the observer has a finite one."""
         out = {"state": self.state, "reason": self.mission.reason, "settled": self.settled,
                "saturated": [n for n, s in zip(("r_px", "mu", "m_b"), self.saturated) if s],
                "heading_ref_deg": math.degrees(self.mission.heading_ref)}
-        if self.observer.q is not None:
+        if self.observer.q is not None and np.all(np.isfinite(self.observer.q)) and \
+                np.all(np.isfinite(self.observer.v)):
             V, alpha, gamma = self.observer.glide()
             out.update(V=V, alpha_deg=math.degrees(alpha), gamma_deg=math.degrees(gamma))
         t = self._t_last if self._t_last is not None else 0.0

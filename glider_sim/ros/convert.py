@@ -187,10 +187,12 @@ def gradient_from_msg(msg: Float64MultiArray) -> np.ndarray:
 # ---------------------------------------------------------------- diagnostics
 
 def diagnostics_msg(t: float, name: str, level: str, message: str, values: Mapping[str, object]) -> DiagnosticArray:
-    """One DiagnosticStatus; ``level`` is OK, WARN or ERROR; floats to 10 significant digits."""
+    """One DiagnosticStatus; ``level`` is OK, WARN or ERROR; floats to 10 significant digits. A value that is
+    None or a non-finite number (no value yet) is left out: a number is always a number."""
     status = DiagnosticStatus(level=DIAGNOSTIC_LEVELS[level], name=name, message=message, hardware_id="glider_sim")
-    status.values = [KeyValue(key=k, value=f"{v:.10g}" if isinstance(v, float) else str(v))
-                     for k, v in values.items()]
+    status.values = [KeyValue(key=k, value=f"{float(v):.10g}" if isinstance(v, (float, np.floating)) else str(v))
+                     for k, v in values.items()
+                     if v is not None and not (isinstance(v, (float, np.floating)) and not math.isfinite(v))]
     msg = DiagnosticArray(status=[status])
     msg.header.stamp = stamp(t)
     return msg

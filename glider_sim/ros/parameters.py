@@ -18,7 +18,7 @@ from glider_sim.flow import Flow
 from glider_sim.frames import FrameConvention, check_convention, quat_to_euler
 from glider_sim.model import M_B, MU, OMEGA, POS, QUAT, R_PX, VEL
 from glider_sim.errors import ConfigError
-from glider_sim.checks import as_float, as_seed, as_vector, check_positive
+from glider_sim.checks import as_float, as_seed, as_vector, check_positive, check_range
 from glider_sim.params import GliderParams
 from glider_sim.ros.convert import from_joint_positions, to_joint_positions
 from glider_sim.scenario import STILL_WATER, Scenario, flow_of, initial_state
@@ -47,6 +47,12 @@ NODE_PARAMETERS = {
     "battery_voltage": (15.0, "V, nominal (constant) pack voltage"),
     "battery_capacity": (50.0, "Ah, pack capacity"),
 }
+# physical (and timer) ranges of the node's own numbers: a step of 100 s at 1/1000 real time still
+# fits the steady-clock timer's int64 nanoseconds; beyond 1e4 real time a timer cannot keep up anyway
+PHYSICS_RATE_RANGE = (0.01, 1e4)          # Hz
+REAL_TIME_FACTOR_RANGE = (1e-3, 1e4)      # or 0: as fast as possible
+BATTERY_VOLTAGE_RANGE = (0.1, 1000.0)     # V
+BATTERY_CAPACITY_RANGE = (1e-3, 1e5)      # Ah
 GLIDER_FIELDS = tuple(GliderParams().flat())
 # topic -> the parameter holding its rate (Hz); diagnostics come at 1 Hz
 TOPIC_RATES = {"imu": "imu_rate", "pressure": "pressure_rate", "gps": "gps_rate",
@@ -89,9 +95,11 @@ def sim_config(values: Mapping[str, object], scn: Scenario | None) -> SimConfig:
     """A SimConfig from parameter values (all names of ``parameter_defaults``); ConfigError names a bad one."""
     params = GliderParams().replace({name: values[name] for name in GLIDER_FIELDS})
     physics_rate = as_float("physics_rate", values["physics_rate"])
-    check_positive("physics_rate", physics_rate)
+    check_range("physics_rate", physics_rate, *PHYSICS_RATE_RANGE, unit="Hz")
     rtf = as_float("real_time_factor", values["real_time_factor"])
-    check_positive("real_time_factor", rtf, allow_zero=True)
+    lo, hi = REAL_TIME_FACTOR_RANGE
+    if rtf != 0.0 and not lo <= rtf <= hi:
+        raise ConfigError("real_time_factor", f"must be 0 (as fast as possible) or in [{lo:g}, {hi:g}], got {rtf:g}")
     seed = as_seed("seed", values["seed"])
     rates = {**{n: values[n] for n in ("actuator_rate", "truth_rate", "battery_rate")},
              **{n: getattr(params.sensors, n) for n in ("imu_rate", "pressure_rate", "gps_rate")}}
@@ -102,8 +110,9 @@ def sim_config(values: Mapping[str, object], scn: Scenario | None) -> SimConfig:
     if not (-90.0 < lat < 90.0 and -180.0 <= lon <= 180.0):
         raise ConfigError("gps_origin_lat/gps_origin_lon", f"must be in (-90, 90) and [-180, 180] deg, got {lat}, {lon}")
     battery = tuple(as_float(n, values[n]) for n in ("battery_voltage", "battery_capacity"))
-    for name, value in zip(("battery_voltage", "battery_capacity"), battery):
-        check_positive(name, value)
+    for name, value, limits, unit in zip(("battery_voltage", "battery_capacity"), battery,
+                                         (BATTERY_VOLTAGE_RANGE, BATTERY_CAPACITY_RANGE), ("V", "Ah")):
+        check_range(name, value, *limits, unit=unit)
     flow = _flow(values["flow"], scn)
     return SimConfig(params=params, flow=flow, x0=_initial_state(values, params, flow),
                      dt=1.0 / physics_rate, seed=seed, zero_noise=bool(values["zero_noise"]),

@@ -28,22 +28,25 @@ import time
 from pathlib import Path
 from typing import Mapping
 
-import rclpy
 from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.event_handler import SubscriptionEventCallbacks
+from rclpy.exceptions import NameValidationException
+from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
-from rclpy.signals import SignalHandlerOptions
 from rosbags.interfaces import Qos, QosDurability, QosHistory, QosLiveliness, QosReliability, QosTime
-from rosbags.rosbag2 import Reader, StoragePlugin, Writer, WriterError
+from rosbags.rosbag2 import Reader, ReaderError, StoragePlugin, Writer, WriterError
 from rosbags.typesys import Stores, get_typestore
 
-from glider_sim.ros.spin import spin_until_signal
+from glider_sim.checks import as_float, check_range
+from glider_sim.errors import ConfigError
+from glider_sim.ros.spin import one_line, rcl_error_line, spin
 
 STORAGES = {"mcap": StoragePlugin.MCAP, "sqlite3": StoragePlugin.SQLITE3}
 ALWAYS = ("/clock", "/diagnostics")
 INFRASTRUCTURE = ("/rosout", "/parameter_events")
 DEPTH = 100          # subscription queue, messages per topic
+DISCOVERY_PERIOD = (0.01, 3600.0)    # s, the allowed range of discovery_period
 TYPESTORE = get_typestore(Stores.ROS2_JAZZY)
 
 
@@ -71,28 +74,41 @@ class Recorder(Node):
 
     def __init__(self, topics: Mapping[str, tuple[type, QoSProfile]] | None = None, **kwargs):
         super().__init__("recorder", **kwargs)
+        self.writer = None
         output = self.declare_parameter("output", time.strftime("bag_%Y%m%d_%H%M%S"), ParameterDescriptor(
             description="bag folder to create (must not exist)", read_only=True)).value
         storage = self.declare_parameter("storage", "mcap", ParameterDescriptor(
             description="mcap or sqlite3", read_only=True)).value
-        wanted = list(self.declare_parameter("topics", [""], ParameterDescriptor(
+        wanted = self.declare_parameter("topics", [""], ParameterDescriptor(
             description="topics to record; [''] (the default): the namespace, /clock and /diagnostics",
-            read_only=True)).value)
+            read_only=True)).value
         period = self.declare_parameter("discovery_period", 0.5, ParameterDescriptor(
-            description="s between two looks for new topics", read_only=True)).value
+            description=f"s between two looks for new topics, in [{DISCOVERY_PERIOD[0]:g}, {DISCOVERY_PERIOD[1]:g}]",
+            read_only=True, dynamic_typing=True)).value
         if storage not in STORAGES:
-            raise ValueError(f"storage: must be one of {', '.join(STORAGES)}, got {storage!r}")
+            raise ConfigError("storage", f"must be one of {', '.join(STORAGES)}, got {storage!r}")
+        period = as_float("discovery_period", period)
+        check_range("discovery_period", period, *DISCOVERY_PERIOD, unit="s")
+        self._wanted = [self._topic_name(t) for t in (wanted or []) if t]      # [] (no value) as ['']
+        if not output.strip():
+            raise ConfigError("output", "must be the path of a bag folder to create, got ''")
         self.path = Path(output)
-        self.writer = Writer(self.path, version=Writer.VERSION_LATEST, storage_plugin=STORAGES[storage])
-        self.writer.open()
+        self.writer = _open_writer(self.path, STORAGES[storage])
         self.counts: dict[str, int] = {}
-        self._wanted = [self.resolve_topic_name(t) for t in wanted if t]
         if topics is not None:
             for name, (msg_type, qos) in topics.items():
                 self._record(name, msg_type, qos)
         else:
             self._discover()
             self._timer = self.create_timer(period, self._discover)
+
+    def _topic_name(self, topic: str) -> str:
+        """The full name of one entry of ``topics``; ConfigError if it is not a valid topic name."""
+        try:
+            return self.resolve_topic_name(topic)
+        except (_rclpy.RCLError, NameValidationException) as e:
+            reason = rcl_error_line(e).removeprefix("failed to resolve name: ")
+            raise ConfigError("topics", f"{topic!r} is not a valid topic name ({reason})") from None
 
     def _wants(self, topic: str) -> bool:
         if self._wanted:
@@ -151,39 +167,93 @@ class Recorder(Node):
                 self.get_logger().info(f"bag {self.path} closed: {total} messages on {len(self.counts)} topics")
 
 
+def _open_writer(path: Path, storage: StoragePlugin) -> Writer:
+    """An open bag writer on a new folder ``path``; ConfigError naming ``output`` if it cannot be made."""
+    if path.exists() or path.is_symlink():
+        raise ConfigError("output", f"{path} exists already (the recorder creates a new bag folder)")
+    writer = Writer(path, version=Writer.VERSION_LATEST, storage_plugin=storage)
+    try:
+        writer.open()
+    except (OSError, ValueError, WriterError) as e:
+        if path.is_dir():
+            shutil.rmtree(path, ignore_errors=True)
+        raise ConfigError("output", f"cannot create the bag folder {path}: {getattr(e, 'strerror', None) or e}"
+                          ) from None
+    return writer
+
+
 # ---------------------------------------------------------------- recovering a killed recording
 
 MCAP_MAGIC = b"\x89MCAP0\r\n"
-OP_DATA_END, OP_FOOTER = 0x0F, 0x02
+OP_HEADER, OP_FOOTER, OP_DATA_END = 0x01, 0x02, 0x0F
 
 
-def recover(bag: Path) -> int:
-    """Make the MCAP bag of a killed recorder complete again; returns the number of messages kept.
+def _refuse(path: Path, problem: str) -> ConfigError:
+    return ConfigError("--recover", f"{path}: {problem}")
 
-    The file is cut after its last complete record, closed with a DataEnd record and a Footer
-    without summary, and copied message by message into a fresh bag of the same name.
-    """
-    bag = Path(bag)
-    (mcap,) = bag.glob("*.mcap")
-    data = mcap.read_bytes()
-    if not data.startswith(MCAP_MAGIC):
-        raise ValueError(f"{mcap}: not an MCAP file")
+
+def _last_record_end(data: bytes) -> int:
+    """The offset after the last complete record of an MCAP file (before any DataEnd)."""
     end = pos = len(MCAP_MAGIC)
     while pos + 9 <= len(data):
         op, length = data[pos], struct.unpack_from("<Q", data, pos + 1)[0]
         if op == OP_DATA_END or pos + 9 + length > len(data):
             break
         pos = end = pos + 9 + length
-    with mcap.open("r+b") as f:
-        f.truncate(end)
-        f.seek(end)
-        f.write(bytes([OP_DATA_END]) + struct.pack("<QI", 4, 0))
-        f.write(bytes([OP_FOOTER]) + struct.pack("<QQQI", 20, 0, 0, 0) + MCAP_MAGIC)
-    rebuilt = bag.parent / f".{bag.name}.recovering" / bag.name
-    shutil.rmtree(rebuilt.parent, ignore_errors=True)
+    return end
+
+
+def recover(bag: Path) -> int:
+    """Make the MCAP bag of a killed recorder complete again; returns the number of messages kept.
+
+    The file is cut after its last complete record and closed with a DataEnd record and a Footer
+    without summary (in a copy), then copied message by message into a fresh bag that replaces the
+    folder. Nothing is changed when it fails: ConfigError naming the path and the problem (no such
+    folder, no MCAP file in it, not an MCAP file, no complete chunk of messages, unreadable).
+    """
+    bag = Path(bag)
+    if not bag.is_dir():
+        raise _refuse(bag, "not a folder (give the bag folder)" if bag.exists() else "no such folder")
+    files = sorted(bag.glob("*.mcap"))
+    if len(files) != 1:
+        raise _refuse(bag, f"{len(files)} .mcap files in the folder, expected one" if files else
+                      "no .mcap file in the folder (a sqlite3 recording cannot be recovered)")
+    mcap = files[0]
+    try:
+        data = mcap.read_bytes()
+    except OSError as e:
+        raise _refuse(mcap, f"cannot read it ({e.strerror or e})") from None
+    if not data.startswith(MCAP_MAGIC):
+        raise _refuse(mcap, f"cut to {len(data)} bytes, inside the MCAP magic: nothing to recover"
+                      if MCAP_MAGIC.startswith(data) else "not an MCAP file (no MCAP magic at its start)")
+    end = _last_record_end(data)
+    if end == len(MCAP_MAGIC) or data[len(MCAP_MAGIC)] != OP_HEADER:
+        raise _refuse(mcap, f"cut to {len(data)} bytes, before the end of its header record: nothing to recover"
+                      if end == len(MCAP_MAGIC) else "not an MCAP file (its first record is not a header)")
+    work = bag.parent / f".{bag.name}.recovering"
+    shutil.rmtree(work, ignore_errors=True)
+    try:
+        work.mkdir()
+        repaired = work / mcap.name
+        repaired.write_bytes(data[:end] + bytes([OP_DATA_END]) + struct.pack("<QI", 4, 0)
+                             + bytes([OP_FOOTER]) + struct.pack("<QQQI", 20, 0, 0, 0) + MCAP_MAGIC)
+        count = _copy_messages(repaired, work / bag.name)
+    except (OSError, ReaderError, WriterError, KeyError, ValueError, struct.error) as e:
+        shutil.rmtree(work, ignore_errors=True)
+        raise _refuse(mcap, f"cannot be recovered ({one_line(getattr(e, 'strerror', None) or e)})") from None
+    if count == 0:
+        shutil.rmtree(work, ignore_errors=True)
+        raise _refuse(mcap, f"{len(data)} bytes and no complete chunk of messages in them: nothing to recover")
+    shutil.rmtree(bag)
+    (work / bag.name).rename(bag)
+    shutil.rmtree(work)
+    return count
+
+
+def _copy_messages(mcap: Path, bag: Path) -> int:
+    """Every message of a bare MCAP file into a new MCAP bag; the number of messages."""
     count = 0
-    with Reader(mcap) as reader, Writer(rebuilt, version=Writer.VERSION_LATEST,
-                                        storage_plugin=StoragePlugin.MCAP) as writer:
+    with Reader(mcap) as reader, Writer(bag, version=Writer.VERSION_LATEST, storage_plugin=StoragePlugin.MCAP) as writer:
         # a bare MCAP file keeps the message definitions but not their hashes: the typestore has them
         out = {c.id: writer.add_connection(c.topic, c.msgtype, msgdef=c.msgdef.data,
                                            rihs01=c.digest or TYPESTORE.hash_rihs01(c.msgtype),
@@ -192,9 +262,6 @@ def recover(bag: Path) -> int:
         for connection, timestamp, raw in reader.messages():
             writer.write(out[connection.id], timestamp, raw)
             count += 1
-    shutil.rmtree(bag)
-    rebuilt.rename(bag)
-    rebuilt.parent.rmdir()
     return count
 
 
@@ -205,23 +272,14 @@ def main(args=None) -> int:
     argv = sys.argv[1:] if args is None else args
     own = argv[:argv.index("--ros-args")] if "--ros-args" in argv else argv
     options = parser.parse_args(own)
-    if options.recover:
-        print(f"recorder: {options.recover}: {recover(Path(options.recover))} messages recovered")
+    if options.recover is not None:
+        try:
+            print(f"recorder: {options.recover}: {recover(Path(options.recover))} messages recovered")
+        except ConfigError as e:
+            print(f"recorder: {one_line(e)}", file=sys.stderr)
+            return 2
         return 0
-    rclpy.init(args=[parser.prog, *argv], signal_handler_options=SignalHandlerOptions.NO)
-    node = None
-    try:
-        node = Recorder()
-        spin_until_signal(node)
-    except (ValueError, WriterError) as e:
-        print(f"recorder: {e}", file=sys.stderr)
-        return 2
-    finally:
-        if node is not None:
-            node.close()
-            node.destroy_node()
-        rclpy.try_shutdown()
-    return 0
+    return spin(Recorder, parser.prog, [parser.prog, *argv])
 
 
 if __name__ == "__main__":

@@ -1,20 +1,43 @@
-"""How every node of the package runs as a process: init, build the node, spin until SIGINT/SIGTERM."""
+"""How every node of the package runs as a process: init, build the node, spin until SIGINT/SIGTERM.
+
+Start-up mistakes end in one line on stderr and exit code 2, whichever node: a ROS argument rcl
+cannot take (a parameter file missing, malformed, not UTF-8 or not in the ``NODE: ros__parameters:``
+form, a ``-p`` value that is a mapping), a parameter of the wrong type (``-p cycles:=1.5`` for an
+integer) and a value the node's checks refuse (``ConfigError``). A numerical failure while the node
+is built (``NumericalError``) is one line and exit code 1.
+"""
 from __future__ import annotations
 
+import re
 import signal
 import sys
-from typing import Callable
+from typing import Callable, Sequence
 
 import rclpy
+import yaml
+from rclpy.exceptions import NameValidationException, ParameterException
 from rclpy.executors import SingleThreadedExecutor
+from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rclpy.signals import SignalHandlerOptions
 
-from glider_sim.errors import ConfigError
+from glider_sim.checks import parse_yaml, read_text
+from glider_sim.errors import ConfigError, NumericalError
 
 # sensors, truth and commands (INTERFACES.md): reliable, keep-last 10
 RELIABLE = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
+
+# the ROS arguments that take a value (rcl's arguments.c)
+_WITH_VALUE = ("-p", "--param", "--params-file", "-r", "--remap", "--log-level", "--log-config-file",
+               "--log-file-name", "-e", "--enclave")
+_PARAMS_FORM = "must be a ROS 2 parameter file: '/**: ros__parameters: {...}'"
+# rclpy.exceptions.InvalidParameterTypeException's text, and what each parameter type holds
+_WRONG_TYPE = re.compile(r"Trying to set parameter '(?P<name>.*)' to '(?P<value>.*)' of type '(?P<got>\w+)', "
+                         r"expecting type '(?P<want>\w+)'", re.S)
+_KINDS = {"BOOL": "true or false", "INTEGER": "an integer", "DOUBLE": "a number", "STRING": "a string",
+          "BYTE_ARRAY": "a list of bytes", "BOOL_ARRAY": "a list of true/false", "INTEGER_ARRAY": "a list of integers",
+          "DOUBLE_ARRAY": "a list of numbers", "STRING_ARRAY": "a list of strings", "NOT_SET": "no value"}
 
 
 def spin_until_signal(node: Node) -> None:
@@ -33,18 +56,133 @@ def spin_until_signal(node: Node) -> None:
             signal.signal(sig, handler)
 
 
+def one_line(text: str) -> str:
+    """``text`` on one line (its lines joined by a space)."""
+    return " ".join(line.strip() for line in str(text).splitlines() if line.strip())
+
+
+def ros_arguments(argv: Sequence[str]) -> list[tuple[str, str]]:
+    """The (flag, value) pairs of the ROS arguments in ``argv`` (every ``--ros-args ... [--]`` section)."""
+    pairs, inside, i = [], False, 0
+    while i < len(argv):
+        arg = argv[i]
+        if arg == "--ros-args":
+            inside = True
+        elif arg == "--":
+            inside = False
+        elif inside and arg in _WITH_VALUE and i + 1 < len(argv):
+            pairs.append((arg, argv[i + 1]))
+            i += 1
+        i += 1
+    return pairs
+
+
+def check_ros_arguments(argv: Sequence[str]) -> None:
+    """Refuse, with ConfigError naming the argument, what rcl would refuse with a multi-line RCLError:
+    a parameter file that is missing, not a regular UTF-8 file, not YAML or not in the parameter-file
+    form, and a ``-p`` value that is not a scalar or a flat list."""
+    for flag, value in ros_arguments(argv):
+        if flag == "--params-file":
+            doc = parse_yaml(read_text(value, "parameter file", flag), f"parameter file {value}", flag)
+            if doc is not None:                  # an empty file is a valid, empty parameter file
+                _check_parameter_tree(doc, value)
+        elif flag in ("-p", "--param"):
+            _check_parameter_rule(flag, value)
+
+
+def _check_parameter_rule(flag: str, rule: str) -> None:
+    """``NAME:=VALUE`` with a scalar VALUE or a flat list of one type (rcl's override rules)."""
+    name, sep, text = rule.partition(":=")
+    if not sep or not name or not text.strip():
+        raise ConfigError(flag, f"a parameter rule is NAME:=VALUE (an empty string: NAME:=\"\"), got {rule!r}")
+    try:
+        parsed = yaml.safe_load(text)
+    except yaml.YAMLError:
+        return                                   # rcl says what is wrong (spin's fallback)
+    items = parsed if isinstance(parsed, list) else [parsed]
+    if any(isinstance(item, (dict, list)) for item in items):
+        raise ConfigError(f"{flag} {name}", f"a value is a number, a string, true/false or a flat list of them, "
+                          f"got {text!r}; to pass a mapping as a string, quote it: {flag} '{name}:=\"{text}\"'")
+    if len({_kind(item) for item in items}) > 1:
+        raise ConfigError(f"{flag} {name}", f"the items of a list must all be of one type (numbers all with a "
+                          f"decimal point, say), got {text!r}")
+
+
+def _kind(item) -> str:
+    """rcl's type of a YAML item; a number PyYAML reads as a string (``1e-3``) is a number."""
+    if isinstance(item, str):
+        try:
+            float(item)
+            return "float"
+        except ValueError:
+            return "str"
+    return type(item).__name__
+
+
+def _check_parameter_tree(doc, path: str) -> None:
+    """Node (and namespace) levels down to a ``ros__parameters`` mapping at every leaf."""
+    if not isinstance(doc, dict) or not doc:
+        raise ConfigError("--params-file", f"parameter file {path} {_PARAMS_FORM}")
+    for key, value in doc.items():
+        if key == "ros__parameters":
+            if not isinstance(value, dict):
+                raise ConfigError("--params-file", f"parameter file {path}: ros__parameters must be a mapping "
+                                  f"of parameter names to values, got {value!r}")
+        elif not isinstance(value, dict):
+            raise ConfigError("--params-file", f"parameter file {path} {_PARAMS_FORM} (key {key!r} holds {value!r})")
+        else:
+            _check_parameter_tree(value, path)
+
+
+def rcl_error_line(error: Exception) -> str:
+    """rcl's error text on one line, without its source locations (``, at /project/src/parse.c:841``)."""
+    text = re.sub(r",? at /\S+:\d+", "", str(error))
+    return one_line(text.replace("failed to initialize rcl: ", ""))
+
+
+def parameter_error_line(error: ParameterException) -> str:
+    """``NAME: must be KIND, got VALUE (KIND)`` for a parameter of the wrong type; rclpy's text otherwise."""
+    m = _WRONG_TYPE.match(error.args[0] if error.args else "")
+    if m is None:
+        return one_line(error)
+    want, got = (_KINDS.get(m[k], m[k]) for k in ("want", "got"))
+    return one_line(f"{m['name']}: must be {want} ({m['want']}), got {m['value']} ({got})")
+
+
 def spin(make_node: Callable[[], Node], name: str, argv=None) -> int:
-    """Run one node until a signal: 0 on a clean stop, 2 (one line naming the parameter) when refused."""
-    rclpy.init(args=argv, signal_handler_options=SignalHandlerOptions.NO)
+    """Run one node until a signal: 0 on a clean stop, 2 (one line naming the argument or parameter, the
+    value and what is allowed) when refused at start-up, 1 (one line) on a numerical failure there. A
+    node with a ``close()`` method has it called once spinning ends."""
+    args = sys.argv if argv is None else list(argv)
+
+    def refuse(what: str, code: int = 2) -> int:
+        print(f"{name}: {what}", file=sys.stderr)
+        rclpy.try_shutdown()
+        return code
+
+    try:
+        check_ros_arguments(args)
+        rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+    except ConfigError as e:
+        return refuse(f"invalid argument {one_line(e)}")
+    except _rclpy.RCLError as e:
+        return refuse(f"invalid ROS arguments: {rcl_error_line(e)}")
     try:
         node = make_node()
     except ConfigError as e:
-        print(f"{name}: invalid parameter {e}", file=sys.stderr)
-        rclpy.try_shutdown()
-        return 2
+        return refuse(f"invalid parameter {one_line(e)}")
+    except ParameterException as e:
+        return refuse(f"invalid parameter {parameter_error_line(e)}")
+    except NameValidationException as e:
+        return refuse(f"invalid name: {one_line(e)}")
+    except NumericalError as e:
+        return refuse(f"numerical failure: {one_line(e)}", code=1)
     try:
         spin_until_signal(node)
     finally:
+        close = getattr(node, "close", None)
+        if callable(close):
+            close()
         node.destroy_node()
         rclpy.try_shutdown()
     return 0
