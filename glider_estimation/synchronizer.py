@@ -14,6 +14,13 @@ the measurement carries that pressure (and its depth, ``glider_sim.sensors.depth
 with the nominal vehicle's ``p_atm``, ``rho``, ``g``: the sensor bias is not known), that actuator
 read-out, and the latest GPS fix if it lies within ``tau`` of t. Any sample can complete a pending
 imu sample, so the check runs after every one.
+
+Stamps are compared in integer nanoseconds (the resolution of builtin_interfaces/Time), so samples
+exactly ``1 / rate`` apart are never skipped through floating-point rounding. Given the clock
+(``now``), a sample stamped more than ``window`` s from it is refused and counted
+(``rejected_stamps``): one stamped in the future would otherwise hold back every later one. An imu
+sample more than ``window`` before the previous measurement (a clock that went back) restarts the
+rate limit.
 """
 from __future__ import annotations
 
@@ -27,26 +34,41 @@ INPUTS = ("imu", "pressure", "actuator_states", "gps")
 REQUIRED = INPUTS[:3]                  # every measurement needs these; gps only at the surface
 
 
+def nanoseconds(t: float) -> int:
+    """Integer nanoseconds of t (s): exact for the stamps of builtin_interfaces/Time up to about 1e6 s."""
+    return int(round(t * 1e9))
+
+
 class MeasurementSynchronizer:
     """Keeps the latest stamped sample of each input and says when they make a measurement."""
 
-    def __init__(self, rate: float, p_atm: float, rho: float, g: float):
-        """``rate`` (Hz) the most measurements per second; p_atm (Pa), rho (kg/m^3), g (m/s^2) for the depth."""
+    def __init__(self, rate: float, p_atm: float, rho: float, g: float, window: float = math.inf):
+        """``rate`` (Hz) the most measurements per second; p_atm (Pa), rho (kg/m^3), g (m/s^2) for the
+        depth; ``window`` (s) how far from the clock a stamp may lie."""
         if not rate > 0:
             raise ConfigError("estimator_rate", f"must be > 0 Hz, got {rate}")
+        if not window > 0:
+            raise ConfigError("stamp window", f"must be > 0 s, got {window}")
         self.tolerance = 0.5 / rate
+        self._period_ns, self._tolerance_ns = nanoseconds(1.0 / rate), nanoseconds(0.5 / rate)
+        self.window = window
         self.p_atm, self.rho, self.g = p_atm, rho, g
-        self.latest = dict.fromkeys(INPUTS)           # name -> (t, value) or None
-        self._used_imu, self._t_used = None, -math.inf
+        self.latest = dict.fromkeys(INPUTS)           # name -> (t, value, t in ns) or None
+        self.rejected_stamps = dict.fromkeys(INPUTS, 0)
+        self._used_imu, self._t_used = None, None     # the imu sample of the last measurement, its ns
 
-    def add(self, name: str, t: float, value) -> Measurement | None:
+    def add(self, name: str, t: float, value, now: float | None = None) -> Measurement | None:
         """Take one sample of input ``name`` (INPUTS) taken at time t (s); the measurement now due, or None.
+        With the clock ``now`` (s), a sample stamped more than ``window`` from it is refused and counted.
 
         Values: imu ``(q, omega, specific_force)``, pressure ``p``, actuator_states ``(positions,
         rates)``, gps ``(north, east)``, in the units of the module docstring."""
         if name not in INPUTS:
             raise KeyError(f"unknown input {name!r} (known: {', '.join(INPUTS)})")
-        self.latest[name] = (t, value)
+        if now is not None and not abs(t - now) <= self.window:
+            self.rejected_stamps[name] += 1
+            return None
+        self.latest[name] = (t, value, nanoseconds(t))
         return self._due()
 
     def stale(self, now: float, max_age: float) -> list[str]:
@@ -57,13 +79,16 @@ class MeasurementSynchronizer:
         imu, pressure, actuators, gps = (self.latest[k] for k in INPUTS)
         if imu is None or pressure is None or actuators is None or imu is self._used_imu:
             return None
-        t, (q, omega, f) = imu
-        tolerance = self.tolerance
-        if pressure[0] < t - tolerance or actuators[0] < t - tolerance or t < self._t_used + 2 * tolerance:
+        t, (q, omega, f), ns = imu
+        tolerance = self._tolerance_ns
+        if self._t_used is not None and ns < self._t_used - nanoseconds(min(self.window, 1e9)):
+            self._t_used = None                       # the clock went back: the rate limit starts again
+        if (pressure[2] < ns - tolerance or actuators[2] < ns - tolerance
+                or (self._t_used is not None and ns < self._t_used + self._period_ns)):
             return None
-        self._used_imu, self._t_used = imu, t
+        self._used_imu, self._t_used = imu, ns
         p = pressure[1]
-        fix = gps[1] if gps is not None and abs(gps[0] - t) <= tolerance else None
+        fix = gps[1] if gps is not None and abs(gps[2] - ns) <= tolerance else None
         return Measurement(t=t, q=q, omega=omega, specific_force=f, pressure=p,
                            depth=float(depth_from_pressure(p, self.p_atm, self.rho, self.g)),
                            actuators=actuators[1][0], actuator_rates=actuators[1][1], gps=fix)

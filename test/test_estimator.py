@@ -435,6 +435,114 @@ def test_at_the_surface_the_filter_pauses_and_holds_the_parameters(dive):
     assert np.all(np.diag(resumed.flow_cov) <= np.diag(held.flow_cov) + 1e-18)
 
 
+def with_spikes(measurements, every_gyro, every_actuator, seed=11):
+    """The stream with a +1 rad/s gyro spike (one axis) on a share 1 / every_gyro of the samples and an
+    actuator read-out spike (10 mm, 0.2 rad or 50 g, either sign) on 1 / every_actuator of them, drawn
+    independently; the spiked stream and the indices of each kind."""
+    rng = np.random.default_rng(seed)
+    gyro = np.flatnonzero(rng.random(len(measurements)) < 1.0 / every_gyro)
+    actuator = np.flatnonzero(rng.random(len(measurements)) < 1.0 / every_actuator)
+    out = list(measurements)
+    for i in gyro:
+        omega = np.array(out[i].omega, dtype=float)
+        omega[rng.integers(3)] += 1.0
+        out[i] = dataclasses.replace(out[i], omega=omega)
+    for i in actuator:
+        positions, k = np.array(out[i].actuators, dtype=float), rng.integers(3)
+        positions[k] += rng.choice([-1.0, 1.0]) * (0.01, 0.2, 0.05)[k]
+        out[i] = dataclasses.replace(out[i], actuators=positions)
+    return out, gyro, actuator
+
+
+def test_every_gyro_and_actuator_spike_is_refused_at_the_full_rate(dive):
+    """10 Hz filter, a spike of each kind on 2 % of the samples: each gyro spike gated, each actuator
+    spike refused before it enters the track, and the filter stays consistent."""
+    spiked, gyro, actuator = with_spikes(dive, 50, 50)
+    est = FlowEstimator(GliderParams())
+    for m in spiked:
+        est.update(m)
+    d = est.estimate().diagnostics
+    both = np.intersect1d(gyro, actuator)                  # refused for the read-out, never reach the gate
+    print(f"\nspikes: {len(gyro)} gyro, {len(actuator)} actuator; gated {d.n_gated}, refused read-outs "
+          f"{d.n_rejected_actuators}, NIS mean {d.nis_mean:.2f}")
+    assert len(gyro) > 5 and len(actuator) > 5 and 0 not in actuator
+    assert d.n_rejected_actuators == len(actuator) and d.n_gated == len(gyro) - len(both)
+    assert d.n_resets == 0 and d.n_updates == 599 - len(actuator) - d.n_gated
+    assert d.nis_bounds[0] < d.nis_mean < d.nis_bounds[1] and np.all(np.abs(d.innovation_rms - 1.0) < 0.3)
+
+
+def test_gyro_and_actuator_spikes_on_1_percent_leave_the_shear_within_3_sigma(sheared, sheared_calibrated):
+    """The default shear mission with a +1 rad/s gyro spike on 1 % of the samples and an actuator read-out
+    spike on another 1 %: gated and refused, the estimate at the end within 3 sigma of the truth (and
+    of the clean run's); without the gate and the rate check it is hundreds of sigma off."""
+    spiked, gyro, actuator = with_spikes(sheared.measurements, 100, 100)
+    flight = Flight(sheared.scn, spiked, sheared.times, sheared.states, sheared.modes)
+    h = estimate(flight, **CALIBRATED)
+    d = h.estimator.estimate().diagnostics
+    truth = sheared.gradient()[0].reshape(9)[[2, 5]]
+    sigmas = (h.theta[-1] - truth) / h.std[-1]
+    clean = (sheared_calibrated.theta[-1] - truth) / sheared_calibrated.std[-1]
+    print(f"\n1 % spikes: {len(gyro)} gyro, {len(actuator)} actuator of {len(spiked)}; gated {d.n_gated}, refused "
+          f"read-outs {d.n_rejected_actuators}, resets {d.n_resets}; final error {sigmas} sigma (clean run {clean}); "
+          f"NIS mean {np.mean(h.nis):.3f}")
+    assert np.all(np.abs(sigmas) < 3.0) and np.all(np.abs(h.theta[-1] - sheared_calibrated.theta[-1]) < h.std[-1])
+    assert d.n_rejected_actuators == len(actuator) and d.n_resets == 0
+    # one step per 5 measurements uses the middle gyro sample: about a fifth of the spikes reach the gate
+    assert 0.6 * len(gyro) / 5 < d.n_gated < 1.4 * len(gyro) / 5
+    assert 6.8 < np.mean(h.nis) < 7.1
+
+
+def test_a_step_in_a_sensor_restarts_after_a_run_of_gated_steps_instead_of_locking_out(dive):
+    """A depth sensor that jumps by 5 m for good: gated, and after max_gated_steps in a row the vehicle
+    states restart from the sensors and the updates go on."""
+    est = FlowEstimator(GliderParams())
+    for m in dive[:300]:
+        est.update(m)
+    for m in dive[300:]:
+        est.update(dataclasses.replace(m, depth=m.depth + 5.0))
+    d = est.estimate().diagnostics
+    assert d.n_gated == 10 and d.n_resets == 1 and "10 filter steps in a row gated" in d.last_reset_reason
+    assert d.n_updates == 599 - 10 and d.running                  # the restart starts from the 10th
+    assert est.estimate().depth == pytest.approx(dive[-1].depth + 5.0, abs=0.2)
+
+
+def test_measurements_stamped_far_in_the_future_are_refused_and_never_freeze_the_filter(dive):
+    """50 measurements stamped 1e6 s ahead, then the normal stream: the jump is believed after 5 in a row,
+    the return after 5 more; the updates go on, and the refusals are counted."""
+    est = FlowEstimator(GliderParams())
+    for m in dive[:200]:
+        est.update(m)
+    for m in dive[200:250]:
+        est.update(dataclasses.replace(m, t=m.t + 1e6))
+    d = est.estimate().diagnostics
+    assert d.n_rejected_stamp == 4 and d.n_resets == 1 and "gap of 1000000" in d.last_reset_reason
+    for m in dive[250:]:
+        est.update(m)
+    d = est.estimate().diagnostics
+    assert d.n_rejected_stamp == 8 and d.n_resets == 2 and "stamps went back by 999999" in d.last_reset_reason
+    assert d.n_updates == 599 - 8 - 2 and est.estimate().t == dive[-1].t
+    single = FlowEstimator(GliderParams())                        # a lone stray stamp costs one measurement
+    for i, m in enumerate(dive[:300]):
+        single.update(dataclasses.replace(m, t=m.t + 1e6) if i == 150 else m)
+    d = single.estimate().diagnostics
+    assert (d.n_rejected_stamp, d.n_resets, d.n_updates) == (1, 0, 298)
+
+
+@pytest.mark.parametrize("name", ["attitude_noise", "gyro_noise", "depth_noise"])
+def test_a_vehicle_without_sensor_noise_is_refused(name, tmp_path):
+    """Zero noise makes the measurement covariance singular: refused by the estimator, and by
+    ``glider-sim estimate`` in one line with exit code 2, before anything is flown."""
+    with pytest.raises(ConfigError, match=f"^{name}: must be > 0 .*positive-definite measurement covariance"):
+        FlowEstimator(GliderParams().replace({name: 0.0}))
+    import yaml
+    from glider_sim.apps.cli import main
+    scenario = tmp_path / "zero.yaml"
+    scenario.write_text(yaml.safe_dump({"vehicle_overrides": {name: 0.0}, "duration": 10.0}))
+    start = time.perf_counter()
+    assert main(["estimate", str(scenario), "--out", str(tmp_path / "est.csv")]) == 2
+    assert time.perf_counter() - start < 5.0 and not (tmp_path / "est.csv").exists()
+
+
 def test_unestimated_gradient_entries_report_minus_one():
     est = FlowEstimator(GliderParams(), EstimatorConfig(flow_model="linear", linear_entries=[0, 4, 2]))
     e = est.estimate()
@@ -455,6 +563,10 @@ def test_unestimated_gradient_entries_report_minus_one():
     ("ukf_alpha", 1.5, "(0, 1]"),
     ("estimate_mu_offset", "yes", "true or false"),
     ("nis_window", 0, ">= 1"),
+    ("gate_probability", 1.0, "[0, 1)"),
+    ("max_gated_steps", 0, ">= 1"),
+    ("jump_confirmations", 1.5, ">= 1"),
+    ("actuator_rate_margin", 0.5, ">= 1"),
 ])
 def test_config_errors_name_the_key_and_the_range(key, value, message):
     with pytest.raises(ConfigError, match=f"estimator.{key}") as info:
@@ -473,9 +585,9 @@ def test_headless_run_writes_estimate_next_to_truth(tmp_path):
     scn = mission(shear_flow(0.002, 0.0), 120.0)
     columns, table = run(scn, tmp_path / "est.csv", EstimatorConfig(**FAST))
     header = (tmp_path / "est.csv").read_text().splitlines()[0].split(",")
-    assert header == columns and table.shape == (121, len(columns))
-    nis = columns.index("nis_mean")                               # NaN until the first filter step
-    assert np.all(np.isfinite(np.delete(table, nis, axis=1))) and np.isfinite(table[-1, nis])
+    assert header == columns and 100 < len(table) < 121 and table.shape[1] == len(columns)   # from the first
+    assert table[0, columns.index("n_updates")] >= 1 and np.all(np.isfinite(table))           # update on
+    assert "nan" not in (tmp_path / "est.csv").read_text().lower()
     row = dict(zip(columns, table[-1]))
     assert row["dU_dz_true"] == 0.002 and row["dV_dz_true"] == 0.0 and row["running"] == 1.0
     assert row["pitch_bias_true"] == 0.0 and row["current_N_std"] == pytest.approx(1.0)

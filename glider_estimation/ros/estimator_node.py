@@ -16,10 +16,13 @@ it makes to the filter, and the node then publishes
     estimator/odom   nav_msgs/Odometry: estimated attitude (position not estimated: zero, variance
                      1e6 m^2), flow-relative velocity and rate in the body frame
 
-and ``/diagnostics`` at 1 Hz. Parameters: the vehicle file's (the nominal vehicle),
-the estimator's (config/estimator.yaml), ``estimator_rate``, ``frame_convention``
-and the GPS origin; all fixed at start-up. Malformed inputs are counted and ignored;
-out-of-order or non-finite measurements are dropped (and counted) by the core.
+and ``/diagnostics`` at 1 Hz (keys in docs/estimator.md; a value not available yet is left out).
+Parameters: the vehicle file's (the nominal vehicle), the estimator's (config/estimator.yaml),
+``estimator_rate``, ``frame_convention`` and the GPS origin; all fixed at start-up (a vehicle
+with zero attitude, gyro or depth noise is refused: exit 2). Malformed inputs are counted and
+ignored; so are samples stamped more than ``max_gap`` from the node's clock (once the clock has
+started: sim time with ``use_sim_time``); out-of-order, non-finite or implausible measurements
+are dropped (and counted) by the core.
 """
 from __future__ import annotations
 
@@ -52,6 +55,7 @@ VEHICLE_FIELDS = tuple(GliderParams().flat())
 CONFIG_FIELDS = tuple(f.name for f in dataclasses.fields(EstimatorConfig))
 NODE_DEFAULTS = {"estimator_rate": 10.0, "frame_convention": "enu", "gps_origin_lat": 0.0, "gps_origin_lon": 0.0}
 STALE_AFTER = 2.0              # s without a required input: the report says ERROR
+MEASUREMENT_NAMES = ("roll", "pitch", "yaw", "p", "q", "r", "depth")     # models.measure, for innovation_rms
 
 
 def _vector(values, n: int) -> np.ndarray | None:
@@ -77,11 +81,12 @@ class EstimatorNode(Node):
                        as_float("gps_origin_lon", values["gps_origin_lon"]))
         self.params = GliderParams().replace({n: values[n] for n in VEHICLE_FIELDS})
         v = self.params.vehicle
-        self.sync = MeasurementSynchronizer(as_float("estimator_rate", values["estimator_rate"]),
-                                            self.params.sensors.p_atm, v.rho, v.g)
         self.core = FlowEstimator(self.params, EstimatorConfig.from_dict({n: values[n] for n in CONFIG_FIELDS}))
+        self.sync = MeasurementSynchronizer(as_float("estimator_rate", values["estimator_rate"]),
+                                            self.params.sensors.p_atm, v.rho, v.g, window=self.core.config.max_gap)
         self.rejected = dict.fromkeys(INPUTS, 0)
         self._resets = 0
+        self._reported_stamps = 0          # stamps refused up to the last report
 
         self._gradient_pub = self.create_publisher(Float64MultiArray, "flow_gradient", RELIABLE)
         self._current_pub = self.create_publisher(TwistWithCovarianceStamped, "current", RELIABLE)
@@ -106,7 +111,8 @@ class EstimatorNode(Node):
         if value is None:
             self.rejected[topic] += 1
             return
-        m = self.sync.add(topic, rc.seconds(msg.header.stamp), value)
+        now = self.get_clock().now().nanoseconds
+        m = self.sync.add(topic, rc.seconds(msg.header.stamp), value, now * 1e-9 if now > 0 else None)
         if m is not None:
             self._update(m)
 
@@ -152,13 +158,19 @@ class EstimatorNode(Node):
         d = self.core.estimate().diagnostics
         now = self.get_clock().now().nanoseconds * 1e-9
         stale = self.sync.stale(now, STALE_AFTER)
-        level = "ERROR" if stale else "WARN" if not d.running else "OK"
-        message = (f"no recent {', '.join(stale)}" if stale else "paused (at the surface or waiting)"
-                   if not d.running else "running")
+        stamps = sum(self.sync.rejected_stamps.values())
+        new_stamps, self._reported_stamps = stamps - self._reported_stamps, stamps
+        level = "ERROR" if stale else "WARN" if not d.running or new_stamps else "OK"
+        message = (f"no recent {', '.join(stale)}" if stale else
+                   f"{new_stamps} sample(s) stamped more than {self.sync.window:g} s from the clock refused"
+                   if new_stamps else "paused (at the surface or waiting)" if not d.running else "running")
         values = {**{f"rejected {k}": n for k, n in self.rejected.items()},
+                  **{f"rejected stamp {k}": n for k, n in self.sync.rejected_stamps.items()},
                   **{k: v for k, v in dataclasses.asdict(d).items() if k not in ("innovation_rms", "nis_bounds")},
-                  "nis_bound_low": d.nis_bounds[0], "nis_bound_high": d.nis_bounds[1],
-                  **{f"innovation_rms {i}": float(r) for i, r in enumerate(d.innovation_rms)}}
+                  "nis_bound_low": d.nis_bounds[0], "nis_bound_high": d.nis_bounds[1]}
+        if d.innovation_rms is not None:
+            values.update({f"innovation_rms {n}": float(r) for n, r in zip(MEASUREMENT_NAMES, d.innovation_rms)})
+        values = {k: v for k, v in values.items() if v is not None}          # not available yet: left out
         self._diag_pub.publish(rc.diagnostics_msg(now, "estimator", level, message, values))
 
 

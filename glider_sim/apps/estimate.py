@@ -7,15 +7,19 @@ The scenario is flown headless (glider_sim.headless.run_scenario, closed loop
 when the scenario says so); the filter sees only the measurements (seeded
 sensor noise from the vehicle file). The estimator settings are the config
 file's (default ``config/estimator.yaml``), overridden by the scenario's
-``estimator:`` block. One CSV row per output step, estimate next to truth
-(NED, SI, angles in rad):
+``estimator:`` block. One CSV row per output step from the first filter update on (before it
+there is no estimate, only the priors, and no NIS), estimate next to truth (NED, SI, angles in
+rad); every field a number:
 
     t, depth, depth_est, running,
     <flow param>, <flow param>_std, <flow param>_true        (e.g. dU_dz; the true gradient entry)
     <nuisance>, <nuisance>_std, <nuisance>_true              (pitch_bias, mu_offset, net_mass_error)
     current_N/E/D, current_N/E/D_std, current_N/E/D_true     (current at the vehicle)
     u_r, v_r, w_r, u_r_true, v_r_true, w_r_true              (flow-relative velocity, body)
-    nis_mean, n_resets
+    nis_mean, n_updates, n_gated, n_resets                  (mean NIS of the accepted updates, counts)
+
+A vehicle whose attitude, gyro or depth noise is zero is refused before the run (exit 2: the
+filter needs a positive-definite measurement covariance).
 """
 from __future__ import annotations
 
@@ -78,9 +82,13 @@ def run(scenario: str | Path | Scenario, out_csv: str | Path | None = None,
     for name in fm.param_names + nuisance:
         columns += [name, f"{name}_std", f"{name}_true"]
     columns += [f"current_{a}{s}" for s in ("", "_std", "_true") for a in "NED"]
-    columns += ["u_r", "v_r", "w_r", "u_r_true", "v_r_true", "w_r_true", "nis_mean", "n_resets"]
+    columns += ["u_r", "v_r", "w_r", "u_r_true", "v_r_true", "w_r_true", "nis_mean", "n_updates", "n_gated",
+                "n_resets"]
     rows = []
     for t, x, sp, e in zip(result.times, result.states, result.setpoints, result.estimates):
+        d = e.diagnostics
+        if d.nis_mean is None:                       # no filter update yet: no row
+            continue
         terms = plant.terms(t, x, sp)
         sample = scn.flow.sample(x[None, :3], t)
         row = [t, x[2], e.depth, float(e.diagnostics.running)]
@@ -89,9 +97,9 @@ def run(scenario: str | Path | Scenario, out_csv: str | Path | None = None,
         for name in nuisance:
             row += [e.nuisance[name], e.nuisance_std[name], nuisance_true[name]]
         row += [*e.current, *np.sqrt(np.diag(e.current_cov)), *sample.V[0]]
-        row += [*e.v_r, *terms.v_r[0], e.diagnostics.nis_mean, e.diagnostics.n_resets]
+        row += [*e.v_r, *terms.v_r[0], d.nis_mean, d.n_updates, d.n_gated, d.n_resets]
         rows.append(row)
-    table = np.array(rows, dtype=float)
+    table = np.array(rows, dtype=float).reshape(len(rows), len(columns))
     if out_csv is not None:
         write_csv(out_csv, table, columns)
     return columns, table
@@ -99,6 +107,8 @@ def run(scenario: str | Path | Scenario, out_csv: str | Path | None = None,
 
 def summary(columns: list[str], table: np.ndarray) -> str:
     """One line per estimated quantity: final estimate +- std against truth."""
+    if not len(table):
+        return "  (no filter update: the vehicle never went below min_depth)"
     last = dict(zip(columns, table[-1]))
     names = [c[:-5] for c in columns if c.endswith("_true") and f"{c[:-5]}_std" in last]
     return "\n".join(f"  {n}: {last[n]:+.3g} +- {last[n + '_std']:.2g} (truth {last[n + '_true']:+.3g})"
@@ -140,6 +150,7 @@ def add_arguments(parser) -> None:
 def main(args) -> int:
     scn = load_scenario(args.scenario)
     config = EstimatorConfig.from_file(args.config or default_config_path(), scn.estimator or {})
+    FlowEstimator(scn.model_params, config)            # refuses the vehicle (zero sensor noise) before the run
     if args.bench:
         for name, value in benchmark(scn, config).items():
             print(f"{name}: {value:.3f}")
