@@ -173,9 +173,11 @@ class FlowEstimator:
         if previous is not None:
             dt = m.t - previous.t
             if abs(dt) > c.max_gap:
-                if not self._confirmed(self._stamp_run, m, lambda a, b: 0.0 < b.t - a.t <= c.max_gap):
+                first = self._confirmed(self._stamp_run, m, lambda a, b: 0.0 < b.t - a.t <= c.max_gap)
+                if first is None:
                     self.n_rejected_stamp += 1
                     return
+                dt = first.t - previous.t               # the jump, from the first of the run
                 reason = (f"gap of {dt:.1f} s in the measurements" if dt > 0 else
                           f"stamps went back by {-dt:.1f} s") + (f" (max_gap {c.max_gap} s, {c.jump_confirmations} "
                                                                  "in a row): vehicle states restarted")
@@ -185,7 +187,7 @@ class FlowEstimator:
                 self.n_dropped_out_of_order += 1
                 return
             elif not self._actuators_plausible(previous, m):
-                if not self._confirmed(self._actuator_run, m, self._actuators_plausible):
+                if self._confirmed(self._actuator_run, m, self._actuators_plausible) is None:
                     self.n_rejected_actuators += 1
                     return
                 reason = (f"actuator read-outs jumped beyond {c.actuator_rate_margin:g} x the servo rates "
@@ -217,16 +219,17 @@ class FlowEstimator:
                     self._log_reset(f"filter diverged at t = {m.t:.1f} s: {e}; reset to the priors")
                     self._start(m)
 
-    def _confirmed(self, run: list[Measurement], m: Measurement, follows) -> bool:
-        """Add m to a run of refused measurements (restarted unless ``follows(last of run, m)``);
-        True when the run reaches jump_confirmations (the run is then emptied)."""
+    def _confirmed(self, run: list[Measurement], m: Measurement, follows) -> Measurement | None:
+        """Add m to a run of refused measurements (restarted unless ``follows(last of run, m)``); when the
+        run reaches jump_confirmations, its first measurement (and the run is emptied), else None."""
         if run and not follows(run[-1], m):
             run.clear()
         run.append(m)
         if len(run) < self.config.jump_confirmations:
-            return False
+            return None
+        first = run[0]
         run.clear()
-        return True
+        return first
 
     def _actuators_plausible(self, a: Measurement, b: Measurement) -> bool:
         """b's actuator read-outs reachable from a's within the servo rate limits (times the margin)."""

@@ -52,6 +52,7 @@ class MeasurementSynchronizer:
         self.tolerance = 0.5 / rate
         self._period_ns, self._tolerance_ns = nanoseconds(1.0 / rate), nanoseconds(0.5 / rate)
         self.window = window
+        self._window_ns = nanoseconds(min(window, 1e9))              # 1e9 s: no window
         self.p_atm, self.rho, self.g = p_atm, rho, g
         self.latest = dict.fromkeys(INPUTS)           # name -> (t, value, t in ns) or None
         self.rejected_stamps = dict.fromkeys(INPUTS, 0)
@@ -65,10 +66,11 @@ class MeasurementSynchronizer:
         rates)``, gps ``(north, east)``, in the units of the module docstring."""
         if name not in INPUTS:
             raise KeyError(f"unknown input {name!r} (known: {', '.join(INPUTS)})")
-        if now is not None and not abs(t - now) <= self.window:
+        ns = nanoseconds(t)
+        if now is not None and not abs(ns - nanoseconds(now)) <= self._window_ns:
             self.rejected_stamps[name] += 1
             return None
-        self.latest[name] = (t, value, nanoseconds(t))
+        self.latest[name] = (t, value, ns)
         return self._due()
 
     def stale(self, now: float, max_age: float) -> list[str]:
@@ -81,7 +83,7 @@ class MeasurementSynchronizer:
             return None
         t, (q, omega, f), ns = imu
         tolerance = self._tolerance_ns
-        if self._t_used is not None and ns < self._t_used - nanoseconds(min(self.window, 1e9)):
+        if self._t_used is not None and ns < self._t_used - self._window_ns:
             self._t_used = None                       # the clock went back: the rate limit starts again
         if (pressure[2] < ns - tolerance or actuators[2] < ns - tolerance
                 or (self._t_used is not None and ns < self._t_used + self._period_ns)):

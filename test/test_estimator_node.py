@@ -5,7 +5,7 @@ import math
 
 import numpy as np
 import pytest
-from diagnostic_msgs.msg import DiagnosticArray
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import TwistWithCovarianceStamped
 from nav_msgs.msg import Odometry
 from rclpy.parameter import Parameter
@@ -108,3 +108,44 @@ def test_estimator_node_publishes_the_documented_layout_and_survives_garbage(har
 
     result = h.estimator.set_parameters([Parameter("flow_random_walk", value=1e-4)])[0]
     assert not result.successful and "flow_random_walk" in result.reason
+
+
+def report(h) -> dict[str, str]:
+    """The key-value pairs of the latest estimator diagnostics."""
+    return {kv.key: kv.value for kv in h.received["/diagnostics"][-1].status[0].values}
+
+
+def test_samples_stamped_in_the_future_are_refused_and_every_in_order_sample_is_used(harness):
+    """From 256 s of sim time on (where a float stamp gate lost samples to rounding): every 10 Hz sample
+    makes an estimate; 50 steps whose sensors are stamped 1e6 s ahead are refused and counted, and the
+    estimates go on; no diagnostics value is ever the text nan (one not available yet is left out)."""
+    h = harness
+    h.sim.step(2560)                                     # sim time 256 s, the glide going on
+    for _ in range(110):
+        h.step()
+    early = h.received["/diagnostics"][0].status[0]
+    assert len(h.received["flow_gradient"]) >= 105       # 11 s at 10 Hz (a float gate gave about 66)
+    n_before = len(h.received["flow_gradient"])
+    for _ in range(50):
+        t, m = h.sim.t + 1e6, h.sim.measure()
+        h.step(garbage={"imu": rc.imu_msg(t, m.q, m.omega, m.specific_force, h.COVARIANCES, "enu"),
+                        "pressure": rc.pressure_msg(t, m.pressure, 1.0, "enu"),
+                        "actuator_states": rc.actuator_state_msg(t, m.actuators, m.actuator_rates, np.zeros(3),
+                                                                 h.params.vehicle.m_b0, "enu")})
+    assert len(h.received["flow_gradient"]) == n_before
+    warned = [s.status[0] for s in h.received["/diagnostics"] if "from the clock refused" in s.status[0].message]
+    for _ in range(30):
+        h.step()
+    assert len(h.received["flow_gradient"]) >= n_before + 25
+    values = report(h)
+    assert values["rejected stamp imu"] == "50" and values["rejected stamp pressure"] == "50"
+    assert values["rejected stamp actuator_states"] == "50" and values["n_resets"] == "1"   # 5.1 s without data:
+    assert values["last_reset_reason"].startswith("gap of 5.1 s")                           # the states restart
+    assert warned and warned[-1].level == DiagnosticStatus.WARN and h.received["/diagnostics"][-1].status[0].level \
+        == DiagnosticStatus.OK
+    assert float(values["nis_mean"]) > 0 and "innovation_rms roll" in values and values["n_gated"] == "0"
+    for msg in h.received["/diagnostics"]:
+        assert all(kv.value.lower() != "nan" for kv in msg.status[0].values)
+    early_keys = {kv.key for kv in early.values}
+    assert "n_updates" in early_keys and (early_keys.isdisjoint({"nis", "nis_mean", "innovation_rms roll"})
+                                          or int(dict((kv.key, kv.value) for kv in early.values)["n_updates"]) > 0)

@@ -3,7 +3,10 @@ samples make a measurement, with which pressure, actuator read-out and GPS fix."
 import numpy as np
 import pytest
 
+from builtin_interfaces.msg import Time
+
 from glider_estimation.synchronizer import MeasurementSynchronizer
+from glider_sim.ros.convert import seconds
 from glider_sim.errors import ConfigError
 from glider_sim.sensors import depth_from_pressure
 
@@ -93,3 +96,56 @@ def test_stale_inputs_and_a_bad_rate(sync):
     assert sync.stale(4.0, 2.0) == ["imu"]                              # gps is never required
     with pytest.raises(ConfigError, match="estimator_rate"):
         MeasurementSynchronizer(0.0, P_ATM, RHO, G)
+    with pytest.raises(ConfigError, match="stamp window"):
+        MeasurementSynchronizer(1.0, P_ATM, RHO, G, window=0.0)
+
+
+def test_no_in_order_sample_is_skipped_through_rounding():
+    """A 10 Hz stream between 256 and 512 s, stamps exactly as builtin_interfaces/Time carries them
+    (sec + nanosec, turned into seconds as the node does): every imu sample makes a measurement, with
+    the pressure and actuator read-out of the same stamp (exactly 1 / rate apart, exactly tau old)."""
+    sync = MeasurementSynchronizer(10.0, P_ATM, RHO, G)
+    made, n = [], 0
+    for k in range(2560, 5120):
+        t = seconds(Time(sec=k // 10, nanosec=(k % 10) * 100_000_000))
+        sync.add("pressure", t, pressure(5.0))
+        sync.add("actuator_states", t, actuators(0.0))
+        m = sync.add("imu", t, imu(t))
+        n += 1
+        if m is not None:
+            made.append(m.t)
+    assert len(made) == n == 2560
+    half = MeasurementSynchronizer(20.0, P_ATM, RHO, G)            # tau = 0.025 s: a pressure exactly tau old
+    t0, t1 = seconds(Time(sec=300, nanosec=75_000_000)), seconds(Time(sec=300, nanosec=100_000_000))
+    half.add("pressure", t0, pressure(5.0))
+    half.add("actuator_states", t1, actuators(0.0))
+    assert half.add("imu", t1, imu(t1)).t == t1
+
+
+def test_samples_stamped_outside_the_window_around_the_clock_are_refused_and_counted():
+    """With the clock, a sample more than the window (5 s) from it is refused: 50 imu samples stamped
+    1e6 s ahead do not hold back the ones that follow."""
+    sync = MeasurementSynchronizer(10.0, P_ATM, RHO, G, window=5.0)
+    made = []
+    for k in range(100):
+        now = 100.0 + 0.1 * k
+        sync.add("pressure", now, pressure(5.0), now)
+        sync.add("actuator_states", now, actuators(0.0), now)
+        stamp = now + 1e6 if 20 <= k < 70 else now
+        m = sync.add("imu", stamp, imu(stamp), now)
+        if m is not None:
+            made.append(m.t)
+    assert len(made) == 50 and max(made) < 200.0
+    assert sync.rejected_stamps == {"imu": 50, "pressure": 0, "actuator_states": 0, "gps": 0}
+    assert now == 109.9
+    for stamp, refused in ((104.8, 1), (104.9, 1), (114.9, 1), (114.91, 2)):       # 5 s either side: accepted
+        sync.add("pressure", stamp, pressure(5.0), now)
+        assert sync.rejected_stamps["pressure"] == refused
+
+
+def test_without_a_clock_a_clock_that_went_back_restarts_the_rate_limit():
+    sync = MeasurementSynchronizer(10.0, P_ATM, RHO, G, window=5.0)
+    for t in (1e6, 1e6 + 0.1, 10.0, 10.1):
+        sync.add("pressure", t, pressure(5.0))
+        sync.add("actuator_states", t, actuators(0.0))
+        assert sync.add("imu", t, imu(t)).t == t
