@@ -1,14 +1,17 @@
 """The ``controller`` node over DDS: fed the simulator's topics (from a Simulation, on sim time), it
 publishes actuator_cmd and mission_state, survives garbage, refuses infeasible set-points, and goes
-to ABORT when the imu stream stops."""
+to ABORT when the imu stream stops; the core refuses non-physical pressures and reports only numbers."""
 import math
 
 import numpy as np
 import pytest
+from diagnostic_msgs.msg import DiagnosticArray
 from rclpy.parameter import Parameter
 from sensor_msgs.msg import JointState
 from std_msgs.msg import String
 
+from glider_control.controller import Controller
+from glider_control.mission import MissionConfig, MissionState
 from glider_control.ros.controller_node import RELIABLE, ControllerNode
 from glider_control.trim import glide_trim
 from glider_sim.ros import convert as rc
@@ -142,3 +145,102 @@ def test_controller_node_aborts_on_a_silent_imu_with_the_safe_set_point(flight):
     assert safe is not None, "no actuator_cmd at all"
     assert safe[0] == lo[0] and safe[1] == 0.0 and safe[2] == pytest.approx(lo[2] - m_b0), \
         f"last actuator_cmd {safe}, expected the safe set-point [{lo[0]}, 0, {lo[2] - m_b0}]"
+
+
+# ---------------------------------------------------------------- non-physical pressure, diagnostics numbers
+
+NUMERIC_KEYS = ("heading_ref_deg", "V", "alpha_deg", "gamma_deg", "imu_age", "imu_rejected", "pressure_age",
+                "pressure_rejected", "actuator_states_age", "actuator_states_rejected")
+
+
+def pressure_of_depth(params, depth):
+    return params.sensors.p_atm + params.vehicle.rho * params.vehicle.g * depth
+
+
+def test_controller_rejects_non_physical_pressure_and_counts_no_inflection():
+    """1 s of -1e5 Pa in a climb at 30 m: every sample rejected, still the same climb (no inflection)."""
+    params = GliderParams()
+    climb = glide_trim(params, 0.35, -math.radians(25.0))
+    sim = Simulation(params, UniformFlow([0.0, 0.0, 0.0]), climb.state(X=(0.0, 0.0, 30.0)), DT, seed=1)
+    core = Controller(params, MissionConfig(dive_depth=20.0, climb_depth=5.0))
+    core.mission.state = MissionState.CLIMB      # as after the first inflection: climbing from 30 m to 5 m
+    for _ in range(20):
+        core.update(sim.measure())
+        sim.set_setpoint(core.setpoint)
+        sim.step()
+    assert core.state == "CLIMB", f"{core.state} before the bad pressure ({core.mission.reason})"
+    before = core.status()
+    for _ in range(10):                          # 1 s of a negative absolute pressure
+        m = sim.measure()
+        core.on_imu(m.t, m.q, m.omega)
+        core.on_pressure(m.t, -1e5)
+        core.on_actuators(m.t, m.actuators, m.actuator_rates)
+        sim.set_setpoint(core.command(m.t))
+        sim.step()
+    status = core.status()
+    assert status["pressure_rejected"] == before["pressure_rejected"] + 10, status
+    assert (core.state, core.mission.cycles_done, core.mission.reason) == ("CLIMB", 0, before["reason"]), \
+        f"after 1 s of -1e5 Pa: {core.state}, {core.mission.cycles_done} cycles, {core.mission.reason!r}"
+    assert core.pressure.value[0] > 25.0, f"the depth in use is {core.pressure.value[0]} m, not the last valid one"
+
+
+@pytest.mark.parametrize("pressure, accepted", [
+    (-1e5, False), (0.0, False), (math.nan, False), (math.inf, False), (-math.inf, False),
+    ("depth -2", False), ("depth 12000", False),
+    ("depth -0.5", True), ("depth 0", True), ("depth 10", True), ("depth 10900", True),
+])
+def test_controller_takes_only_physical_pressures(pressure, accepted):
+    params = GliderParams()
+    core = Controller(params, MissionConfig())
+    p = pressure_of_depth(params, float(pressure.split()[1])) if isinstance(pressure, str) else pressure
+    core.on_pressure(1.0, p)
+    assert (core.pressure.value is not None, core.pressure.rejected) == (accepted, 0 if accepted else 1), \
+        f"{pressure} ({p} Pa): value {core.pressure.value}, {core.pressure.rejected} rejected"
+
+
+def test_controller_diagnostics_are_numbers_or_missing():
+    """No estimate yet, then a non-finite one: V, alpha_deg, gamma_deg are left out, never "nan"."""
+    core = Controller(GliderParams(), MissionConfig())
+    assert not {"V", "alpha_deg", "gamma_deg"} & set(core.status()), core.status()
+    core.observer.q, core.observer.v = np.array([1.0, 0.0, 0.0, 0.0]), np.array([np.nan, 0.0, 0.0])
+    status = core.status()
+    assert not {"V", "alpha_deg", "gamma_deg"} & set(status), status
+    values = {kv.key: kv.value for kv in rc.diagnostics_msg(0.0, "controller", "OK", "x", {
+        **status, "nan": math.nan, "inf": -math.inf, "none": None, "numpy": np.float64(0.25)}).status[0].values}
+    assert "nan" not in values and "inf" not in values and "none" not in values, values
+    assert values["numpy"] == "0.25"
+    for key in set(NUMERIC_KEYS) & set(values):
+        assert math.isfinite(float(values[key])), f"{key} = {values[key]!r}"
+
+
+def test_controller_node_survives_a_negative_pressure_and_keeps_reporting_numbers():
+    """The node: 3 s of a dive, 1 s of -1e5 Pa, 2 s more; all rejected, still diving and commanding, and
+    every /diagnostics value of the controller a number where it is one."""
+    context = in_own_context(Harness)
+    h = next(context)
+    try:
+        diagnostics = []
+        h.node.create_subscription(DiagnosticArray, "/diagnostics", diagnostics.append, RELIABLE)
+        for _ in range(30):
+            h.step()
+        rejected, reason, n_commands = h.controller.core.pressure.rejected, h.controller.core.mission.reason, \
+            len(h.commands)
+        negative = rc.pressure_msg(0.0, -1e5, 1.0, "enu")
+        for _ in range(10):
+            h.step(garbage={"pressure": negative})
+        commands_during = len(h.commands) - n_commands
+        for _ in range(20):
+            h.step()
+        core = h.controller.core
+        assert core.pressure.rejected == rejected + 10, f"{core.pressure.rejected - rejected} of 10 rejected"
+        assert (core.state, core.mission.reason) == ("DIVE", reason), (core.state, core.mission.reason)
+        assert commands_during >= 1, "no actuator_cmd during the bad pressure (2 Hz control)"
+        statuses = [s for m in diagnostics for s in m.status if s.name == "controller"]
+        assert len(statuses) >= 4, f"{len(statuses)} controller diagnostics in 6 s of sim time"
+        for s in statuses:
+            values = {kv.key: kv.value for kv in s.values}
+            assert "V" in values or s is statuses[0], f"no V estimate in {values}"
+            for key in set(NUMERIC_KEYS) & set(values):
+                assert math.isfinite(float(values[key])), f"{key} = {values[key]!r}"
+    finally:
+        context.close()

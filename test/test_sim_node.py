@@ -220,6 +220,12 @@ def make_sim(**parameters) -> Simulator:
     ({"imu_rate": 3.0}, "imu_rate"),
     ({"physics_rate": 0.0}, "physics_rate"),
     ({"real_time_factor": -1.0}, "real_time_factor"),
+    ({"real_time_factor": 1e-12}, "real_time_factor"),       # a timer period beyond int64 nanoseconds
+    ({"real_time_factor": 1e-10}, "real_time_factor"),       # a step every 30 years
+    ({"real_time_factor": 1e5}, "real_time_factor"),
+    ({"physics_rate": 1e-12}, "physics_rate"),
+    ({"battery_voltage": 1e6}, "battery_voltage"),
+    ({"battery_capacity": 0.0}, "battery_capacity"),
     ({"frame_convention": "xyz"}, "frame_convention"),
     ({"flow": "{type: whirlpool}"}, "flow.type"),
     ({"flow": "no_such_flow"}, "flow"),
