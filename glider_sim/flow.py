@@ -35,6 +35,8 @@ from glider_sim.errors import ConfigError
 from glider_sim.checks import as_float, as_matrix3, as_real_array, as_vector, check_positive, check_range, read_yaml
 
 
+MAX_SPEED = 10.0                # m/s, any component of a flow velocity (ocean currents reach ~3 m/s)
+MAX_GRADIENT = 1.0              # 1/s, any entry of a flow gradient (and the stagnation rate a)
 MIN_CORE_RADIUS = 1.0           # m: a vortex narrower than a glider is outside a model that samples the flow at its CB
 MIN_PERIOD = 1.0                # s, of a tidal flow
 MAX_GRID_BYTES = 2 ** 30        # an .npz grid, on disk and uncompressed
@@ -78,7 +80,7 @@ class UniformFlow(Flow):
     """Steady uniform current V (NED, m/s)."""
 
     def __init__(self, V, name: str = "flow"):
-        self.V = as_vector(f"{name}.V", V)
+        self.V = _velocity(f"{name}.V", V)
 
     def sample(self, X, t) -> FlowSample:
         n = len(X)
@@ -96,8 +98,8 @@ class TidalFlow(Flow):
     """
 
     def __init__(self, V_amp, period, V_mean=(0.0, 0.0, 0.0), phase=0.0, name: str = "flow"):
-        self.V_mean = as_vector(f"{name}.V_mean", V_mean)
-        self.V_amp = as_vector(f"{name}.V_amp", V_amp)
+        self.V_mean = _velocity(f"{name}.V_mean", V_mean)
+        self.V_amp = _velocity(f"{name}.V_amp", V_amp)
         self.period = as_float(f"{name}.period", period)
         check_positive(f"{name}.period", self.period)
         check_range(f"{name}.period", self.period, MIN_PERIOD, unit="s")
@@ -129,8 +131,9 @@ class LinearFlow(Flow):
     """
 
     def __init__(self, G, V0=(0.0, 0.0, 0.0), name: str = "flow"):
-        self.V0 = as_vector(f"{name}.V0", V0)
+        self.V0 = _velocity(f"{name}.V0", V0)
         self.G = as_matrix3(f"{name}.G", G)
+        check_range(f"{name}.G", self.G, -MAX_GRADIENT, MAX_GRADIENT, "1/s")
         self._GT = self.G.T.copy()
 
     def sample(self, X, t) -> FlowSample:
@@ -146,6 +149,7 @@ class StagnationFlow(Flow):
 
     def __init__(self, a, name: str = "flow"):
         self.a = as_float(f"{name}.a", a)
+        check_range(f"{name}.a", self.a, -MAX_GRADIENT, MAX_GRADIENT, "1/s")
         self._G = np.diag([self.a, -self.a, 0.0])
 
     def sample(self, X, t) -> FlowSample:
@@ -177,6 +181,11 @@ class VortexFlow(Flow):
         check_positive(f"{name}.core_radius", self.core_radius)
         check_range(f"{name}.core_radius", self.core_radius, MIN_CORE_RADIUS, unit="m (the vortex must be wider "
                     "than the glider)")
+        peak = 0.638 * abs(self.circulation) / (2.0 * math.pi * self.core_radius)   # at r = 1.12 core_radius
+        if peak > MAX_SPEED:
+            raise ConfigError(f"{name}.circulation", f"gives a peak speed of {peak:.3g} m/s at core_radius "
+                              f"{self.core_radius:g} m, more than the {MAX_SPEED:g} m/s allowed: |circulation| "
+                              f"must be <= {MAX_SPEED * 2.0 * math.pi * self.core_radius / 0.638:.4g} m^2/s")
         self._k = self.circulation / (2.0 * math.pi * self.core_radius**2)
 
     def sample(self, X, t) -> FlowSample:
@@ -232,6 +241,13 @@ class SumFlow(Flow):
         return tuple(sum(p[i] for p in parts) for i in range(3))
 
 
+def _velocity(name: str, value: Any) -> np.ndarray:
+    """A flow velocity (NED, m/s): 3 finite numbers, each within +-MAX_SPEED."""
+    V = as_vector(name, value)
+    check_range(name, V, -MAX_SPEED, MAX_SPEED, "m/s")
+    return V
+
+
 def _axis(name: str, key: str, a: Any) -> np.ndarray:
     """A 1-D strictly increasing finite axis of at least 2 points."""
     a = np.ascontiguousarray(as_real_array(name, a, f"array '{key}'", finite=False))
@@ -272,6 +288,7 @@ class GridFlow(Flow):
             t_stride = nxi * neta * nzeta
         if not np.all(np.isfinite(V)):
             raise ConfigError(name, "array 'V' contains non-finite values")
+        check_range(name, V, -MAX_SPEED, MAX_SPEED, "m/s (array 'V')")
         self.V = V
         self._axes = (self.t, self.xi, self.eta, self.zeta)
         self._V_flat = V.reshape(-1, 3)

@@ -252,7 +252,9 @@ def check_duration(name: str, value: Any, dt: float, output_rate: float) -> floa
                           f"{MAX_STEPS:.0e} allowed (about {hours:.3g} h of wall time at "
                           f"{STEPS_PER_WALL_S:.0e} steps/s): shorten it or raise dt")
     if abs(round(steps) * dt - duration) > 1e-9 * duration:
-        raise ConfigError("dt", f"must divide {name} {duration:g} s, got {dt:g}")
+        if name == "duration":
+            raise ConfigError("dt", f"must divide duration {duration:g} s, got {dt:g}")
+        raise ConfigError(name, f"must be a multiple of dt = {dt:g} s, got {duration:g}")
     rows = duration * output_rate + 1
     if rows > MAX_ROWS:
         raise ConfigError(name, f"{duration:g} s at output_rate {output_rate:g} Hz is {rows:.3g} rows, more than "

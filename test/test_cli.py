@@ -101,3 +101,193 @@ def test_bench_writes_its_numbers(tmp_path):
         assert numbers[key] > 0 and key in r.stdout
     assert len(numbers["realtime_factor_runs"]) == 3
     assert abs(numbers["realtime_factor_default"] - max(numbers["realtime_factor_runs"])) < 0.1   # the fastest
+
+
+# ---------------------------------------------------------------- issue 14: every edge refuses in one line
+
+import contextlib
+import io
+import os
+
+from glider_sim.apps import bringup, cli
+
+DEFAULT = share_dir() / "config" / "scenarios" / "default.yaml"
+GRID = share_dir() / "config" / "flows" / "eddy_grid.npz"
+
+
+def in_process(main, *args):
+    """(exit code, stderr lines) of ``main([...])`` run in this process (a traceback would escape as an exception)."""
+    err = io.StringIO()
+    with contextlib.redirect_stderr(err), contextlib.redirect_stdout(io.StringIO()):
+        code = main([str(a) for a in args])
+    return code, err.getvalue().strip().splitlines()
+
+
+def scenario_file(tmp_path, base=SCENARIO, **changes):
+    doc = yaml.safe_load(base.read_text())
+    doc.update({"duration": 20, **changes})
+    path = tmp_path / "scn.yaml"
+    path.write_text(yaml.safe_dump(doc))
+    return path
+
+
+def refused(tmp_path, scenario, key, *words, command="run", extra=()):
+    code, lines = in_process(cli.main, command, scenario, "--out", tmp_path / "out.csv", *extra)
+    assert code == 2 and len(lines) == 1, lines
+    assert lines[0].startswith(f"glider-sim: error: {key}:"), lines[0]
+    for w in words:
+        assert w in lines[0], lines[0]
+    return lines[0]
+
+
+def npz(tmp_path, **arrays):
+    ax = np.array([0.0, 100.0, 200.0])
+    values = {"xi": ax, "eta": ax, "zeta": ax, "V": np.zeros((3, 3, 3, 3)), **arrays}
+    path = tmp_path / "g.npz"
+    np.savez(path, **values)
+    return {"type": "grid", "file": str(path)}
+
+
+@pytest.mark.parametrize("change, key, words", [
+    ({"vehicle_overrides": {"m_b_min": -5}}, "vehicle_overrides.m_b_min", ["absolute ballast", "-4 kg", "[0, mbar = 52]"]),
+    ({"vehicle_overrides": {"m_b_max": 60}}, "vehicle_overrides.m_b_max", ["absolute ballast", "61 kg"]),
+    ({"dt": 600}, "dt", ["[0.001, 10] s", "600"]),
+    ({"dt": 1e-300}, "dt", ["[0.001, 10] s"]),
+    ({"output_rate": 1e-320}, "output_rate", ["[1e-06, 1000] Hz"]),
+    ({"duration": 1e308}, "duration", ["RK4 steps, more than the 1e+08 allowed"]),
+    ({"duration": 1e20}, "duration", ["1e+21 RK4 steps", "h of wall time"]),
+    ({"duration": 3e5, "output_rate": 10.0}, "duration", ["rows, more than the 1e+06 allowed"]),
+    ({"estimator": {"bogus_key": 1}}, "estimator.bogus_key", ["unknown parameter"]),
+    ({"estimator": {"measurements_per_update": -3}}, "estimator.measurements_per_update", [">= 1"]),
+    ({"vehicle_overrides": {"mbar": 1e300}}, "vehicle_overrides.mbar", ["(0, 10000] kg"]),
+    ({"vehicle_overrides": {"m_p": 1e20}}, "vehicle_overrides.m_p", ["(0, 10000] kg"]),
+    ({"vehicle_overrides": {"K_L": 1e300}}, "vehicle_overrides.K_L", ["[-1e+06, 1e+06]"]),
+    ({"vehicle_overrides": {"J_rb": [1e300, 0, 0, 0, 1, 0, 0, 0, 1]}}, "vehicle_overrides.J_rb", ["every entry"]),
+    ({"vehicle_overrides": {"g": 0}}, "vehicle_overrides.g", ["> 0 for a glider that flies"]),
+    ({"truth_overrides": {"K_D0": 0}}, "truth_overrides.K_D0", ["> 0"]),
+    ({"flow": {"type": "vortex", "circulation": 1.0, "core_radius": 1e-300}}, "flow.core_radius", [">= 1 m"]),
+    ({"flow": {"type": "vortex", "circulation": 1e6, "core_radius": 150}}, "flow.circulation", ["peak speed"]),
+    ({"flow": {"type": "tidal", "V_amp": [0.1, 0, 0], "period": 1e-300}}, "flow.period", [">= 1 s"]),
+    ({"flow": {"type": "uniform", "V": [1e6, 0, 0]}}, "flow.V", ["[-10, 10] m/s"]),
+    ({"initial": {"position": [0, 0, -100]}}, "initial.position", ["m of depth"]),
+    ({"control_rate": 1000}, "control_rate", ["[0.1, 100] Hz"]),
+])
+def test_nonsense_is_refused_in_one_line_naming_the_key(tmp_path, change, key, words):
+    refused(tmp_path, scenario_file(tmp_path, **change), key, *words)
+
+
+def test_a_top_level_control_rate_is_named_so_in_a_closed_loop_scenario(tmp_path):
+    refused(tmp_path, scenario_file(tmp_path, DEFAULT, control_rate=1000), "control_rate", "[0.1, 100] Hz")
+    refused(tmp_path, scenario_file(tmp_path, DEFAULT, control_rate=0.3), "control_rate", "multiple of dt")
+
+
+def test_the_mission_and_estimator_blocks_are_checked_by_commands_that_do_not_run_them(tmp_path):
+    scn = scenario_file(tmp_path, DEFAULT, mission={"glide_angle_deg": 25, "bogus": 1})
+    refused(tmp_path, scn, "mission.bogus", "unknown key")
+    scn = scenario_file(tmp_path, estimator={"ukf_alpha": 7})
+    refused(tmp_path, scn, "estimator.ukf_alpha", "(0, 1]", command="compare")
+
+
+@pytest.mark.parametrize("grid, words", [
+    ("complex", ["array 'V' must hold real numbers", "complex"]),
+    ("strings", ["array 'xi' must hold real numbers"]),
+    ("truncated", ["cannot read grid file", "zip"]),
+    ("empty", ["cannot read grid file"]),
+    ("npy", ["not an .npz archive"]),
+    ("fast", ["[-10, 10] m/s (array 'V')"]),
+])
+def test_bad_grids_are_refused_naming_flow_file(tmp_path, grid, words):
+    if grid == "complex":
+        flow = npz(tmp_path, V=np.zeros((3, 3, 3, 3)) + 1j)
+    elif grid == "strings":
+        flow = npz(tmp_path, xi=np.array(["a", "b", "c"]))
+    elif grid == "fast":
+        flow = npz(tmp_path, V=np.full((3, 3, 3, 3), 50.0))
+    else:
+        path = tmp_path / "g.npz"
+        if grid == "npy":
+            np.save(tmp_path / "g.npy", np.zeros(3))
+            (tmp_path / "g.npy").rename(path)
+        else:
+            path.write_bytes(GRID.read_bytes()[:300] if grid == "truncated" else b"")
+        flow = {"type": "grid", "file": str(path)}
+    refused(tmp_path, scenario_file(tmp_path, flow=flow), "flow.file", *words)
+
+
+def test_a_bad_value_in_the_vehicle_file_names_the_file_and_the_key(tmp_path):
+    vehicle = tmp_path / "x.yaml"
+    vehicle.write_text("/**:\n  ros__parameters:\n    K_D: .nan\n")
+    refused(tmp_path, scenario_file(tmp_path, vehicle=str(vehicle)), f"vehicle ({vehicle}).K_D", "finite")
+    refused(tmp_path, scenario_file(tmp_path, vehicle_overrides={"K_D": float("nan")}), "vehicle_overrides.K_D")
+    flow = tmp_path / "f.yaml"
+    flow.write_text("type: uniform\nV: [0.1, .inf, 0]\n")
+    refused(tmp_path, scenario_file(tmp_path, flow=str(flow)), f"flow ({flow}).V", "finite")
+
+
+@pytest.mark.parametrize("content", [b"", b"# only a comment\n", b"duration: 60\nduration: 30\n",
+                                     "duration: 60\n".encode("utf-16"), b"description: caf\xe9\n",
+                                     b"a: " + b"[" * 5000 + b"]" * 5000, b"duration: [1, 2\n", b"\x00\xff\xfe"])
+def test_bad_files_are_one_line(tmp_path, content):
+    path = tmp_path / "s.yaml"
+    path.write_bytes(content)
+    line = refused(tmp_path, path, str(path))
+    assert "scenario" in line and line.count(str(path)) == 1
+
+
+def test_special_files_are_refused_without_blocking(tmp_path):
+    refused(tmp_path, "/dev/null", "/dev/null", "not a regular file")
+    fifo = tmp_path / "fifo.yaml"
+    os.mkfifo(fifo)
+    refused(tmp_path, fifo, str(fifo), "not a regular file")
+
+
+@pytest.mark.parametrize("model", ["dynamic_particle", "kinematic_particle"])
+def test_the_particles_do_not_fly_above_the_sea(tmp_path, model):
+    climb = scenario_file(tmp_path, initial={"actuators": {"r_px": -0.0103, "mu": 0.0, "m_b": 0.75}})
+    out = tmp_path / "out.csv"
+    code, lines = in_process(cli.main, "run", climb, "--out", out, "--model", model)
+    assert code == 1 and len(lines) == 1 and "above the sea surface" in lines[0], lines
+    assert model.replace("_", " ") in lines[0] and not out.exists()
+
+
+def test_a_particle_that_blows_up_exits_1_with_no_nan_written(tmp_path):
+    scn = scenario_file(tmp_path, dt=10.0, duration=600, output_rate=0.01,
+                        initial={"velocity": [1e6, 0, 0], "actuators": {"r_px": 0.0103, "m_b": 1.25}})
+    out = tmp_path / "out.csv"
+    code, lines = in_process(cli.main, "run", scn, "--out", out, "--model", "dynamic_particle")
+    assert code == 1 and len(lines) == 1 and "unphysical state at t = 0.000 s" in lines[0], lines
+    assert not out.exists()
+
+
+def test_duration_option_is_checked_and_caps_the_run(tmp_path):
+    scn = scenario_file(tmp_path)
+    for bad, words in (("inf", ["finite"]), ("-5", ["> 0"]), ("1e20", ["RK4 steps"]), ("0.05", ["multiple", "dt"])):
+        code, lines = in_process(cli.main, "run", scn, "--out", tmp_path / "o.csv", "--duration", bad)
+        assert code == 2 and len(lines) == 1 and all(w in lines[0] for w in words), lines
+        assert "--duration" in lines[0] or "dt:" in lines[0]
+    code, _ = in_process(cli.main, "run", scn, "--out", tmp_path / "o.csv", "--duration", "5")
+    assert code == 0 and len(np.loadtxt(tmp_path / "o.csv", delimiter=",", skiprows=1)) == 6
+
+
+def test_an_output_that_cannot_be_written_is_refused_at_start_up(tmp_path):
+    scn = scenario_file(tmp_path)
+    refused(tmp_path, scn, "--out", "is a folder", extra=("--out", tmp_path))       # the last --out wins
+    refused(tmp_path, scn, "--out", "cannot create the folder", extra=("--out", "/dev/null/run.csv"))
+
+
+@pytest.mark.parametrize("args, words", [
+    (["--duration", "inf"], ["--duration", "finite"]),
+    (["--duration", "0"], ["--duration", "> 0"]),
+    (["--duration", "1e12"], ["--duration", "RK4 steps"]),
+    (["--out", "FILE"], ["--out", "exists and is not a folder"]),
+    (["--out", "/dev/null/out"], ["--out", "cannot create the folder"]),
+])
+def test_bringup_refuses_bad_options_in_one_line(tmp_path, args, words):
+    existing = tmp_path / "file"
+    existing.write_text("x")
+    args = [str(existing) if a == "FILE" else a for a in args]
+    if "--out" not in args:
+        args += ["--out", str(tmp_path / "out")]
+    code, lines = in_process(bringup.main, scenario_file(tmp_path), *args)
+    assert code == 2 and len(lines) == 1 and lines[0].startswith("bringup: error: "), lines
+    assert all(w in lines[0] for w in words), lines

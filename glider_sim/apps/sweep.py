@@ -32,6 +32,7 @@ from typing import Any, Callable, Iterator, Mapping
 
 import numpy as np
 
+from glider_sim.apps.checked import check_scenario
 from glider_sim.apps.compare import METRICS, PAIRS, compare, pair_name, start_at_trim
 from glider_sim.model import M_B, MU, R_PX
 from glider_sim.errors import ConfigError
@@ -161,7 +162,7 @@ def run_sweep(path: str | Path, workers: int = 1, executor: str = "process",
     """The sweep's table: column names and rows (one per grid point, in grid order)."""
     keys, rows, docs, base, at_trim = load_sweep(path)
     for doc in docs:                       # refuse a bad grid point here, before any worker starts
-        parse_scenario(doc, base)
+        check_scenario(parse_scenario(doc, base))
     jobs = [(doc, str(base), at_trim) for doc in docs]
     with open_executor(executor, workers, address) as map_jobs:
         results = map_jobs(sweep_row, jobs)

@@ -1,0 +1,275 @@
+"""Fuzzing the edges (issue 14): seeded mutations of the shipped scenarios, each run through the CLI in-process.
+
+The contract for every mutation: exit 0 with finite, physical output (a CSV of finite numbers, in the water,
+slower than 10 m/s through it), or exit 1 (numerical failure) / 2 (bad input) with exactly one stderr line;
+never an exception out of ``glider_sim.apps.cli.main`` (a traceback), never a hang (a per-case alarm).
+The corpus is fixed by the seed: type swaps, NaN/inf/huge/tiny/negative numbers, deleted and unknown keys,
+wrong nesting, vehicle overrides at and beyond their ranges, flows of every type with bad values, files that
+are empty, binary, UTF-16, truncated or deeply nested, grids that are truncated, empty or of strings or
+complex numbers. Durations are kept short (the base scenarios run 10 s); mutations of the time grid draw
+from values that are either short or beyond the step bound, so no case runs long.
+"""
+from __future__ import annotations
+
+import contextlib
+import copy
+import io
+import math
+import random
+import signal
+import time
+from collections import Counter
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+
+from glider_sim.apps import cli
+from glider_sim.params import GliderParams
+from glider_sim.share import share_dir
+
+SEED = 14
+CORPUS = 600                     # mutations
+CASE_TIMEOUT = 30                # s of wall time per case: a hang fails the test
+BASE_DURATION = 10.0             # s simulated per base scenario
+SCENARIOS = sorted((share_dir() / "config" / "scenarios").glob("*.yaml"))
+GRID = share_dir() / "config" / "flows" / "eddy_grid.npz"
+
+NASTY = [math.nan, math.inf, -math.inf, 1e308, -1e308, 1e-320, 0, -1, -1e6, 1e6, 1e20, "x", None, True,
+         [1, 2], {"a": 1}, "", 3.5, -0.25]
+DURATIONS = [math.nan, math.inf, -1, 0, 1e308, 1e20, 1e9, "x", None, 0.05, 7.3, 1e-300, 2.0, [10]]
+DTS = [math.nan, 0, -0.1, 1e-300, 1e-4, 600, 100, 0.05, 0.7, "x", None, 0.3, 1e308]
+RATES = [math.nan, 0, -1, 1e-320, 1e-300, 1e6, 1000, 0.5, 0.3, 3.0, "x", None, 1e308]
+TIME_KEYS = {"duration": DURATIONS, "dt": DTS, "output_rate": RATES, "control_rate": RATES,
+             "estimator_rate": RATES}
+FLOWS = [
+    {"type": "uniform", "V": [0.1, 0.0, 0.0]},
+    {"type": "tidal", "V_amp": [0.2, 0.1, 0.0], "period": 44712.0, "V_mean": [0.05, 0, 0], "phase": 0.0},
+    {"type": "linear", "V0": [0.1, 0.0, 0.0], "G": [[0, 0, 0.002], [0, 0, 0], [0, 0, 0]]},
+    {"type": "stagnation", "a": 1e-4},
+    {"type": "vortex", "center": [200.0, -100.0], "circulation": 300.0, "core_radius": 150.0},
+    {"type": "sum", "flows": [{"type": "uniform", "V": [0.1, 0, 0]}, {"type": "stagnation", "a": 1e-4}]},
+]
+PARAMS = GliderParams().flat()
+
+
+def base_documents() -> list[tuple[str, dict]]:
+    """The shipped scenarios, 10 s long, their flow files named absolutely (the mutants live elsewhere)."""
+    docs = []
+    for path in SCENARIOS:
+        doc = yaml.safe_load(path.read_text())
+        doc["duration"] = BASE_DURATION
+        if isinstance(doc.get("flow"), str):
+            doc["flow"] = str((path.parent / doc["flow"]).resolve())
+        docs.append((path.stem, doc))
+    return docs
+
+
+def leaves(node, path=()):
+    """Paths of every mapping entry and list item (the nodes a mutation may change)."""
+    if isinstance(node, dict):
+        for k, v in node.items():
+            yield path + (k,)
+            yield from leaves(v, path + (k,))
+    elif isinstance(node, list):
+        for i, v in enumerate(node):
+            yield path + (i,)
+            yield from leaves(v, path + (i,))
+
+
+def get(doc, path):
+    for k in path:
+        doc = doc[k]
+    return doc
+
+
+def put(doc, path, value):
+    get(doc, path[:-1])[path[-1]] = value
+
+
+def mutate(rng: random.Random, name: str, doc: dict, tmp: Path, index: int):
+    """One mutation: (description, scenario file, extra CLI arguments)."""
+    doc = copy.deepcopy(doc)
+    kind = rng.choice(["value", "value", "value", "delete", "unknown", "nesting", "time", "time", "vehicle",
+                       "vehicle", "flow", "flow", "initial", "schedule", "file", "file", "grid"])
+    what = f"{name}: {kind}"
+    data = None
+    paths = list(leaves(doc))
+    if kind == "value":
+        path = rng.choice([p for p in paths if p[0] not in TIME_KEYS])
+        value = rng.choice(NASTY)
+        put(doc, path, value)
+        what += f" {'.'.join(map(str, path))} = {value!r}"
+    elif kind == "delete":
+        path = rng.choice(paths)
+        parent = get(doc, path[:-1])
+        if isinstance(parent, dict):
+            del parent[path[-1]]
+        else:
+            parent.pop(path[-1])
+        what += f" {'.'.join(map(str, path))}"
+    elif kind == "unknown":
+        mappings = [()] + [p for p in paths if isinstance(get(doc, p), dict)]
+        path = rng.choice(mappings)
+        get(doc, path)["bogus_key"] = rng.choice(NASTY)
+        what += f" {'.'.join(map(str, path + ('bogus_key',)))}"
+    elif kind == "nesting":
+        path = rng.choice(paths)
+        value = get(doc, path)
+        value = rng.choice([[value], {"x": value}, [[value]], str(value)])
+        put(doc, path, value)
+        what += f" {'.'.join(map(str, path))} = {str(value)[:60]}"
+    elif kind == "time":
+        key = rng.choice(list(TIME_KEYS))
+        value = rng.choice(TIME_KEYS[key])
+        doc[key] = value
+        what += f" {key} = {value!r}"
+    elif kind == "vehicle":
+        key = rng.choice(list(PARAMS))
+        default = PARAMS[key]
+        factor = rng.choice([-1.0, 0.0, 1e-6, 0.5, 2.0, 10.0, 1e3, 1e6, 1e9, 1e300])
+        value = ([v * factor for v in default] if isinstance(default, list) else default * factor) \
+            if rng.random() < 0.8 else rng.choice(NASTY)
+        target = rng.choice(["vehicle_overrides", "vehicle_overrides", "truth_overrides"])
+        doc[target] = {key: value}
+        what += f" {target}.{key} = {str(value)[:60]}"
+    elif kind == "flow":
+        spec = copy.deepcopy(rng.choice(FLOWS))
+        spec_paths = [p for p in leaves(spec) if p != ("type",)]
+        if spec_paths and rng.random() < 0.85:
+            path = rng.choice(spec_paths)
+            value = rng.choice(NASTY + [1e3, 1e6, -1e3, 1e-300, 0.0])
+            put(spec, path, value)
+        doc["flow"] = spec
+        what += f" {str(spec)[:120]}"
+    elif kind == "initial":
+        key = rng.choice(["position", "euler_deg", "velocity", "angular_velocity"])
+        i = rng.randrange(3)
+        value = rng.choice([1e3, -1e3, 1e6, -50.0, 1e100, 20.0, 12000.0, -0.5, 9.0])
+        initial = doc.setdefault("initial", {})
+        vector = list(initial.get(key, [0.0, 0.0, 0.0]))
+        vector[i] = value
+        initial[key] = vector
+        what += f" initial.{key}[{i}] = {value!r}"
+    elif kind == "schedule":
+        entries = [[rng.choice([0, 1.0, 5.0, -1.0, math.nan, 1e300]),
+                    {rng.choice(["r_px", "mu", "m_b", "bogus"]): rng.choice([0.01, -0.01, 0.0, 1.1, 1.25, 0.5, 1e9])}]
+                   for _ in range(rng.randint(0, 3))]
+        doc["actuators"] = {"mode": "schedule", "schedule": entries}
+        doc.pop("mission", None)
+        what += f" {str(entries)[:120]}"
+    elif kind == "file":
+        text = yaml.safe_dump(doc)
+        form = rng.choice(["empty", "comment", "binary", "utf16", "truncated", "duplicate", "deep", "latin1",
+                           "tabs", "list"])
+        data = {"empty": b"", "comment": b"# nothing here\n",
+                "binary": bytes(rng.randrange(256) for _ in range(rng.randint(1, 400))),
+                "utf16": text.encode("utf-16"),
+                "truncated": text.encode()[:rng.randrange(1, max(2, len(text)))],
+                "duplicate": (text + "duration: 5\n").encode(),
+                "deep": ("a: " + "[" * 5000 + "]" * 5000 + "\n").encode(),
+                "latin1": ("description: caf\xe9\n" + text).encode("latin-1", "replace"),
+                "tabs": ("\t" + text).encode(),
+                "list": b"- 1\n- 2\n"}[form]
+        what += f" {form}"
+    elif kind == "grid":
+        grid = tmp / f"grid{index}.npz"
+        form = rng.choice(["truncated", "empty", "strings", "complex", "npy", "missing_V", "nan", "shape"])
+        ax = np.array([0.0, 100.0, 200.0])
+        arrays = {"xi": ax, "eta": ax, "zeta": ax, "V": np.zeros((3, 3, 3, 3))}
+        if form == "truncated":
+            raw = GRID.read_bytes()
+            grid.write_bytes(raw[:rng.randrange(1, len(raw))])
+        elif form == "empty":
+            grid.write_bytes(b"")
+        elif form == "npy":
+            np.save(grid.with_suffix(".npy"), np.zeros(3))
+            grid.with_suffix(".npy").rename(grid)
+        else:
+            if form == "strings":
+                arrays["xi"] = np.array(["a", "b", "c"])
+            elif form == "complex":
+                arrays["V"] = arrays["V"] + 1j
+            elif form == "missing_V":
+                del arrays["V"]
+            elif form == "nan":
+                arrays["eta"] = np.array([0.0, np.nan, 1.0])
+            elif form == "shape":
+                arrays["V"] = np.zeros((3, 3, 2, 3))
+            np.savez(grid, **arrays)
+        doc["flow"] = {"type": "grid", "file": str(grid)}
+        what += f" {form}"
+    path = tmp / f"case{index}.yaml"
+    path.write_bytes(data if data is not None else yaml.safe_dump(doc).encode())
+    command = rng.choice(["run"] * 6 + ["run --model dynamic_particle", "run --model kinematic_particle",
+                                        "run --duration 4", "estimate"])
+    return f"{what} [{command}]", path, command.split()
+
+
+def corpus(tmp: Path):
+    rng = random.Random(SEED)
+    bases = base_documents()
+    for index in range(CORPUS):
+        name, doc = rng.choice(bases)
+        yield mutate(rng, name, doc, tmp, index)
+
+
+def _alarm(*_):
+    raise TimeoutError(f"no result within {CASE_TIMEOUT} s")
+
+
+def run_case(path: Path, command: list[str], out: Path) -> tuple[object, str]:
+    """(exit code or the exception that escaped, stderr) of ``glider-sim COMMAND path --out out``."""
+    err = io.StringIO()
+    previous = signal.signal(signal.SIGALRM, _alarm)
+    signal.alarm(CASE_TIMEOUT)
+    try:
+        with contextlib.redirect_stderr(err), contextlib.redirect_stdout(io.StringIO()):
+            code = cli.main([command[0], str(path), "--out", str(out), *command[1:]])
+    except BaseException as e:              # noqa: BLE001 -- anything escaping main breaks the contract
+        code = e
+    finally:
+        signal.alarm(0)
+        signal.signal(signal.SIGALRM, previous)
+    return code, err.getvalue()
+
+
+def broken(code, stderr: str, out: Path, command: list[str]) -> str | None:
+    """Why a case breaks the contract, or None."""
+    if isinstance(code, BaseException):
+        return f"{type(code).__name__} escaped: {str(code)[:200]}"
+    lines = stderr.strip().splitlines()
+    if code in (1, 2):
+        if len(lines) != 1 or not lines[0].startswith("glider-sim: error: "):
+            return f"exit {code} with {len(lines)} stderr lines: {stderr[:300]!r}"
+        return None
+    if code != 0:
+        return f"exit code {code!r}"
+    if "Traceback" in stderr:
+        return f"exit 0 with a traceback: {stderr[:300]!r}"
+    table = np.loadtxt(out, delimiter=",", skiprows=1, ndmin=2)
+    if not np.all(np.isfinite(table)):
+        return "exit 0 with non-finite numbers in the CSV"
+    if command[0] == "run":
+        zeta, speed = table[:, 3], table[:, 22]         # CSV_COLUMNS: zeta, V (flow-relative speed)
+        if zeta.min() < -10.0 or speed.max() > 10.0:
+            return f"exit 0 with an unphysical state: zeta {zeta.min():.3g} m, V {speed.max():.3g} m/s"
+    return None
+
+
+def test_mutated_scenarios_keep_the_contract(tmp_path):
+    start = time.perf_counter()
+    counts, failures = Counter(), []
+    for i, (what, path, command) in enumerate(corpus(tmp_path)):
+        out = tmp_path / f"out{i}.csv"
+        code, stderr = run_case(path, command, out)
+        counts[code if isinstance(code, int) else "exception"] += 1
+        problem = broken(code, stderr, out, command)
+        if problem:
+            failures.append(f"{what}: {problem}")
+    wall = time.perf_counter() - start
+    print(f"\nfuzz: {CORPUS} mutations (seed {SEED}) in {wall:.0f} s: "
+          + ", ".join(f"exit {k}: {v}" for k, v in sorted(counts.items(), key=str)))
+    assert not failures, f"{len(failures)} of {CORPUS} mutations broke the contract:\n" + "\n".join(failures)
+    assert counts[0] and counts[1] and counts[2]          # the corpus reaches all three outcomes
