@@ -22,7 +22,8 @@ which equals the textbook ``P - K S K^T`` but is a sum of positive
 semi-definite terms, so rounding cannot make it indefinite. ``P`` is
 symmetrised after every step, and a covariance that still fails the Cholesky
 factorisation, or a non-finite state, raises ``FilterDivergence`` (the caller
-resets the filter).
+resets the filter). ``update(..., gate=g)`` refuses an innovation whose NIS
+exceeds g (the caller's chi-square quantile): the state stays as predicted.
 """
 from __future__ import annotations
 
