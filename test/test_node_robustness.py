@@ -29,13 +29,15 @@ RTF_RANGE = "must be 0 (as fast as possible) or in [0.001, 10000]"
 PARAMS_FORM = "must be a ROS 2 parameter file: '/**: ros__parameters: {...}'"
 CASES = ["controller cycles:=1.5", "simulator zero_noise 'yes'", "simulator frame_convention:=5",
          "estimator measurements_per_update:=2.5", "recorder topics:=[42]", "controller params file missing",
-         "estimator params file a folder", "simulator params file malformed", "estimator params file a plain mapping",
-         "recorder params file not UTF-8", "simulator flow:={type: bogus}", "simulator mixed list",
-         "controller -p without value", "simulator scenario not UTF-8", "simulator real_time_factor:=1e-12",
-         "simulator real_time_factor:=1e-10", "simulator physics_rate:=1e-12", "recorder output:=/proc/x",
-         "recorder output exists", "recorder discovery_period:=-1", "recorder invalid topic name",
-         "recorder storage:=zip", "recover a folder without a bag", "recover no such folder",
-         "recover a non-MCAP file", "recover a file cut in its header", "recover a file without a chunk"]
+         "estimator params file a folder", "simulator params file malformed",
+         "estimator params file a plain mapping", "recorder params file not UTF-8",
+         "simulator flow:={type: bogus}", "simulator mixed list", "controller -p without value",
+         "controller remap rule rcl refuses", "simulator scenario not UTF-8",
+         "simulator real_time_factor:=1e-12", "simulator real_time_factor:=1e-10",
+         "simulator physics_rate:=1e-12", "recorder output:=/proc/x", "recorder output exists",
+         "recorder discovery_period:=-1", "recorder invalid topic name", "recorder storage:=zip",
+         "recover a folder without a bag", "recover no such folder", "recover a non-MCAP file",
+         "recover a file cut in its header", "recover a file without a chunk"]
 
 
 def small_mcap_bag(folder):
@@ -45,7 +47,8 @@ def small_mcap_bag(folder):
     with Writer(folder, version=Writer.VERSION_LATEST, storage_plugin=StoragePlugin.MCAP) as writer:
         connection = writer.add_connection("/glider/mission_state", "std_msgs/msg/String", typestore=typestore)
         for k in range(50):
-            writer.write(connection, k * 1_000_000_000, typestore.serialize_cdr(String(data="DIVE"), String.__msgtype__))
+            raw = typestore.serialize_cdr(String(data="DIVE"), String.__msgtype__)
+            writer.write(connection, k * 1_000_000_000, raw)
     (mcap,) = folder.glob("*.mcap")
     return mcap
 
@@ -94,7 +97,8 @@ def cases(f):
         "estimator measurements_per_update:=2.5": ("estimator", ["--ros-args", "-p", "measurements_per_update:=2.5"],
             "estimator: invalid parameter measurements_per_update: must be an integer (INTEGER), got 2.5 (a number)"),
         "recorder topics:=[42]": ("recorder", ["--ros-args", "-p", "topics:=[42]", "-p", f"output:={bag}"],
-            "recorder: invalid parameter topics: must be a list of strings (STRING_ARRAY), got [42] (a list of integers)"),
+            "recorder: invalid parameter topics: must be a list of strings (STRING_ARRAY), got [42] "
+            "(a list of integers)"),
         "controller params file missing": ("controller", ["--ros-args", "--params-file", str(f["missing"])],
             f"controller: invalid argument --params-file: parameter file {f['missing']}: no such file"),
         "estimator params file a folder": ("estimator", ["--ros-args", "--params-file", str(f["dir"])],
@@ -104,7 +108,8 @@ def cases(f):
             "(line 2, column 13: expected ',' or ']', but got '<stream end>')"),
         "estimator params file a plain mapping": ("estimator", ["--ros-args", "--params-file", str(f["plain"])],
             f"estimator: invalid argument --params-file: parameter file {f['plain']} {PARAMS_FORM} (key 'a' holds 1)"),
-        "recorder params file not UTF-8": ("recorder", ["--ros-args", "--params-file", str(f["latin1"]), "-p", f"output:={bag}"],
+        "recorder params file not UTF-8": ("recorder", ["--ros-args", "--params-file", str(f["latin1"]),
+                                                        "-p", f"output:={bag}"],
             f"recorder: invalid argument --params-file: parameter file {f['latin1']} is not UTF-8 text "
             "(byte 38: b'\\xe9')"),
         "simulator flow:={type: bogus}": ("simulator", ["--ros-args", "-p", "flow:={type: bogus}"],
@@ -114,9 +119,14 @@ def cases(f):
             "simulator: invalid argument -p initial_position: the items of a list must all be of one type "
             "(numbers all with a decimal point, say), got '[1, 2.5, 0]'"),
         "controller -p without value": ("controller", ["--ros-args", "-p", "speed"],
-            "controller: invalid argument -p: a parameter rule is NAME:=VALUE (an empty string: NAME:=\"\"), got 'speed'"),
+            "controller: invalid argument -p: a parameter rule is NAME:=VALUE (an empty string: NAME:=\"\"), "
+            "got 'speed'"),
+        "controller remap rule rcl refuses": ("controller", ["--ros-args", "-r", "bad"],
+            "controller: invalid ROS arguments: Couldn't parse remap rule: '-r bad'. Error: Expected lexeme type (19) "
+            "not found, search ended at index 3"),
         "simulator scenario not UTF-8": ("simulator", ["--ros-args", "-p", f"scenario:={f['scenario_latin1']}"],
-            f"simulator: invalid parameter scenario: {f['scenario_latin1']}: scenario is not UTF-8 text (byte 13: b'\\xe9')"),
+            f"simulator: invalid parameter scenario: {f['scenario_latin1']}: scenario is not UTF-8 text "
+            "(byte 13: b'\\xe9')"),
         "simulator real_time_factor:=1e-12": ("simulator", ["--ros-args", "-p", "real_time_factor:=1e-12"],
             f"simulator: invalid parameter real_time_factor: {RTF_RANGE}, got 1e-12"),
         "simulator real_time_factor:=1e-10": ("simulator", ["--ros-args", "-p", "real_time_factor:=1e-10"],
@@ -127,15 +137,18 @@ def cases(f):
             "recorder: invalid parameter output: cannot create the bag folder /proc/x: No such file or directory"),
         "recorder output exists": ("recorder", ["--ros-args", "-p", f"output:={f['bags']}"],
             f"recorder: invalid parameter output: {f['bags']} exists already (the recorder creates a new bag folder)"),
-        "recorder discovery_period:=-1": ("recorder", ["--ros-args", "-p", "discovery_period:=-1", "-p", f"output:={bag}"],
+        "recorder discovery_period:=-1": ("recorder", ["--ros-args", "-p", "discovery_period:=-1",
+                                                       "-p", f"output:={bag}"],
             "recorder: invalid parameter discovery_period: must be in [0.01, 3600] s, got -1"),
-        "recorder invalid topic name": ("recorder", ["--ros-args", "-p", "topics:=[imu, not a topic!]", "-p", f"output:={bag}"],
+        "recorder invalid topic name": ("recorder", ["--ros-args", "-p", "topics:=[imu, not a topic!]",
+                                                     "-p", f"output:={bag}"],
             "recorder: invalid parameter topics: 'not a topic!' is not a valid topic name (topic name must not "
             "contain characters other than alphanumerics, '_', '~', '{', or '}')"),
         "recorder storage:=zip": ("recorder", ["--ros-args", "-p", "storage:=zip", "-p", f"output:={bag}"],
             "recorder: invalid parameter storage: must be one of mcap, sqlite3, got 'zip'"),
         "recover a folder without a bag": ("recorder", ["--recover", str(f["no_bag"])],
-            f"recorder: --recover: {f['no_bag']}: no .mcap file in the folder (a sqlite3 recording cannot be recovered)"),
+            f"recorder: --recover: {f['no_bag']}: no .mcap file in the folder "
+            "(a sqlite3 recording cannot be recovered)"),
         "recover no such folder": ("recorder", ["--recover", str(f["missing"])],
             f"recorder: --recover: {f['missing']}: no such folder"),
         "recover a non-MCAP file": ("recorder", ["--recover", str(f["not_mcap"])],
@@ -165,7 +178,8 @@ def test_a_start_up_mistake_is_one_line_and_exit_code_2(files, capfd, case):
 
 
 @pytest.mark.parametrize("case", ["controller cycles:=1.5", "simulator zero_noise 'yes'",
-                                  "estimator measurements_per_update:=2.5", "recorder topics:=[42]",
+                                  "controller remap rule rcl refuses", "estimator measurements_per_update:=2.5",
+                                  "recorder topics:=[42]",
                                   "recover a non-MCAP file"])
 def test_a_start_up_mistake_ends_the_process_with_code_2_and_one_line(files, case):
     node, args, line = cases(files)[case]

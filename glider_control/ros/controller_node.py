@@ -27,7 +27,7 @@ from std_msgs.msg import String
 
 from glider_sim.ros import convert as rc
 from glider_sim.frames import body_vector_from_ros, check_convention, quat_from_ros
-from glider_sim.errors import ConfigError
+from glider_sim.errors import ConfigError, NumericalError
 from glider_sim.params import GliderParams
 from glider_sim.ros.spin import RELIABLE, spin
 
@@ -121,7 +121,7 @@ class ControllerNode(Node):
         if changes:
             try:
                 self.core.set_setpoint(**changes)
-            except ConfigError as e:
+            except (ConfigError, NumericalError) as e:
                 return SetParametersResult(successful=False, reason=str(e))
             self.get_logger().info(f"set-points changed: {changes}")
         return SetParametersResult(successful=True)

@@ -253,7 +253,8 @@ def recover(bag: Path) -> int:
 def _copy_messages(mcap: Path, bag: Path) -> int:
     """Every message of a bare MCAP file into a new MCAP bag; the number of messages."""
     count = 0
-    with Reader(mcap) as reader, Writer(bag, version=Writer.VERSION_LATEST, storage_plugin=StoragePlugin.MCAP) as writer:
+    with Reader(mcap) as reader, \
+            Writer(bag, version=Writer.VERSION_LATEST, storage_plugin=StoragePlugin.MCAP) as writer:
         # a bare MCAP file keeps the message definitions but not their hashes: the typestore has them
         out = {c.id: writer.add_connection(c.topic, c.msgtype, msgdef=c.msgdef.data,
                                            rihs01=c.digest or TYPESTORE.hash_rihs01(c.msgtype),

@@ -92,7 +92,7 @@ class Simulator(Node):
         the vehicle, flow, initial state and seed from the next ~/reset."""
         try:
             config = sp.sim_config(self._values(changes), self._scenario)
-        except ConfigError as e:
+        except (ConfigError, NumericalError) as e:
             return SetParametersResult(successful=False, reason=str(e))
         pace_changed = config.real_time_factor != self.config.real_time_factor
         self.config = config

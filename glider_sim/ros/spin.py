@@ -8,9 +8,12 @@ is built (``NumericalError``) is one line and exit code 1.
 """
 from __future__ import annotations
 
+import contextlib
+import os
 import re
 import signal
 import sys
+import tempfile
 from typing import Callable, Sequence
 
 import rclpy
@@ -149,6 +152,25 @@ def parameter_error_line(error: ParameterException) -> str:
     return one_line(f"{m['name']}: must be {want} ({m['want']}), got {m['value']} ({got})")
 
 
+@contextlib.contextmanager
+def _rcl_log_held():
+    """Hold what is written to the stderr file descriptor (rcl's own log lines) and write it out at the
+    end, unless the list yielded was cleared."""
+    sys.stderr.flush()
+    saved = os.dup(2)
+    held = [True]
+    with tempfile.TemporaryFile() as buffer:
+        os.dup2(buffer.fileno(), 2)
+        try:
+            yield held
+        finally:
+            os.dup2(saved, 2)
+            os.close(saved)
+            if held:
+                buffer.seek(0)
+                os.write(2, buffer.read())
+
+
 def spin(make_node: Callable[[], Node], name: str, argv=None) -> int:
     """Run one node until a signal: 0 on a clean stop, 2 (one line naming the argument or parameter, the
     value and what is allowed) when refused at start-up, 1 (one line) on a numerical failure there. A
@@ -162,7 +184,12 @@ def spin(make_node: Callable[[], Node], name: str, argv=None) -> int:
 
     try:
         check_ros_arguments(args)
-        rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+        with _rcl_log_held() as held:           # rcl logs its refusal too: the line below says it once
+            try:
+                rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+            except _rclpy.RCLError:
+                held.clear()
+                raise
     except ConfigError as e:
         return refuse(f"invalid argument {one_line(e)}")
     except _rclpy.RCLError as e:
