@@ -25,18 +25,19 @@ from .errors import ConfigError
 
 # (lo, hi, unit, lo_open) of each field, entries of vectors and matrices alike: wide enough for any glider
 # (a 50 kg coastal glider to a 1000 kg one), narrow enough that the numerics stay finite.
-MASS = (0.0, 1e4, "kg", True)
-GAIN = (-1e6, 1e6, "", False)
+MASS = (1e-3, 1e4, "kg", False)
+GAIN = (-1e4, 1e4, "", False)
 _VEHICLE_RANGES = {
-    "mbar": MASS, "m_rb": MASS, "m_p": MASS, "m_b0": MASS,
+    "mbar": MASS, "m_rb": MASS, "m_p": MASS, "m_b0": (0.0, 1e4, "kg", True),
     "r_rb": (-10.0, 10.0, "m", False), "R_p": (0.0, 10.0, "m", False),
-    "J_rb": (-1e6, 1e6, "kg m^2", False), "M_f": (-1e6, 1e6, "kg", False), "J_f": (-1e6, 1e6, "kg m^2", False),
-    "C_f": (-1e6, 1e6, "kg m", False),
-    **{k: GAIN for k in ("K_L0", "K_L", "K_beta", "K_M0", "K_M", "K_q", "K_MY", "K_r", "K_MR", "K_p")},
-    "K_D0": (0.0, 1e6, "", False), "K_D": (0.0, 1e6, "", False),
-    "d_v": (0.0, 1e6, "N s/m", False), "d_w": (0.0, 1e6, "N m s", False),
+    "J_rb": (-1e4, 1e4, "kg m^2", False), "M_f": (-1e4, 1e4, "kg", False), "J_f": (-1e4, 1e4, "kg m^2", False),
+    "C_f": (-1e4, 1e4, "kg m", False),
+    **{k: GAIN for k in ("K_L0", "K_L", "K_M0", "K_M", "K_MY", "K_MR")},
+    **{k: (-1e4, 0.0, "", False) for k in ("K_beta", "K_q", "K_r", "K_p")},   # they damp: never feed energy in
+    "K_D0": (0.0, 1e4, "", False), "K_D": (0.0, 1e4, "", False),
+    "d_v": (0.0, 1e4, "N s/m", False), "d_w": (0.0, 1e4, "N m s", False),
     "hull_diameter": (0.0, 10.0, "m", True),
-    "rho": (0.0, 2000.0, "kg/m^3", True),
+    "rho": (500.0, 2000.0, "kg/m^3", False),           # water (fresh 1000, sea 1025), not air
     "g": (0.0, 100.0, "m/s^2", False),   # 0 for the physics checks (MODEL.md T1); a flying glider: flight_checks
 }
 _ACTUATOR_RANGES = {
@@ -252,12 +253,17 @@ _FIELD_GROUP = {f.name: g.name
                 for f in dataclasses.fields(g.default_factory)}
 
 
+FLIGHT_MINIMUM = {"g": 1.0, "K_D0": 1e-3, "K_L": 1e-3}    # m/s^2 (the Moon's is 1.6), and the gains
+
+
 def flight_checks(p: GliderParams) -> GliderParams:
     """The ranges of a vehicle that flies (the files' and scenarios' vehicles; the dataclasses also allow the
-    limits the physics checks of MODEL.md use): gravity, parasitic drag and lift > 0. Returns ``p``."""
-    for name in ("g", "K_D0", "K_L"):
-        if not getattr(p.vehicle, name) > 0:
-            raise ConfigError(name, f"must be > 0 for a glider that flies, got {getattr(p.vehicle, name):g}")
+    limits the physics checks of MODEL.md use, g = 0 and no drag or lift): gravity, parasitic drag and lift
+    bounded away from zero. Returns ``p``."""
+    for name, lo in FLIGHT_MINIMUM.items():
+        x = getattr(p.vehicle, name)
+        if not x >= lo:
+            raise ConfigError(name, f"must be >= {lo:g} for a glider that flies, got {x:g}")
     return p
 
 

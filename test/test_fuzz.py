@@ -18,6 +18,7 @@ import math
 import random
 import signal
 import time
+import warnings
 from collections import Counter
 from pathlib import Path
 
@@ -102,7 +103,7 @@ def mutate(rng: random.Random, name: str, doc: dict, tmp: Path, index: int):
         put(doc, path, value)
         what += f" {'.'.join(map(str, path))} = {value!r}"
     elif kind == "delete":
-        path = rng.choice(paths)
+        path = rng.choice([p for p in paths if p != ("duration",)])     # the default 3600 s would run long
         parent = get(doc, path[:-1])
         if isinstance(parent, dict):
             del parent[path[-1]]
@@ -160,7 +161,7 @@ def mutate(rng: random.Random, name: str, doc: dict, tmp: Path, index: int):
         doc.pop("mission", None)
         what += f" {str(entries)[:120]}"
     elif kind == "file":
-        text = yaml.safe_dump(doc)
+        text = yaml.safe_dump({"duration": doc.pop("duration"), **doc}, sort_keys=False)   # a cut keeps it
         form = rng.choice(["empty", "comment", "binary", "utf16", "truncated", "duplicate", "deep", "latin1",
                            "tabs", "list"])
         data = {"empty": b"", "comment": b"# nothing here\n",
@@ -248,10 +249,12 @@ def broken(code, stderr: str, out: Path, command: list[str]) -> str | None:
         return f"exit code {code!r}"
     if "Traceback" in stderr:
         return f"exit 0 with a traceback: {stderr[:300]!r}"
-    table = np.loadtxt(out, delimiter=",", skiprows=1, ndmin=2)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")          # an estimate that never updated has a header only
+        table = np.loadtxt(out, delimiter=",", skiprows=1, ndmin=2)
     if not np.all(np.isfinite(table)):
         return "exit 0 with non-finite numbers in the CSV"
-    if command[0] == "run":
+    if command[0] == "run" and table.size:
         zeta, speed = table[:, 3], table[:, 22]         # CSV_COLUMNS: zeta, V (flow-relative speed)
         if zeta.min() < -10.0 or speed.max() > 10.0:
             return f"exit 0 with an unphysical state: zeta {zeta.min():.3g} m, V {speed.max():.3g} m/s"

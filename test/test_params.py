@@ -118,3 +118,57 @@ def test_parameter_sets_are_equal_by_value_so_derived_caches_are_keyed_by_value(
     for m_p in np.linspace(8.0, 10.0, 100):
         constants_of(a.replace({"m_p": float(m_p)}))
     assert constants_of.cache_info().currsize <= constants_of.cache_info().maxsize == 64
+
+
+# ---------------------------------------------------------------- issue 14: physical ranges
+
+from glider_sim.params import FLIGHT_MINIMUM, flight_checks
+
+
+@pytest.mark.parametrize("overrides, field, words", [
+    ({"m_b_min": -5.0}, "m_b_min", ["absolute ballast", "= -4 kg", "[0, mbar = 52] kg"]),
+    ({"m_b_max": 51.5}, "m_b_max", ["absolute ballast", "52.5 kg"]),
+    ({"mbar": 1e300}, "mbar", ["[0.001, 10000] kg", "1e+300"]),
+    ({"m_rb": 1e-300}, "m_rb", ["[0.001, 10000] kg"]),
+    ({"K_M": -1e20}, "K_M", ["[-10000, 10000]"]),
+    ({"K_q": 5.0}, "K_q", ["[-10000, 0]"]),
+    ({"J_rb": np.diag([1e9, 6.0, 6.0])}, "J_rb", ["every entry in [-10000, 10000] kg m^2", "1e+09"]),
+    ({"g": 1e3}, "g", ["[0, 100] m/s^2"]),
+    ({"rho": 1e-300}, "rho", ["[500, 2000] kg/m^3"]),
+    ({"hull_diameter": 100.0}, "hull_diameter", ["(0, 10] m"]),
+    ({"r_px_max": 5.0}, "r_px_max", ["[-1, 1] m"]),
+    ({"mdot_b_max": 1e9}, "mdot_b_max", ["(0, 100] kg/s"]),
+    ({"attitude_noise": 10.0}, "attitude_noise", ["[0, 3.14159] rad"]),
+    ({"imu_rate": 1e6}, "imu_rate", ["(0, 1000] Hz"]),
+])
+def test_every_quantity_has_its_physical_range(overrides, field, words):
+    refused(overrides, field, words)
+
+
+def test_the_physics_checks_limits_are_allowed_but_a_flying_vehicle_needs_gravity_drag_and_lift():
+    p = GliderParams().replace({"g": 0.0, "K_D0": 0.0, "K_L": 0.0})      # MODEL.md T1: inviscid, no gravity
+    for name, lo in FLIGHT_MINIMUM.items():
+        with pytest.raises(ConfigError, match=f"{name}: must be >= {lo:g} for a glider that flies"):
+            flight_checks(GliderParams().replace({name: 0.0}))
+    with pytest.raises(ConfigError):
+        flight_checks(p)
+    assert flight_checks(GliderParams()) is not None
+
+
+def test_vehicle_file_values_and_overrides_are_named_apart(tmp_path):
+    f = tmp_path / "x.yaml"
+    f.write_text("/**:\n  ros__parameters:\n    K_D: .nan\n")
+    with pytest.raises(ConfigError) as e:
+        load_params(f)
+    assert e.value.field == f"vehicle ({f}).K_D"
+    with pytest.raises(ConfigError) as e:
+        load_params(share_dir() / "config" / "glider.yaml", {"K_D": float("nan")}, name="vehicle (config/glider.yaml)")
+    assert e.value.field == "vehicle_overrides.K_D"
+    f.write_text("/**:\n  ros__parameters:\n    g: 0.0\n")
+    with pytest.raises(ConfigError) as e:
+        load_params(f, name="vehicle (x.yaml)")
+    assert e.value.field == "vehicle (x.yaml).g"
+    f.write_text("")
+    with pytest.raises(ConfigError) as e:
+        load_params(f, name="vehicle (x.yaml)")
+    assert e.value.field == "vehicle (x.yaml)" and str(e.value).count(str(f)) == 1 and "is empty" in str(e.value)
