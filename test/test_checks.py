@@ -57,3 +57,43 @@ def test_only_regular_utf8_files_of_bounded_size(tmp_path):
     big = tmp_path / "big.yaml"
     big.write_text("# " + "x" * (11 * 2 ** 20))
     refused(big, "more than the 10485760 allowed")
+
+
+# ---------------------------------------------------------------- issue 14: ranges, real arrays, outputs
+
+import math
+
+import numpy as np
+
+from glider_sim.checks import as_real_array, check_output, check_range
+
+
+def test_check_range_names_the_range_and_the_value():
+    check_range("x", 1.0, 0.0, 2.0)
+    with pytest.raises(ConfigError, match=r"^x: must be in \(0, 2\] kg, got 0$"):
+        check_range("x", 0.0, 0.0, 2.0, "kg", lo_open=True)
+    with pytest.raises(ConfigError, match=r"^x: must be >= 1 m, got 1e-300$"):
+        check_range("x", 1e-300, 1.0, unit="m")
+    with pytest.raises(ConfigError, match=r"^v: must have every entry in \[-10, 10\] m/s, got 20$"):
+        check_range("v", np.array([0.0, 20.0, 0.0]), -10.0, 10.0, "m/s")
+
+
+def test_as_real_array_refuses_strings_complex_objects_and_non_finite_values():
+    assert as_real_array("g", np.arange(3), "array 'xi'").dtype == float
+    for bad, words in ((np.array(["a"]), "real numbers"), (np.zeros(2) + 1j, "complex"),
+                       (np.array([True]), "real numbers"), (np.array([1.0, math.nan]), "non-finite")):
+        with pytest.raises(ConfigError, match=words):
+            as_real_array("g", bad, "array 'V'")
+    assert np.isnan(as_real_array("g", [np.nan], "a", finite=False)).all()
+
+
+def test_check_output_refuses_folders_and_unwritable_places(tmp_path):
+    assert check_output("--out", tmp_path / "new" / "run.csv") == tmp_path / "new" / "run.csv"
+    assert (tmp_path / "new").is_dir()
+    with pytest.raises(ConfigError, match="--out: .* is a folder, not a file"):
+        check_output("--out", tmp_path)
+    (tmp_path / "file").write_text("x")
+    with pytest.raises(ConfigError, match="--out: .* exists and is not a folder"):
+        check_output("--out", tmp_path / "file", folder=True)
+    with pytest.raises(ConfigError, match="--out: cannot create the folder /dev/null"):
+        check_output("--out", "/dev/null/run.csv")

@@ -320,3 +320,44 @@ def test_bad_grid_file_is_refused(tmp_path, overrides, text):
     with pytest.raises(ConfigError) as e:
         make_flow({"type": "grid", "file": "g.npz"}, base_dir=tmp_path)
     assert e.value.field == "flow.file" and text in str(e.value)
+
+
+# ---------------------------------------------------------------- issue 14: physical flows, real grids
+
+@pytest.mark.parametrize("spec, field, text", [
+    ({"type": "vortex", "circulation": 1.0, "core_radius": 1e-300}, "flow.core_radius", ">= 1 m"),
+    ({"type": "vortex", "circulation": -1e5, "core_radius": 150.0}, "flow.circulation", "peak speed"),
+    ({"type": "tidal", "V_amp": [0.1, 0, 0], "period": 1e-300}, "flow.period", ">= 1 s"),
+    ({"type": "tidal", "V_amp": [100.0, 0, 0], "period": 100.0}, "flow.V_amp", "[-10, 10] m/s"),
+    ({"type": "uniform", "V": [0, 1e300, 0]}, "flow.V", "[-10, 10] m/s"),
+    ({"type": "linear", "G": [[0, 0, 5.0], [0] * 3, [0] * 3]}, "flow.G", "[-1, 1] 1/s"),
+    ({"type": "stagnation", "a": -3.0}, "flow.a", "[-1, 1] 1/s"),
+])
+def test_flows_are_refused_beyond_physical_ranges(spec, field, text):
+    with pytest.raises(ConfigError) as e:
+        make_flow(spec)
+    assert e.value.field == field and text in str(e.value)
+
+
+@pytest.mark.parametrize("write, text", [
+    (lambda p: write_grid(p, V=np.zeros((2, 3, 3, 3, 3)) + 1j), "array 'V' must hold real numbers, got dtype complex"),
+    (lambda p: write_grid(p, xi=np.array(["a", "b", "c"])), "array 'xi' must hold real numbers"),
+    (lambda p: write_grid(p, V=np.full((2, 3, 3, 3, 3), 11.0)), "[-10, 10] m/s (array 'V')"),
+    (lambda p: p.write_bytes(b""), "cannot read grid file"),
+    (lambda p: p.write_bytes((FLOWS / "eddy_grid.npz").read_bytes()[:1000]), "cannot read grid file"),
+    (lambda p: np.save(p.with_suffix(".npy"), np.zeros(3)) or p.with_suffix(".npy").rename(p), "not an .npz archive"),
+    (lambda p: np.savez(p, xi=np.array([0, 1], dtype=object)), "cannot read grid file"),
+])
+def test_unreadable_or_unreal_grids_are_refused_naming_flow_file(tmp_path, write, text):
+    write(tmp_path / "g.npz")
+    with pytest.raises(ConfigError) as e:
+        make_flow({"type": "grid", "file": "g.npz"}, base_dir=tmp_path)
+    assert e.value.field == "flow.file" and text in str(e.value) and "\n" not in str(e.value)
+
+
+def test_a_flow_file_names_itself_in_errors(tmp_path):
+    f = tmp_path / "f.yaml"
+    f.write_text("type: uniform\nV: [0.1, .nan, 0]\n")
+    with pytest.raises(ConfigError) as e:
+        load_flow(f, "flow (f.yaml)")
+    assert e.value.field == "flow (f.yaml).V"

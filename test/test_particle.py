@@ -157,3 +157,27 @@ def test_run_particle_refuses_closed_loop_scenarios_and_unknown_models():
     with pytest.raises(ConfigError) as e:
         run_particle(dataclasses.replace(scn, actuator_mode="controller"), "kinematic_particle")
     assert e.value.field == "actuators.mode"
+
+
+# ---------------------------------------------------------------- issue 14: unphysical particle states
+
+from glider_sim.errors import NumericalError
+
+CLIMB = np.array([-0.0103, 0.0, 0.75])
+
+
+@pytest.mark.parametrize("model", ["dynamic_particle", "kinematic_particle"])
+def test_a_particle_that_leaves_the_water_is_a_numerical_failure(model):
+    """A climb from 1 m: the particles have no surface (M13 is the full model's), so they would fly on up."""
+    scn = scenario({"type": "uniform", "V": [0, 0, 0]}, duration=600.0, actuators=CLIMB)
+    with pytest.raises(NumericalError, match=r"unphysical state at t = \d+\.\d{3} s: the .* particle is .* m above "
+                                             r"the sea surface, more than one hull diameter \(0\.22 m"):
+        run_particle(scn, model)
+
+
+def test_a_particle_state_that_blows_up_is_a_numerical_failure_not_nan_rows():
+    scn = scenario({"type": "uniform", "V": [0, 0, 0]}, duration=600.0)
+    x0 = scn.x0.copy()
+    x0[VEL] = [1e6, 0.0, 0.0]
+    with pytest.raises(NumericalError, match="at t = 0.000 s: the dynamic particle moves at 1e\\+06 m/s"):
+        run_particle(dataclasses.replace(scn, x0=x0, dt=10.0, output_rate=0.01), "dynamic_particle")
