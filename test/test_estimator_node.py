@@ -149,3 +149,11 @@ def test_samples_stamped_in_the_future_are_refused_and_every_in_order_sample_is_
     early_keys = {kv.key for kv in early.values}
     assert "n_updates" in early_keys and (early_keys.isdisjoint({"nis", "nis_mean", "innovation_rms roll"})
                                           or int(dict((kv.key, kv.value) for kv in early.values)["n_updates"]) > 0)
+
+
+def test_a_vehicle_without_gyro_noise_is_refused_at_start_up_in_one_line(capfd):
+    from glider_estimation.ros.estimator_node import main
+    assert main(["estimator", "--ros-args", "-p", "gyro_noise:=0.0"]) == 2
+    assert capfd.readouterr().err.splitlines() == [
+        "estimator: invalid parameter gyro_noise: must be > 0 for the estimator, got 0.0: the filter needs a "
+        "positive-definite measurement covariance"]
