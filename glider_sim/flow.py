@@ -38,7 +38,8 @@ from glider_sim.checks import as_float, as_matrix3, as_real_array, as_vector, ch
 MAX_SPEED = 10.0                # m/s, any component of a flow velocity (ocean currents reach ~3 m/s)
 MAX_GRADIENT = 1.0              # 1/s, any entry of a flow gradient (and the stagnation rate a)
 MIN_CORE_RADIUS = 1.0           # m: a vortex narrower than a glider is outside a model that samples the flow at its CB
-MIN_PERIOD = 1.0                # s, of a tidal flow
+MIN_PERIOD, MAX_PERIOD = 1.0, 1e9   # s, of a tidal flow
+MAX_EXTENT = 2e7                # m: coordinates, grid axes and vortex sizes (half the Earth's circumference)
 MAX_GRID_BYTES = 2 ** 30        # an .npz grid, on disk and uncompressed
 MAX_GRID_POINTS = 10 ** 7       # nodes of a grid (all axes together)
 
@@ -102,7 +103,7 @@ class TidalFlow(Flow):
         self.V_amp = _velocity(f"{name}.V_amp", V_amp)
         self.period = as_float(f"{name}.period", period)
         check_positive(f"{name}.period", self.period)
-        check_range(f"{name}.period", self.period, MIN_PERIOD, unit="s")
+        check_range(f"{name}.period", self.period, MIN_PERIOD, MAX_PERIOD, "s")
         self.phase = as_float(f"{name}.phase", phase)
         self._omega = 2.0 * math.pi / self.period
         self._dV_amp = self._omega * self.V_amp       # amplitude of dV/dt, m/s^2
@@ -179,8 +180,9 @@ class VortexFlow(Flow):
         self.circulation = as_float(f"{name}.circulation", circulation)
         self.core_radius = as_float(f"{name}.core_radius", core_radius)
         check_positive(f"{name}.core_radius", self.core_radius)
-        check_range(f"{name}.core_radius", self.core_radius, MIN_CORE_RADIUS, unit="m (the vortex must be wider "
-                    "than the glider)")
+        check_range(f"{name}.core_radius", self.core_radius, MIN_CORE_RADIUS, MAX_EXTENT, "m (wider than the glider, "
+                    "narrower than the Earth)")
+        check_range(f"{name}.center", self.center, -MAX_EXTENT, MAX_EXTENT, "m")
         peak = 0.638 * abs(self.circulation) / (2.0 * math.pi * self.core_radius)   # at r = 1.12 core_radius
         if peak > MAX_SPEED:
             raise ConfigError(f"{name}.circulation", f"gives a peak speed of {peak:.3g} m/s at core_radius "
@@ -254,6 +256,7 @@ def _axis(name: str, key: str, a: Any) -> np.ndarray:
     if a.ndim != 1 or a.size < 2 or not np.all(np.isfinite(a)) or not np.all(np.diff(a) > 0):
         raise ConfigError(name, f"array '{key}' must be 1-D, finite, strictly increasing, "
                           f"with at least 2 points (got shape {a.shape})")
+    check_range(name, a, -MAX_EXTENT, MAX_EXTENT, f"(array '{key}', m or s)")
     return a
 
 

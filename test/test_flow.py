@@ -325,9 +325,11 @@ def test_bad_grid_file_is_refused(tmp_path, overrides, text):
 # ---------------------------------------------------------------- issue 14: physical flows, real grids
 
 @pytest.mark.parametrize("spec, field, text", [
-    ({"type": "vortex", "circulation": 1.0, "core_radius": 1e-300}, "flow.core_radius", ">= 1 m"),
+    ({"type": "vortex", "circulation": 1.0, "core_radius": 1e-300}, "flow.core_radius", "[1, 2e+07] m"),
+    ({"type": "vortex", "circulation": 1.0, "core_radius": 1e308}, "flow.core_radius", "[1, 2e+07] m"),
+    ({"type": "vortex", "circulation": 1.0, "core_radius": 10.0, "center": [1e300, 0]}, "flow.center", "2e+07"),
     ({"type": "vortex", "circulation": -1e5, "core_radius": 150.0}, "flow.circulation", "peak speed"),
-    ({"type": "tidal", "V_amp": [0.1, 0, 0], "period": 1e-300}, "flow.period", ">= 1 s"),
+    ({"type": "tidal", "V_amp": [0.1, 0, 0], "period": 1e-300}, "flow.period", "[1, 1e+09] s"),
     ({"type": "tidal", "V_amp": [100.0, 0, 0], "period": 100.0}, "flow.V_amp", "[-10, 10] m/s"),
     ({"type": "uniform", "V": [0, 1e300, 0]}, "flow.V", "[-10, 10] m/s"),
     ({"type": "linear", "G": [[0, 0, 5.0], [0] * 3, [0] * 3]}, "flow.G", "[-1, 1] 1/s"),
