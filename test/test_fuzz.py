@@ -261,7 +261,18 @@ def broken(code, stderr: str, out: Path, command: list[str]) -> str | None:
     return None
 
 
+def warm_up(tmp: Path) -> None:
+    """Run each kind of model once, untimed: the first call may compile the numba kernels (~30 s after an edit)."""
+    for name, doc in base_documents():
+        path = tmp / f"warm_{name}.yaml"
+        path.write_text(yaml.safe_dump({**doc, "duration": 2.0}))
+        for model in ("full", "dynamic_particle"):
+            with contextlib.redirect_stderr(io.StringIO()), contextlib.redirect_stdout(io.StringIO()):
+                cli.main(["run", str(path), "--out", str(tmp / "warm.csv"), "--model", model])
+
+
 def test_mutated_scenarios_keep_the_contract(tmp_path):
+    warm_up(tmp_path)
     start = time.perf_counter()
     counts, failures = Counter(), []
     for i, (what, path, command) in enumerate(corpus(tmp_path)):
