@@ -85,3 +85,15 @@ def test_a_covariance_that_is_not_positive_definite_raises():
     assert np.array_equal(ukf.P, np.eye(2))                         # the failed step changed nothing
     with pytest.raises(FilterDivergence, match="non-finite"):
         ukf.predict(lambda X: X * np.nan, np.eye(2))
+
+
+def test_a_gated_update_leaves_the_prediction_and_says_so():
+    ukf = UnscentedKalmanFilter(np.zeros(N), np.eye(N))
+    ukf.predict(lambda X: X @ F.T, Q)
+    x, P = ukf.x.copy(), ukf.P.copy()
+    far = ukf.update(np.array([100.0, -100.0]), lambda X: X @ H.T, R, gate=20.0)
+    assert not far.accepted and far.nis > 20.0
+    np.testing.assert_array_equal(ukf.x, x)
+    np.testing.assert_array_equal(ukf.P, P)
+    near = ukf.update(np.array([0.1, -0.1]), lambda X: X @ H.T, R, gate=20.0)
+    assert near.accepted and near.nis < 20.0 and not np.array_equal(ukf.x, x)
