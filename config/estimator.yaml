@@ -42,3 +42,8 @@
     gps_gap: 30.0                   # s, fixes further apart close a dive cycle
     current_prior_std: 1.0          # m/s, before the first cycle closed
     nis_window: 100                 # filter steps in the NIS average
+    # --- outliers and stamps (docs/estimator.md, "Measurements it refuses")
+    gate_probability: 1.0e-4        # a consistent innovation is refused with this probability (0: no gate)
+    max_gated_steps: 10             # this many gated filter steps in a row restart the vehicle states
+    jump_confirmations: 5           # measurements in a row that confirm a stamp jump or an actuator jump
+    actuator_rate_margin: 2.0       # read-outs moving faster than this times the servo limits are refused
