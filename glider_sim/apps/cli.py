@@ -116,7 +116,10 @@ def main(argv=None) -> int:
     args = parser.parse_args(argv)
     try:
         check_options(args)
-        return args.func(args)
+        # floating-point overflow on the way to a blow-up is not warned of line by line: every row a command
+        # writes is checked (non-finite or unphysical: NumericalError), so the failure is one line
+        with np.errstate(over="ignore", invalid="ignore", divide="ignore", under="ignore"):
+            return args.func(args)
     except ConfigError as e:
         print(f"glider-sim: error: {e}", file=sys.stderr)
         return 2
