@@ -60,7 +60,7 @@ import numpy as np
 from glider_sim.actuators import clamp_setpoint, travel_limits
 from glider_sim.frames import quat_to_euler, wrap
 from glider_sim.model import M_B, MU, MUDOT, OMEGA, R_PX, RDOT_PX, VEL
-from glider_sim.errors import ConfigError
+from glider_sim.errors import ConfigError, NumericalError
 from glider_sim.params import GliderParams
 from glider_sim.scenario import Scenario
 from glider_sim.sensors import depth_from_pressure
@@ -120,7 +120,8 @@ def _turn_trim(params: GliderParams, V: float, gamma: float, turn_rate: float) -
 
 
 def plan(params: GliderParams, config: MissionConfig) -> dict[MissionState, Leg]:
-    """Trims, gains and inflection leads of both legs; ConfigError (naming the set-point) if infeasible."""
+    """Trims, gains and inflection leads of both legs; ConfigError (naming the set-point) if infeasible,
+    NumericalError if the gain design fails."""
     levels = {}
     for state, sign in ((MissionState.DIVE, 1.0), (MissionState.CLIMB, -1.0)):
         try:
@@ -139,10 +140,16 @@ def plan(params: GliderParams, config: MissionConfig) -> dict[MissionState, Leg]
             raise ConfigError("mission.max_turn_rate_deg", str(e)) from None
         trims.sort(key=lambda tr: tr.turn_rate)
         table = np.array([np.concatenate(([tr.phi, tr.theta], tr.state()[_REFERENCE])) for tr in trims])
-        K = regulator(params, level, [STATE_MAX[DEVIATION_NAMES[i]] for i in REGULATED], INTEGRAL_MAX,
-                      SETPOINT_MAX, 1.0 / config.control_rate)
-        legs[state] = Leg(level, np.array([tr.turn_rate for tr in trims]), table, K,
-                          inflection(params, level, levels[other]).overshoot)
+        try:
+            K = regulator(params, level, [STATE_MAX[DEVIATION_NAMES[i]] for i in REGULATED], INTEGRAL_MAX,
+                          SETPOINT_MAX, 1.0 / config.control_rate)
+        except (np.linalg.LinAlgError, ValueError) as e:         # the Riccati solvers' failures
+            raise NumericalError(f"no LQR gain for the {state.value} leg of {level.describe()}: {e}") from None
+        try:
+            lead = inflection(params, level, levels[other]).overshoot
+        except TrimInfeasible as e:
+            raise ConfigError("mission.glide_angle_deg", str(e)) from None
+        legs[state] = Leg(level, np.array([tr.turn_rate for tr in trims]), table, K, lead)
     return legs
 
 

@@ -297,6 +297,20 @@ def test_pause_and_reset_services(ros):
             node.destroy_node()
 
 
+def test_an_unphysical_state_stops_stepping_with_the_reason(ros):
+    # 15 m/s through the water is finite (no blow-up) but beyond any glider: checked at every whole second
+    sim = make_sim(initial_velocity=[15.0, 0.0, 0.0], initial_position=[0.0, 0.0, 50.0])
+    try:
+        sim.publish()                                    # t = 0, a whole second
+        assert sim.failure is not None and "unphysical state at t = 0.000 s" in sim.failure, sim.failure
+        assert "moves at 15 m/s through the water" in sim.failure
+        t = sim.now()
+        sim.advance()
+        assert sim.now() == t, "no more steps after an unphysical state"
+    finally:
+        sim.destroy_node()
+
+
 def test_a_blow_up_stops_stepping_and_reports_error(ros):
     sim = make_sim(initial_velocity=[1e200, 0.0, 0.0])
     node = rclpy.create_node("blowup_probe", namespace="/sim_inproc")

@@ -29,7 +29,8 @@ from std_srvs.srv import SetBool, Trigger
 
 from glider_sim.actuators import travel_limits
 from glider_sim.errors import ConfigError, NumericalError
-from glider_sim.model import ENERGY
+from glider_sim.headless import check_physical, flow_relative_velocity
+from glider_sim.model import ENERGY, POS
 from glider_sim.ros import convert as rc
 from glider_sim.ros import parameters as sp
 from glider_sim.ros.spin import RELIABLE, spin
@@ -139,7 +140,9 @@ class Simulator(Node):
 
     def advance(self) -> None:
         """One physics step; a numerical failure (a non-finite state, say) stops the stepping, the last
-        state kept (ERROR on /diagnostics)."""
+        state kept (ERROR on /diagnostics). Stopped, it does nothing (until ~/reset)."""
+        if self.failure is not None:
+            return
         try:
             self.sim.step()
         except NumericalError as e:
@@ -172,6 +175,12 @@ class Simulator(Node):
         c, sim, t = self.config, self.sim, self.now()
         due = {topic: k % n == 0 for topic, n in c.every.items()}
         x, m_b0 = sim.x, sim.params.vehicle.m_b0
+        if due["diagnostics"]:                  # once per simulated second, as the headless loop per row
+            try:
+                check_physical(t, x[POS], flow_relative_velocity(sim.plant.flow, sim.t, x), sim.params.vehicle.hull_diameter)
+            except NumericalError as e:
+                self._stop(str(e))
+                return
         sample = self._sample(due)
         if sample is None:
             self._stop(f"non-finite sensor, model or flow value at t = {t:.3f} s")
