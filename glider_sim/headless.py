@@ -26,6 +26,7 @@ from .scenario import MAX_DEPTH, Scenario, steps_between
 from .simulation import Simulation
 
 MAX_SPEED = 10.0         # m/s through the water: beyond any glider's (they fly at 0.2-1 m/s)
+CHECK_EVERY = 100        # output rows between two checks of check_physical (batched), and at the end
 
 CSV_COLUMNS = ("t,xi,eta,zeta,q_w,q_x,q_y,q_z,u,v,w,p,q,r,r_px,mu,rdot_px,mudot,m_b,"
                "phi,theta,psi,V,alpha,beta,energy").split(",")
@@ -48,35 +49,43 @@ def every(rate: float, dt: float, name: str) -> int:
     return steps_between(name, rate, dt)
 
 
-def check_physical(t: float, X: np.ndarray, v_r: np.ndarray, hull_diameter: float, what: str = "the glider") -> None:
-    """NumericalError (one line: the time and the problem) unless the position X (NED, m) and the flow-relative
-    velocity v_r (m/s) are finite and physical: in the water (no higher than one hull diameter above the
-    surface, M13), no deeper than the deepest ocean, slower than MAX_SPEED through the water. Checked once
-    per output row, so a run that blows up or flies out of the sea stops there instead of writing it."""
+def check_physical(t, X: np.ndarray, v_r: np.ndarray, hull_diameter: float, what: str = "the glider") -> None:
+    """NumericalError (one line: the time and the problem) unless the positions X (NED, m) and flow-relative
+    velocities v_r (m/s) are finite and physical: in the water (no higher than one hull diameter above the
+    surface, M13), no deeper than the deepest ocean, slower than MAX_SPEED through the water. One state
+    (t, X (3,), v_r (3,)) or M of them (t (M,), X, v_r (M, 3)), reported at the first that is not."""
+    t, X, v_r = np.atleast_1d(t), np.atleast_2d(X), np.atleast_2d(v_r)
     with np.errstate(all="ignore"):
-        speed = float(np.linalg.norm(v_r))
-    if not (np.all(np.isfinite(X)) and np.isfinite(speed)):
-        problem = f"non-finite state (position {np.array2string(np.asarray(X), precision=4)}, speed {speed:.4g} m/s)"
-    elif X[2] < -hull_diameter:
-        problem = (f"{what} is {-X[2]:.4g} m above the sea surface, more than one hull diameter "
-                   f"({hull_diameter:g} m, M13): it has left the water")
-    elif X[2] > MAX_DEPTH:
-        problem = f"{what} is {X[2]:.4g} m deep, deeper than the deepest ocean ({MAX_DEPTH:g} m)"
-    elif speed > MAX_SPEED:
-        problem = f"{what} moves at {speed:.4g} m/s through the water, beyond any glider's ({MAX_SPEED:g} m/s)"
-    else:
+        speed = np.linalg.norm(v_r, axis=1)
+        finite = np.isfinite(X).all(axis=1) & np.isfinite(speed)
+        bad = ~finite | (X[:, 2] < -hull_diameter) | (X[:, 2] > MAX_DEPTH) | (speed > MAX_SPEED)
+    if not bad.any():
         return
-    raise NumericalError(f"unphysical state at t = {t:.3f} s: {problem}; the simulation is stopped")
+    k = int(np.argmax(bad))
+    if not finite[k]:
+        problem = f"non-finite state (position {np.array2string(X[k], precision=4)}, speed {speed[k]:.4g} m/s)"
+    elif X[k, 2] < -hull_diameter:
+        problem = (f"{what} is {-X[k, 2]:.4g} m above the sea surface, more than one hull diameter "
+                   f"({hull_diameter:g} m, M13): it has left the water")
+    elif X[k, 2] > MAX_DEPTH:
+        problem = f"{what} is {X[k, 2]:.4g} m deep, deeper than the deepest ocean ({MAX_DEPTH:g} m)"
+    else:
+        problem = f"{what} moves at {speed[k]:.4g} m/s through the water, beyond any glider's ({MAX_SPEED:g} m/s)"
+    raise NumericalError(f"unphysical state at t = {t[k]:.3f} s: {problem}; the simulation is stopped")
 
 
-def flow_relative_velocity(flow: Flow, t: float, x: np.ndarray) -> np.ndarray:
-    """The full model's flow-relative velocity (NED, m/s) at state x (19,): R v - V_f(X, t)."""
+def flow_relative_velocity(flow: Flow, t, x: np.ndarray) -> np.ndarray:
+    """The full model's flow-relative velocity R v - V_f(X, t) (NED, m/s) of states x (19,) or (M, 19) at
+    times t (one, or (M,))."""
+    x = np.atleast_2d(x)
     with np.errstate(all="ignore"):          # a blown-up state is reported by check_physical, not warned of
-        return quat_to_rot(x[QUAT]) @ x[VEL] - flow.velocity(x[None, POS], t)[0]
+        return np.einsum("nij,nj->ni", quat_to_rot(x[:, QUAT]), x[:, VEL]) - flow.velocity(x[:, POS], t)
 
 
 def run_scenario(scn: Scenario, controller=None, estimator=None) -> Result:
-    """Run the scenario to its end; rows every 1/output_rate s (t = 0 included)."""
+    """Run the scenario to its end; rows every 1/output_rate s (t = 0 included), checked physical
+    (check_physical) at the start and every CHECK_EVERY rows: a run that leaves the water stops within
+    that many rows."""
     sim = Simulation(scn.params, scn.flow, scn.x0, scn.dt, seed=scn.seed, zero_noise=scn.zero_noise)
     n = int(round(scn.duration / scn.dt))
     out_k = every(scn.output_rate, scn.dt, "output_rate")
@@ -84,7 +93,7 @@ def run_scenario(scn: Scenario, controller=None, estimator=None) -> Result:
     est_k = every(scn.estimator_rate, scn.dt, "estimator_rate") if estimator is not None else 0
     events = [k for k in (out_k, ctrl_k, est_k) if k] + ([1] if controller is None and scn.schedule else [])
     times, states, setpoints, modes, estimates = [], [], [], [], []
-    i = 0
+    i = checked = 0
     while True:
         m = None
         if (ctrl_k and i % ctrl_k == 0) or (est_k and i % est_k == 0):
@@ -96,8 +105,6 @@ def run_scenario(scn: Scenario, controller=None, estimator=None) -> Result:
         elif controller is None and scn.schedule:
             sim.set_setpoint(scn.setpoint_at(sim.t))
         if i % out_k == 0:
-            check_physical(sim.t, sim.x[POS], flow_relative_velocity(scn.flow, sim.t, sim.x),
-                           scn.params.vehicle.hull_diameter)
             times.append(sim.t)
             states.append(sim.x.copy())
             setpoints.append(sim.setpoint.copy())
@@ -105,6 +112,11 @@ def run_scenario(scn: Scenario, controller=None, estimator=None) -> Result:
                 modes.append(controller.state)
             if estimator is not None:
                 estimates.append(estimator.estimate())
+        if len(times) - checked == CHECK_EVERY or (i in (0, n) and len(times) > checked):   # new rows, batched
+            rows, row_times = np.array(states[checked:]), np.array(times[checked:])
+            check_physical(row_times, rows[:, POS], flow_relative_velocity(scn.flow, row_times, rows),
+                           scn.params.vehicle.hull_diameter)
+            checked = len(times)
         if i == n:
             break
         i_next = min([n] + [(i // k + 1) * k for k in events])    # the physics runs unbroken in between
