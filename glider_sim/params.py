@@ -202,6 +202,7 @@ class GliderParams:
 
     def __post_init__(self):
         vp, ap = self.vehicle, self.actuators
+        _check_within_hull(vp, ap)
         for name, limit in (("m_b_min", ap.m_b_min), ("m_b_max", ap.m_b_max)):   # the absolute ballast travel
             if not 0.0 <= vp.m_b0 + limit <= vp.mbar:
                 raise ConfigError(name, f"the absolute ballast m_b0 + {name} = {vp.m_b0:g} + ({limit:g}) = "
@@ -234,6 +235,51 @@ class GliderParams:
                 v = getattr(obj, f.name)
                 out[f.name] = v.reshape(-1).tolist() if isinstance(v, np.ndarray) else v
         return out
+
+
+def hull_length(vp: Vehicle) -> float:
+    """m: the length of a cylinder of diameter ``hull_diameter`` displacing ``mbar`` (mbar / (rho pi d^2 / 4));
+    the default vehicle's is 1.33 m. Bounds the lengths inside the hull (``_check_within_hull``)."""
+    return vp.mbar / (vp.rho * math.pi * vp.hull_diameter ** 2 / 4.0)
+
+
+def _check_within_hull(vp: Vehicle, ap: Actuators) -> None:
+    """Lengths inside the hull: the moving mass's travel (r_px_min, r_px_max) and the hull's centre of mass
+    (r_rb, x) within half the hull length, r_rb's y and z and the moving mass's offset R_p within the hull
+    radius; the dry mass m_rb + m_p not above the displaced mass (else no ballast makes it neutral)."""
+    half, radius = hull_length(vp) / 2.0, vp.hull_diameter / 2.0
+    why = (f"half the hull length {half:.3g} m (mbar / (rho pi hull_diameter^2 / 4) / 2 with mbar = "
+           f"{vp.mbar:g} kg, rho = {vp.rho:g} kg/m^3, hull_diameter = {vp.hull_diameter:g} m)")
+    for name in ("r_px_min", "r_px_max"):
+        x = getattr(ap, name)
+        if not abs(x) <= half:
+            raise ConfigError(name, f"the moving mass's travel must lie within +-{why}, got {x:g} m")
+    if not abs(vp.r_rb[0]) <= half:
+        raise ConfigError("r_rb", f"the hull's centre of mass (x) must lie within +-{why}, got {vp.r_rb[0]:g} m")
+    if not np.hypot(vp.r_rb[1], vp.r_rb[2]) <= radius:
+        raise ConfigError("r_rb", f"the hull's centre of mass must lie within the hull radius "
+                          f"hull_diameter / 2 = {radius:g} m of its axis, got (y, z) = "
+                          f"({vp.r_rb[1]:g}, {vp.r_rb[2]:g}) m")
+    if not vp.R_p <= radius:
+        raise ConfigError("R_p", f"the moving mass must lie within the hull radius hull_diameter / 2 = "
+                          f"{radius:g} m of its axis, got {vp.R_p:g} m")
+    if not vp.m_rb + vp.m_p <= vp.mbar:
+        raise ConfigError("m_rb + m_p", f"the dry mass {vp.m_rb:g} + {vp.m_p:g} = {vp.m_rb + vp.m_p:g} kg must not "
+                          f"exceed the displaced mass mbar = {vp.mbar:g} kg (no ballast could make it neutral)")
+
+
+def neutral_checks(p: GliderParams) -> GliderParams:
+    """The vehicle can be neutrally buoyant: mbar - m_rb - m_p (the ballast that makes it neutral) within the
+    ballast travel [m_b0 + m_b_min, m_b0 + m_b_max] (the ROS parameter interface refuses a vehicle that can
+    only sink or only float). Returns ``p``."""
+    vp, ap = p.vehicle, p.actuators
+    neutral = vp.mbar - vp.m_rb - vp.m_p
+    lo, hi = vp.m_b0 + ap.m_b_min, vp.m_b0 + ap.m_b_max
+    if not lo <= neutral <= hi:
+        raise ConfigError("mbar/m_rb/m_p/m_b0", f"neutral buoyancy needs the ballast mbar - m_rb - m_p = "
+                          f"{vp.mbar:g} - {vp.m_rb:g} - {vp.m_p:g} = {neutral:g} kg, outside the ballast travel "
+                          f"[m_b0 + m_b_min, m_b0 + m_b_max] = [{lo:g}, {hi:g}] kg")
+    return p
 
 
 def _normalise(obj) -> None:

@@ -24,7 +24,7 @@ from .model import M_B, MU, N_STATE, OMEGA, POS, QUAT, R_PX, VEL
 from .errors import ConfigError
 from .checks import as_float, as_seed, as_vector, check_range, read_yaml
 from .params import GliderParams, flight_checks, load_params
-from .share import share_dir
+from .share import resolve, share_dir
 
 ACTUATOR_MODES = ("hold", "schedule", "controller")
 _KEYS = {"vehicle", "vehicle_overrides", "truth_overrides", "flow", "initial", "actuators", "mission",
@@ -89,16 +89,10 @@ def _mapping(name: str, value: Any, allowed: set[str] | None = None) -> Mapping[
     return value
 
 
-def _resolve(file: Any, base: Path | None, name: str) -> Path:
-    """A file named relative to the scenario's folder, else to the package share dir."""
-    if not isinstance(file, str) or not file:
-        raise ConfigError(name, f"must be a file path, got {file!r}")
-    candidates = [Path(file)] if Path(file).is_absolute() else \
-        [p for p in ((base / file) if base else None, share_dir() / file) if p is not None]
-    for c in candidates:
-        if c.is_file():
-            return c
-    raise ConfigError(name, f"file not found: {file} (looked in {', '.join(str(c) for c in candidates)})")
+def _resolve(file: Any, base: Path | None, name: str, kind: str | None = None) -> Path:
+    """A file named in a scenario: relative to the scenario's folder, as given, then relative to the
+    package share dir (glider_sim.share.resolve); ConfigError naming every place tried."""
+    return resolve(file, name, kind, base)
 
 
 def _positive(name: str, value: Any) -> float:
@@ -128,13 +122,11 @@ def _setpoint(name: str, spec: Any, base: np.ndarray, p: GliderParams,
 
 def flow_of(spec: Any, base: Path | None, name: str = "flow") -> Flow:
     """The flow of a scenario's ``flow`` value: a spec mapping (flow.py), or a flow YAML file (relative to
-    ``base``, then the package share dir), or the name of a shipped flow (``config/flows/<name>.yaml``)."""
+    ``base``, as given, then the package share dir), or the name of a shipped flow
+    (``config/flows/<name>.yaml``)."""
     if not isinstance(spec, str):
         return make_flow(spec, base)
-    shipped = share_dir() / "config" / "flows" / f"{spec}.yaml"
-    if spec and "/" not in spec and not spec.endswith(".yaml") and shipped.is_file():
-        return load_flow(shipped, f"{name} ({spec})")
-    return load_flow(_resolve(spec, base, name), f"{name} ({spec})")
+    return load_flow(_resolve(spec, base, name, "flow"), f"{name} ({spec})")
 
 
 def initial_state(spec: Mapping[str, Any], params: GliderParams, flow: Flow,
@@ -275,10 +267,17 @@ def _prefixed(prefix: str, build):
         raise ConfigError(f"{prefix}.{e.field}", str(e).split(": ", 1)[-1]) from None
 
 
-def load_scenario(path: str | Path) -> Scenario:
-    """Read and validate a scenario YAML file (files in it relative to its folder, then the share dir)."""
-    path = Path(path)
+def load_scenario(path: str | Path, field: str = "scenario") -> Scenario:
+    """Read and validate a scenario YAML file (files in it relative to its folder, then the share dir).
+    ``path`` as given, else relative to the share dir; a bare name (``default``) is
+    ``config/scenarios/<name>.yaml`` (glider_sim.share.resolve); ``field`` names it in errors."""
+    path = resolve_scenario(path, field)
     return parse_scenario(read_yaml(path, "scenario"), path.parent, path)
+
+
+def resolve_scenario(path: str | Path, field: str = "scenario") -> Path:
+    """The scenario file a scenario argument names (glider_sim.share.resolve, kind ``scenario``)."""
+    return resolve(path, field, "scenario")
 
 
 def default_scenario_path() -> Path:

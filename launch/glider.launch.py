@@ -13,12 +13,26 @@ mapping. The controller starts when the scenario's actuators mode is
 ``controller`` (as in ``bringup``). The simulator publishes ``/clock``; the other nodes run with
 ``use_sim_time``. ``record:=true`` adds the ``recorder`` (MCAP bag to ``bag:=``).
 Unlike ``bringup``, the nodes run in separate processes, paced by the wall
-clock, and the run does not stop at the scenario's end.
+clock, and the run does not stop at the scenario's end. If any node exits
+(a bad ``flow:=``, a crash, Ctrl-C in its terminal), the whole launch shuts
+down with that node's reason (``OnProcessExit`` -> ``Shutdown``;
+``glider_sim.ros.parameters.shutdown_reason``).
 """
 from launch import LaunchDescription
-from launch.actions import DeclareLaunchArgument, OpaqueFunction
+from launch.actions import DeclareLaunchArgument, OpaqueFunction, RegisterEventHandler, Shutdown
+from launch.event_handlers import OnProcessExit
 from launch.substitutions import LaunchConfiguration
 from launch_ros.actions import Node
+
+
+def _shutdown_on_exit(node, name):
+    """Shut the launch down when ``node`` exits, naming it and its exit code."""
+    from glider_sim.ros.parameters import shutdown_reason
+
+    def on_exit(event, context):
+        return [Shutdown(reason=shutdown_reason(name, event.returncode))]
+
+    return RegisterEventHandler(OnProcessExit(target_action=node, on_exit=on_exit))
 
 
 def _nodes(context):
@@ -28,26 +42,30 @@ def _nodes(context):
     def arg(name):
         return LaunchConfiguration(name).perform(context)
 
-    scn = load_scenario(arg("scenario") or default_scenario_path())
+    # as given, else relative to the share dir; a bare name is config/scenarios/<name>.yaml
+    scn = load_scenario(arg("scenario") or default_scenario_path(), "scenario:=")
     parameters = node_parameters(scn, flow=arg("flow"))
     namespace = arg("namespace")
     sim_time = {"use_sim_time": True}
-    nodes = [Node(package="glider_sim", executable="simulator", namespace=namespace, output="screen",
-                  parameters=[{**parameters["simulator"], "real_time_factor": float(arg("real_time_factor"))}])]
+    executables = [("simulator", {**parameters["simulator"], "real_time_factor": float(arg("real_time_factor"))})]
     if scn.actuator_mode == "controller":
-        nodes.append(Node(package="glider_sim", executable="controller", namespace=namespace, output="screen",
-                          parameters=[{**parameters["controller"], **sim_time}]))
-    nodes.append(Node(package="glider_sim", executable="estimator", namespace=namespace, output="screen",
-                      parameters=[{**parameters["estimator"], **sim_time}]))
+        executables.append(("controller", {**parameters["controller"], **sim_time}))
+    executables.append(("estimator", {**parameters["estimator"], **sim_time}))
     if arg("record").lower() in ("true", "1", "yes"):
-        nodes.append(Node(package="glider_sim", executable="recorder", namespace=namespace, output="screen",
-                          parameters=[{"output": arg("bag"), **sim_time}]))
-    return nodes
+        executables.append(("recorder", {"output": arg("bag"), **sim_time}))
+    actions = []
+    for executable, values in executables:
+        node = Node(package="glider_sim", executable=executable, namespace=namespace, output="screen",
+                    parameters=[values])
+        actions += [node, _shutdown_on_exit(node, f"{namespace.rstrip('/')}/{executable}")]
+    return actions
 
 
 def generate_launch_description():
     return LaunchDescription([
-        DeclareLaunchArgument("scenario", default_value="", description="scenario YAML (default: the shipped default)"),
+        DeclareLaunchArgument("scenario", default_value="",
+                              description="scenario YAML or shipped name, as given, else relative to the "
+                                          "package share dir (default: the shipped default)"),
         DeclareLaunchArgument("flow", default_value="", description="flow override: shipped name, file or inline YAML"),
         DeclareLaunchArgument("real_time_factor", default_value="1.0", description="0 = as fast as possible"),
         DeclareLaunchArgument("namespace", default_value="/glider"),

@@ -188,3 +188,77 @@ def test_launch_file_yields_a_launch_description():
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
     assert isinstance(module.generate_launch_description(), LaunchDescription)
+
+
+class _Action:
+    """A stand-in for a launch action: keeps its arguments."""
+
+    def __init__(self, *args, **kwargs):
+        self.args, self.kwargs = args, kwargs
+
+
+def _fake_launch(monkeypatch, values):
+    """Fake launch / launch_ros modules (neither is installable from PyPI) recording what the file builds."""
+    import types
+    kinds = {}
+    for kind in ("LaunchDescription", "DeclareLaunchArgument", "OpaqueFunction", "RegisterEventHandler",
+                 "Shutdown", "OnProcessExit", "Node"):
+        kinds[kind] = type(kind, (_Action,), {})
+
+    class LaunchConfiguration:
+        def __init__(self, name):
+            self.name = name
+
+        def perform(self, context):
+            return values[self.name]
+
+    modules = {"launch": {"LaunchDescription": kinds["LaunchDescription"]},
+               "launch.actions": {k: kinds[k] for k in ("DeclareLaunchArgument", "OpaqueFunction",
+                                                         "RegisterEventHandler", "Shutdown")},
+               "launch.event_handlers": {"OnProcessExit": kinds["OnProcessExit"]},
+               "launch.substitutions": {"LaunchConfiguration": LaunchConfiguration},
+               "launch_ros": {}, "launch_ros.actions": {"Node": kinds["Node"]}}
+    for name, attributes in modules.items():
+        module = types.ModuleType(name)
+        module.__dict__.update(attributes)
+        monkeypatch.setitem(sys.modules, name, module)
+    return kinds
+
+
+@pytest.mark.parametrize("record", ["false", "true"])
+def test_launch_shuts_down_when_any_node_exits(monkeypatch, record):
+    """Every node of the launch has an OnProcessExit handler whose action is a Shutdown naming the node and
+    its exit code (issue 13: flow:=nosuch stops the simulator with code 2, the launch must end too)."""
+    values = {"scenario": "default", "flow": "", "real_time_factor": "0", "namespace": "/glider",
+              "record": record, "bag": "bag"}
+    kinds = _fake_launch(monkeypatch, values)
+    spec = importlib.util.spec_from_file_location('glider_launch_fake', REPO / 'launch' / 'glider.launch.py')
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    description = module.generate_launch_description()
+    opaque = [a for a in description.args[0] if isinstance(a, kinds["OpaqueFunction"])]
+    actions = opaque[0].kwargs["function"](None)
+    nodes = [a for a in actions if isinstance(a, kinds["Node"])]
+    handlers = [a.args[0] for a in actions if isinstance(a, kinds["RegisterEventHandler"])]
+    executables = [n.kwargs["executable"] for n in nodes]
+    assert executables == ["simulator", "controller", "estimator"] + (["recorder"] if record == "true" else [])
+    assert [h.kwargs["target_action"] for h in handlers] == nodes
+    for executable, handler in zip(executables, handlers):
+        event = types_namespace(returncode=2)
+        result = handler.kwargs["on_exit"](event, None)
+        assert len(result) == 1 and isinstance(result[0], kinds["Shutdown"])
+        reason = result[0].kwargs["reason"]
+        assert f"/glider/{executable}" in reason and "exit code 2" in reason
+
+
+def types_namespace(**kwargs):
+    import types
+    return types.SimpleNamespace(**kwargs)
+
+
+@pytest.mark.parametrize("code, words", [(0, "exited (code 0)"), (2, "exit code 2"), (-9, "SIGKILL"),
+                                          (-2, "SIGINT"), (None, "exited")])
+def test_shutdown_reason_names_the_node_and_how_it_ended(code, words):
+    from glider_sim.ros.parameters import shutdown_reason
+    reason = shutdown_reason("/glider/simulator", code)
+    assert reason.startswith("/glider/simulator ") and words in reason

@@ -59,9 +59,18 @@ def read(bag):
 
 
 def check_bag(topics):
-    """Every topic, none missing a message between its first and last, stamps in sim time."""
+    """Every topic, none missing a message between its first and last, stamps in sim time; no receive time
+    is 0, and every one is within the recording's sim-time interval (issue 13)."""
     assert set(topics) - {f"{NS}/gps"} == EXPECTED, set(topics) ^ EXPECTED   # gps: only near the surface
     sim_end = max(m.clock.sec + 1e-9 * m.clock.nanosec for m in topics["/clock"][1])
+    sim_start = min(min(m.clock.sec + 1e-9 * m.clock.nanosec for m in topics["/clock"][1]),
+                    *(topics[t][1][0].header.stamp.sec + 1e-9 * topics[t][1][0].header.stamp.nanosec
+                      for t in RATES))
+    for topic, (bag_times, _) in topics.items():
+        assert min(bag_times) > 0.0, f"{topic}: a receive time of 0"
+        assert sim_start - 1.0 <= min(bag_times) and max(bag_times) <= sim_end + 1.0, \
+            f"{topic}: receive times {min(bag_times):.3f}-{max(bag_times):.3f} s outside the recording's " \
+            f"sim time {sim_start:.3f}-{sim_end:.3f} s"
     for topic, rate in RATES.items():
         bag_times, msgs = topics[topic]
         stamps = np.array([m.header.stamp.sec + 1e-9 * m.header.stamp.nanosec for m in msgs])
@@ -109,3 +118,44 @@ def test_killed_recorder_leaves_a_bag_that_recover_repairs(simulator, tmp_path):
     kept = sum(len(msgs) for _, msgs in topics.values())
     assert f"{kept} messages recovered" in result.stdout
     check_bag(topics)
+
+
+def test_recover_replaces_receive_times_of_0(tmp_path):
+    """A bag whose first messages were written with receive time 0 (an older recorder before the first
+    /clock): recover stamps them with their header stamp, an unstamped one with the first time known."""
+    from rosbags.rosbag2 import Writer
+    from rosbags.rosbag2 import StoragePlugin
+    from glider_sim.ros.recorder import recover
+    Imu = TYPESTORE.types["sensor_msgs/msg/Imu"]
+    Header = TYPESTORE.types["std_msgs/msg/Header"]
+    Time = TYPESTORE.types["builtin_interfaces/msg/Time"]
+    Array = TYPESTORE.types["std_msgs/msg/Float64MultiArray"]
+    Layout = TYPESTORE.types["std_msgs/msg/MultiArrayLayout"]
+    bag = tmp_path / "old"
+    with Writer(bag, version=Writer.VERSION_LATEST, storage_plugin=StoragePlugin.MCAP) as writer:
+        c_imu = writer.add_connection("/imu", "sensor_msgs/msg/Imu", typestore=TYPESTORE)
+        c_arr = writer.add_connection("/array", "std_msgs/msg/Float64MultiArray", typestore=TYPESTORE)
+        blank = TYPESTORE.deserialize_cdr(TYPESTORE.serialize_cdr(
+            Imu(header=Header(stamp=Time(sec=0, nanosec=0), frame_id=""),
+                orientation=TYPESTORE.types["geometry_msgs/msg/Quaternion"](x=0.0, y=0.0, z=0.0, w=1.0),
+                orientation_covariance=np.zeros(9), angular_velocity=TYPESTORE.types["geometry_msgs/msg/Vector3"](
+                    x=0.0, y=0.0, z=0.0), angular_velocity_covariance=np.zeros(9),
+                linear_acceleration=TYPESTORE.types["geometry_msgs/msg/Vector3"](x=0.0, y=0.0, z=0.0),
+                linear_acceleration_covariance=np.zeros(9)), Imu.__msgtype__), Imu.__msgtype__)
+        array = TYPESTORE.serialize_cdr(Array(layout=Layout(dim=[], data_offset=0), data=np.zeros(2)),
+                                        "std_msgs/msg/Float64MultiArray")
+        writer.write(c_arr, 0, array)                                   # no stamp, before any time
+        for i, t in enumerate((100.0, 100.1, 100.2, 100.3)):
+            blank.header.stamp = Time(sec=int(t), nanosec=int(round((t % 1) * 1e9)))
+            raw = TYPESTORE.serialize_cdr(blank, Imu.__msgtype__)
+            writer.write(c_imu, 0 if i < 2 else int(t * 1e9) + 5_000_000, raw)   # the first two at 0
+            writer.write(c_arr, 0 if i < 2 else int(t * 1e9) + 6_000_000, array)
+    (bag / "metadata.yaml").unlink()
+    assert recover(bag) == 9
+    topics = read(bag)
+    imu_times = topics["/imu"][0]
+    assert imu_times == pytest.approx([100.0, 100.1, 100.205, 100.305], abs=1e-6)
+    # the unstamped ones: the latest time known when they came (the first held until the first time)
+    assert topics["/array"][0] == pytest.approx([100.0, 100.0, 100.1, 100.206, 100.306], abs=1e-6)
+    with AnyReader([bag], default_typestore=TYPESTORE) as reader:
+        assert reader.start_time == int(100.0 * 1e9) and reader.end_time >= int(100.306 * 1e9)

@@ -224,7 +224,8 @@ def run(scn: Scenario, out: Path, duration: float, storage: str = "mcap", estima
 
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(prog="bringup", description=__doc__.split("\n")[0].split(": ", 1)[-1])
-    parser.add_argument("scenario", nargs="?", default=None, help=f"scenario YAML (default {default_scenario_path()})")
+    parser.add_argument("scenario", nargs="?", default=None, help=f"scenario YAML or shipped name, as given, else relative to the share dir "
+                        f"(default {default_scenario_path()})")
     parser.add_argument("--out", default="out", type=Path, help="output folder (default out/)")
     parser.add_argument("--duration", type=float, help="simulated seconds (default: the scenario's)")
     parser.add_argument("--storage", choices=("mcap", "sqlite3"), default="mcap")

@@ -30,7 +30,8 @@ from glider_sim.apps import compare, estimate, sweep
 from glider_sim.apps.checked import load_checked
 from glider_sim.apps.particle import run_particle
 from glider_sim.headless import csv_rows, run_scenario, write_csv
-from glider_sim.scenario import Scenario, default_scenario_path, load_scenario, with_duration
+from glider_sim.scenario import Scenario, default_scenario_path, load_scenario, resolve_scenario, with_duration
+from glider_sim.share import resolve
 
 MODELS = ("full", "dynamic_particle", "kinematic_particle")
 RUNS = 3                 # whole-scenario runs of ``bench``; it reports the fastest and lists them all
@@ -139,7 +140,13 @@ def check_options(args) -> None:
     (also the blocks the command does not run) and an output it cannot write."""
     scenario = getattr(args, "scenario", None)
     if scenario is not None:
-        load_checked(scenario)
+        # every file argument as given, else relative to the share dir; a bare name is a shipped one
+        args.scenario = str(resolve_scenario(scenario, "scenario" if args.command != "bench" else "--scenario"))
+        load_checked(args.scenario)
+    if getattr(args, "sweep", None) is not None:
+        args.sweep = str(resolve(args.sweep, "sweep", "sweep"))
+    if getattr(args, "config", None) is not None:
+        args.config = str(resolve(args.config, "--config"))
     attr, folder = _OUTPUTS.get(args.command, (None, False))
     if attr and getattr(args, attr, None) is not None and not getattr(args, "bench", False):
         check_output(f"--{attr}", getattr(args, attr), folder)

@@ -35,7 +35,7 @@ from glider_sim.integrate import Plant
 from glider_sim.params import GliderParams
 from glider_sim.headless import run_scenario, write_csv
 from glider_sim.scenario import Scenario, load_scenario
-from glider_sim.share import share_dir
+from glider_sim.share import resolve, share_dir
 
 from glider_estimation.config import EstimatorConfig
 from glider_estimation.estimator import FlowEstimator
@@ -138,7 +138,7 @@ def benchmark(scn: Scenario, config: EstimatorConfig, duration: float = 120.0) -
 
 def add_arguments(parser) -> None:
     """Arguments of ``glider-sim estimate``."""
-    parser.add_argument("scenario", help="scenario YAML file")
+    parser.add_argument("scenario", help="scenario YAML file or shipped name (default)")
     parser.add_argument("--out", default="est.csv", help="CSV file for estimate and truth (default est.csv)")
     parser.add_argument("--config", default=None,
                         help="estimator parameter file (default config/estimator.yaml); the scenario's "
@@ -149,7 +149,8 @@ def add_arguments(parser) -> None:
 
 def main(args) -> int:
     scn = load_scenario(args.scenario)
-    config = EstimatorConfig.from_file(args.config or default_config_path(), scn.estimator or {})
+    config_file = resolve(args.config, "--config") if args.config else default_config_path()
+    config = EstimatorConfig.from_file(config_file, scn.estimator or {})
     FlowEstimator(scn.model_params, config)            # refuses the vehicle (zero sensor noise) before the run
     if args.bench:
         for name, value in benchmark(scn, config).items():

@@ -19,7 +19,7 @@ from glider_sim.frames import FrameConvention, check_convention, quat_to_euler
 from glider_sim.model import M_B, MU, OMEGA, POS, QUAT, R_PX, VEL
 from glider_sim.errors import ConfigError
 from glider_sim.checks import as_float, as_seed, as_vector, check_positive, check_range
-from glider_sim.params import GliderParams
+from glider_sim.params import GliderParams, neutral_checks
 from glider_sim.ros.convert import from_joint_positions, to_joint_positions
 from glider_sim.scenario import STILL_WATER, Scenario, flow_of, initial_state
 
@@ -93,7 +93,7 @@ def parameter_defaults(scn: Scenario | None) -> dict[str, object]:
 
 def sim_config(values: Mapping[str, object], scn: Scenario | None) -> SimConfig:
     """A SimConfig from parameter values (all names of ``parameter_defaults``); ConfigError names a bad one."""
-    params = GliderParams().replace({name: values[name] for name in GLIDER_FIELDS})
+    params = neutral_checks(GliderParams().replace({name: values[name] for name in GLIDER_FIELDS}))
     physics_rate = as_float("physics_rate", values["physics_rate"])
     check_range("physics_rate", physics_rate, *PHYSICS_RATE_RANGE, unit="Hz")
     rtf = as_float("real_time_factor", values["real_time_factor"])
@@ -166,3 +166,21 @@ def node_parameters(scn: Scenario, flow: str = "") -> dict[str, dict[str, object
     return {"simulator": {"scenario": str(scn.path), "flow": flow},
             "controller": {**nominal, **scn.mission, "control_rate": scn.control_rate},
             "estimator": {**nominal, **(scn.estimator or {}), "estimator_rate": scn.estimator_rate}}
+
+
+def shutdown_reason(node: str, returncode: int | None) -> str:
+    """Why a launch ends when one of its nodes exits (launch/glider.launch.py: OnProcessExit -> Shutdown):
+    the node and its exit code, or the signal that ended it (a negative return code)."""
+    if returncode is None:
+        how = "exited"
+    elif returncode < 0:
+        try:
+            import signal
+            how = f"was killed by {signal.Signals(-returncode).name}"
+        except ValueError:
+            how = f"was killed by signal {-returncode}"
+    elif returncode == 0:
+        how = "exited (code 0)"
+    else:
+        how = f"failed (exit code {returncode}; its log above says why)"
+    return f"{node} {how}: shutting the launch down"

@@ -7,13 +7,20 @@ offer. Default topics: everything under the node's namespace plus ``/clock``
 and ``/diagnostics``, discovered every ``discovery_period`` s, or the explicit
 ``topics`` list. Each message is stamped with the recorder's clock at receipt
 (sim time with ``use_sim_time``), as ``ros2 bag record --use-sim-time`` does.
+Before the first ``/clock`` reaches a sim-time recorder its clock reads 0: such a
+message is stamped with its own header stamp (or ``/clock``'s time), a message
+without one with the latest time seen, and one received before any time is
+known is held until the first is (no message gets 0 unless the simulation
+itself is at t = 0).
 
 Crash guarantee. SIGINT/SIGTERM close the bag cleanly (index, summary,
 ``metadata.yaml``). A recorder killed outright (SIGKILL, OOM) leaves an MCAP file
 whose complete chunks (written every 1 MiB of messages) are intact but which
 has no summary and no ``metadata.yaml``; ``recorder --recover BAG`` cuts it
 after the last complete record and rebuilds a complete bag from it: every
-message up to the last written chunk is kept, the ones still buffered in
+message up to the last written chunk is kept, with its receive time (a 0 in a
+bag of an older recorder is replaced as above, so the bag spans only the
+recorded interval), the ones still buffered in
 memory (under 1 MiB) are lost. A killed sqlite3 recording keeps nothing (the
 writer commits once, at close), so use MCAP for long unattended runs.
 """
@@ -48,6 +55,58 @@ INFRASTRUCTURE = ("/rosout", "/parameter_events")
 DEPTH = 100          # subscription queue, messages per topic
 DISCOVERY_PERIOD = (0.01, 3600.0)    # s, the allowed range of discovery_period
 TYPESTORE = get_typestore(Stores.ROS2_JAZZY)
+STAMP_TYPES = ("std_msgs/msg/Header", "builtin_interfaces/msg/Time")   # first fields holding a stamp
+
+
+def stamp_reader(msgtype: str):
+    """A function of a message's CDR bytes giving its stamp (ns: the header's, or Clock's time; None if
+    unreadable) for types whose first field is a Header or a Time; None for the other types."""
+    try:
+        fields = TYPESTORE.fielddefs[msgtype][1]
+    except KeyError:
+        return None
+    if not fields or fields[0][1][1] not in STAMP_TYPES:
+        return None
+
+    def read(raw: bytes) -> int | None:
+        if len(raw) < 12:
+            return None
+        sec, nanosec = struct.unpack_from("<iI" if raw[1] == 1 else ">iI", raw, 4)
+        ns = sec * 10 ** 9 + nanosec
+        return ns if ns >= 0 else None
+
+    return read
+
+
+class ReceiveTimes:
+    """Receive times from a clock that reads 0 until it starts (a sim-time clock before the first /clock):
+    a message received at 0 gets its own stamp (a header's or /clock's, which is 0 only at a simulation's
+    very start), else the latest time known; one with neither waits (``held``) for the first time known.
+    Per connection, times never go backwards."""
+
+    def __init__(self):
+        self.latest: int | None = None
+        self.held: list[tuple[object, bytes]] = []
+        self._last: dict[object, int] = {}
+
+    def stamp(self, connection, now: int, raw: bytes, reader=None) -> list[tuple[object, int, bytes]]:
+        """The (connection, time, raw) to write now for a message received at ``now`` (ns)."""
+        t: int | None = now if now > 0 else None
+        if t is None and reader is not None:
+            t = reader(raw)
+        if t is None:
+            t = self.latest
+        if t is None:
+            self.held.append((connection, raw))
+            return []
+        self.latest = t if self.latest is None else max(self.latest, t)
+        out = [(c, t, r) for c, r in self.held] + [(connection, t, raw)]
+        self.held = []
+        for i, (c, t_i, r) in enumerate(out):
+            t_i = max(t_i, self._last.get(c, 0))
+            self._last[c] = t_i
+            out[i] = (c, t_i, r)
+        return out
 
 
 def type_name(msg_type) -> str:
@@ -95,6 +154,8 @@ class Recorder(Node):
         self.path = Path(output)
         self.writer = _open_writer(self.path, STORAGES[storage])
         self.counts: dict[str, int] = {}
+        self._times = ReceiveTimes()
+        self._connections: dict[int, tuple[object, str]] = {}   # id -> (bag connection, topic)
         if topics is not None:
             for name, (msg_type, qos) in topics.items():
                 self._record(name, msg_type, qos)
@@ -147,10 +208,14 @@ class Recorder(Node):
                                                 offered_qos_profiles=[_bag_qos(offered)])
         self.counts[topic] = 0
         clock = self.get_clock()
+        reader = stamp_reader(name)
 
         def write(data: bytes) -> None:
-            self.writer.write(connection, clock.now().nanoseconds, data)
-            self.counts[topic] += 1
+            for c, t, raw in self._times.stamp(connection.id, clock.now().nanoseconds, data, reader):
+                self.writer.write(self._connections[c][0], t, raw)
+                self.counts[self._connections[c][1]] += 1
+
+        self._connections[connection.id] = (connection, topic)
 
         qos = QoSProfile(depth=max(DEPTH, offered.depth), reliability=offered.reliability)
         self.create_subscription(msg_type, topic, write, qos, raw=True,
@@ -260,9 +325,12 @@ def _copy_messages(mcap: Path, bag: Path) -> int:
                                            rihs01=c.digest or TYPESTORE.hash_rihs01(c.msgtype),
                                            offered_qos_profiles=c.ext.offered_qos_profiles)
                for c in reader.connections}
+        times = ReceiveTimes()
+        readers = {c.id: stamp_reader(c.msgtype) for c in reader.connections}
         for connection, timestamp, raw in reader.messages():
-            writer.write(out[connection.id], timestamp, raw)
-            count += 1
+            for c, t, r in times.stamp(connection.id, timestamp, raw, readers[connection.id]):
+                writer.write(out[c], t, r)
+                count += 1
     return count
 
 

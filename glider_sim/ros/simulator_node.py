@@ -51,7 +51,9 @@ class Simulator(Node):
     def __init__(self, paced: bool = True, **kwargs):
         super().__init__("simulator", **kwargs)
         scenario = self.declare_parameter("scenario", "", ParameterDescriptor(
-            description="scenario YAML: vehicle, flow, initial state, step and seed (defaults of the rest)",
+            description="scenario YAML: vehicle, flow, initial state, step and seed (defaults of the rest); "
+                        "as given, else relative to the package share dir; a bare name is "
+                        "config/scenarios/<name>.yaml",
             read_only=True)).value
         try:
             self._scenario = load_scenario(scenario) if scenario else None
