@@ -51,6 +51,9 @@ class Diagnostics:
     n_dropped_out_of_order: int
     n_rejected_stamp: int               # stamped more than max_gap from the filter's time (unconfirmed)
     n_rejected_actuators: int           # actuator read-outs moving faster than the servos can
+    n_paused: int                       # shallower than min_depth: the filter paused (not in a step)
+    n_skipped_slot: int                 # a second measurement in a grid slot already filled (period set)
+    n_skipped_steps: int                # grid steps not made: no middle measurement, or open at a pause/restart
     n_resets: int
     last_reset_reason: str
     nis: float | None                   # NIS of the latest filter step, gated or not (chi-square, N_MEAS dof)
@@ -91,8 +94,16 @@ class FlowEstimate:
 class FlowEstimator:
     """Parameter-adaptive UKF for flow gradients, fed with ``Measurement`` objects."""
 
-    def __init__(self, model_params: GliderParams, config: EstimatorConfig = EstimatorConfig()):
+    def __init__(self, model_params: GliderParams, config: EstimatorConfig = EstimatorConfig(),
+                 period: float | None = None):
+        """``period`` (s): the spacing of the measurements (the node's ``1 / estimator_rate``). With it, the
+        windows of ``measurements_per_update`` are anchored to a grid of that spacing from the first measurement
+        (kept across restarts), so a missing measurement leaves a gap in its window instead of shifting every later step; without it (the
+        headless loop, whose measurements never miss) a window is the next N accepted measurements."""
         self.params, self.config = model_params, config
+        if period is not None and not period > 0:
+            raise ConfigError("estimator period", f"must be > 0 s, got {period}")
+        self.period = period
         self.flow_model = make_flow_model(config.flow_model, config.linear_entries)
         self.layout = Layout(self.flow_model, config.nuisance)
         n = self.layout.n
@@ -118,6 +129,9 @@ class FlowEstimator:
         self._gate = float(chi2.isf(config.gate_probability, N_MEAS)) if config.gate_probability > 0 else math.inf
         self.n_dropped_nonfinite = self.n_dropped_out_of_order = self.n_resets = self.n_updates = 0
         self.n_gated = self.n_rejected_stamp = self.n_rejected_actuators = 0
+        self.n_paused = self.n_skipped_slot = self.n_skipped_steps = 0
+        self.n_steps = 0                            # filter steps made (accepted or gated): one estimate each
+        self._t0 = None                             # with a period: the origin of the grid, the first stamp
         self._gated_in_a_row = 0
         self._stamp_run: list[Measurement] = []      # measurements outside the window, in a row
         self._actuator_run: list[Measurement] = []   # implausible actuator read-outs, in a row
@@ -147,8 +161,9 @@ class FlowEstimator:
         """Take one measurement set (non-finite, out-of-order, mis-stamped or implausible ones are
         dropped and counted).
 
-        Every ``measurements_per_update`` (odd N) accepted measurements make one filter
-        step at the time of the middle one: attitude and depth averaged over the N
+        Every ``measurements_per_update`` (odd N) accepted measurements (with a period: the
+        N slots of a window on the grid, ``_add_to_window``) make one filter step at the
+        time of the middle one: attitude and depth averaged over the N
         (noise variance / N), the gyro rates of the middle one (they are precise and
         change too fast to average), and the prediction through all N actuator readings.
         The update is gated: an innovation whose NIS exceeds the chi-square quantile of
@@ -201,6 +216,7 @@ class FlowEstimator:
             if previous is not None:
                 self._dead_reckon(m.t - previous.t, m.q, m.depth)
             self.running = False
+            self.n_paused += 1
             return
         if self.ukf is None:
             self._start(m)
@@ -211,13 +227,56 @@ class FlowEstimator:
             self._restart(m)
         else:
             self._track.append(m)
+            try:
+                self._add_to_window(m)
+            except FilterDivergence as e:
+                self._log_reset(f"filter diverged at t = {m.t:.1f} s: {e}; reset to the priors")
+                self._start(m)
+
+    def _add_to_window(self, m: Measurement) -> None:
+        """Put m in the window; a filter step when the window is complete.
+
+        Without a period, the window is the next N measurements (the middle one the filter time). With one,
+        the windows lie on the grid t_0 + k N period (t_0 the first measurement's stamp, kept for the whole
+        run, also across restarts); the window from t_w has the slots t_w + j period, j = 1..N, and a
+        measurement takes slot j = round((t - t_w) / period). A window closes when slot N is filled or a later
+        measurement arrives: it makes a filter step at its middle slot's measurement (the others averaged as
+        present), or none if that slot is empty (counted in n_skipped_steps). After a (re)start at a stamp in
+        slot j of its window, only the later slots of that window are taken; a window left open by a pause or
+        a restart makes no step (counted). A second measurement in a filled slot is counted and not used.
+        """
+        N = self.config.measurements_per_update
+        if self.period is None:
             self._window.append(m)
-            if len(self._window) == c.measurements_per_update:
-                try:
-                    self._step()
-                except FilterDivergence as e:
-                    self._log_reset(f"filter diverged at t = {m.t:.1f} s: {e}; reset to the priors")
-                    self._start(m)
+            if len(self._window) == N:
+                self._step(self._window[N // 2])
+            return
+        j = max(1, round((m.t - self._t_window) / self.period))
+        while j > N:                                # m lies beyond this window: close it first
+            self._close_window()
+            j = max(1, round((m.t - self._t_window) / self.period))
+        if j in self._slots or j <= self._first_slot:
+            self.n_skipped_slot += 1
+            return
+        self._slots[j] = m
+        if j == N:
+            self._close_window()
+
+    def _close_window(self) -> None:
+        N = self.config.measurements_per_update
+        slots, t_next, self._slots = self._slots, self._t_window + N * self.period, {}
+        mid = slots.get(N // 2 + 1)
+        self._window = [slots[j] for j in sorted(slots)]
+        if mid is None:
+            if N // 2 + 1 > self._first_slot:        # not before the (re)start: missing
+                self.n_skipped_steps += 1
+            self._window = []
+        else:
+            restarts = self.n_resets
+            self._step(mid)
+            if self.n_resets != restarts:            # restarted after gated steps: the restart placed the window
+                return
+        self._t_window, self._first_slot = t_next, 0
 
     def _confirmed(self, run: list[Measurement], m: Measurement, follows) -> Measurement | None:
         """Add m to a run of refused measurements (restarted unless ``follows(last of run, m)``); when the
@@ -276,16 +335,25 @@ class FlowEstimator:
         P[vehicle, vehicle] = np.diag(self._prior_std()[vehicle] ** 2)
         self.ukf.x, self.ukf.P = x, P
         self.running = True
+        if getattr(self, "_slots", None):           # a window left open by a pause or a gap: no step from it
+            self.n_skipped_steps += 1
+        self._slots = {}            # with a period: grid slot (1..N) -> measurement of the next window
+        self._t_window = self._first_slot = 0       # with a period: the window's grid time, its slots taken
+        if self.period is not None:                 # the window on the grid that holds m, m's slot in it
+            if self._t0 is None:
+                self._t0 = m.t
+            width = self.config.measurements_per_update * self.period
+            self._t_window = self._t0 + math.floor((m.t - self._t0) / width + 1e-6) * width
+            self._first_slot = round((m.t - self._t_window) / self.period)
         self._track = [m]           # actuator readings from the filter time on
         self._window = []           # measurements for the next filter step
         self._gated_in_a_row = 0
         self._t = m.t
 
-    def _step(self) -> None:
+    def _step(self, mid: Measurement) -> None:
         """One filter step at the middle measurement of the window."""
-        L, window, N = self.layout, self._window, self.config.measurements_per_update
-        k = len(self._track) - 1 - N // 2         # the window is the end of the track
-        mid = self._track[k]
+        L, window = self.layout, self._window
+        k = next(i for i in range(len(self._track) - 1, -1, -1) if self._track[i] is mid)
         track = ActuatorTrack(self._track[:k + 1])
         dt = mid.t - self._t
         n_steps = max(1, math.ceil(dt / self.config.max_step - 1e-9))
@@ -296,6 +364,7 @@ class FlowEstimator:
         z = np.concatenate((euler.mean(axis=0), mid.omega, [np.mean([m.depth for m in window])]))
         innovation = self.ukf.update(z, lambda X: measure(X, L), self.R, measurement_diff, self._gate)
         self.last_nis = innovation.nis
+        self.n_steps += 1
         if innovation.accepted:
             i = self.n_updates % self.config.nis_window
             self._nis[i] = innovation.nis
@@ -352,6 +421,7 @@ class FlowEstimator:
             running=self.running, n_updates=self.n_updates, n_gated=self.n_gated,
             n_dropped_nonfinite=self.n_dropped_nonfinite, n_dropped_out_of_order=self.n_dropped_out_of_order,
             n_rejected_stamp=self.n_rejected_stamp, n_rejected_actuators=self.n_rejected_actuators,
+            n_paused=self.n_paused, n_skipped_slot=self.n_skipped_slot, n_skipped_steps=self.n_skipped_steps,
             n_resets=self.n_resets, last_reset_reason=self.last_reset_reason,
             nis=float(self.last_nis) if math.isfinite(self.last_nis) else None,
             nis_mean=float(np.nanmean(self._nis)) if w else None,

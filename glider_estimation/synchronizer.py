@@ -7,7 +7,9 @@ stamp): ``imu`` (q NED <- FRD, omega rad/s, specific force m/s^2, body FRD), ``p
 makes one measurement at t when
 
 - the latest pressure and the latest actuator read-out are not older than ``t - tau``,
-- t is at least ``2 tau = 1 / rate`` after the previous measurement's (at most ``rate`` per second),
+- t lies in a later slot of the grid ``1 / rate`` wide from the first measurement's stamp than
+  the previous measurement (at most one per slot, ``rate`` per second, and on the grid: a sample
+  that never made one does not shift the later ones),
 - it has not made one already;
 
 the measurement carries that pressure (and its depth, ``glider_sim.sensors.depth_from_pressure``
@@ -20,7 +22,9 @@ exactly ``1 / rate`` apart are never skipped through floating-point rounding. Gi
 (``now``), a sample stamped more than ``window`` s from it is refused and counted
 (``rejected_stamps``): one stamped in the future would otherwise hold back every later one. An imu
 sample more than ``window`` before the previous measurement (a clock that went back) restarts the
-rate limit.
+grid. Every imu sample replaced by a newer one before it made a measurement is counted, once:
+``skipped_imu`` when its grid slot already had one (the rate limit), else ``unpaired_imu`` (the
+pressure or actuator read-out never caught up with it).
 """
 from __future__ import annotations
 
@@ -49,7 +53,7 @@ class MeasurementSynchronizer:
             raise ConfigError("estimator_rate", f"must be > 0 Hz, got {rate}")
         if not window > 0:
             raise ConfigError("stamp window", f"must be > 0 s, got {window}")
-        self.tolerance = 0.5 / rate
+        self.rate, self.tolerance = rate, 0.5 / rate
         self._period_ns, self._tolerance_ns = nanoseconds(1.0 / rate), nanoseconds(0.5 / rate)
         self.window = window
         self._window_ns = nanoseconds(min(window, 1e9))              # 1e9 s: no window
@@ -57,6 +61,9 @@ class MeasurementSynchronizer:
         self.latest = dict.fromkeys(INPUTS)           # name -> (t, value, t in ns) or None
         self.rejected_stamps = dict.fromkeys(INPUTS, 0)
         self._used_imu, self._t_used = None, None     # the imu sample of the last measurement, its ns
+        self._anchor, self._slot = None, None         # ns of the grid's origin, grid slot of the last measurement
+        self.unpaired_imu = 0                         # imu samples replaced before pressure and actuators caught up
+        self.skipped_imu = 0                          # imu samples in a grid slot already used (the rate limit)
 
     def add(self, name: str, t: float, value, now: float | None = None) -> Measurement | None:
         """Take one sample of input ``name`` (INPUTS) taken at time t (s); the measurement now due, or None.
@@ -70,8 +77,23 @@ class MeasurementSynchronizer:
         if now is not None and not abs(ns - nanoseconds(now)) <= self._window_ns:
             self.rejected_stamps[name] += 1
             return None
+        if name == "imu":
+            self._count_replaced(ns)
         self.latest[name] = (t, value, ns)
         return self._due()
+
+    def _count_replaced(self, ns: int) -> None:
+        """The latest imu sample, about to be replaced by one at ns: counted if it never made a measurement."""
+        old = self.latest["imu"]
+        if old is None or old is self._used_imu:
+            return
+        if self._slot is not None and old[2] >= self._anchor - self._window_ns and self._slot_of(old[2]) <= self._slot:
+            self.skipped_imu += 1
+        else:
+            self.unpaired_imu += 1
+
+    def _slot_of(self, ns: int) -> int:
+        return (ns - self._anchor) // self._period_ns
 
     def stale(self, now: float, max_age: float) -> list[str]:
         """The required inputs with no sample yet or none since ``now - max_age`` (s)."""
@@ -84,11 +106,14 @@ class MeasurementSynchronizer:
         t, (q, omega, f), ns = imu
         tolerance = self._tolerance_ns
         if self._t_used is not None and ns < self._t_used - self._window_ns:
-            self._t_used = None                       # the clock went back: the rate limit starts again
-        if (pressure[2] < ns - tolerance or actuators[2] < ns - tolerance
-                or (self._t_used is not None and ns < self._t_used + self._period_ns)):
+            self._t_used = self._anchor = self._slot = None   # the clock went back: the grid starts again
+        if self._slot is not None and self._slot_of(ns) <= self._slot:
+            return None                               # its grid slot already has a measurement
+        if pressure[2] < ns - tolerance or actuators[2] < ns - tolerance:
             return None
-        self._used_imu, self._t_used = imu, ns
+        if self._anchor is None:
+            self._anchor = ns
+        self._used_imu, self._t_used, self._slot = imu, ns, self._slot_of(ns)
         p = pressure[1]
         fix = gps[1] if gps is not None and abs(gps[2] - ns) <= tolerance else None
         return Measurement(t=t, q=q, omega=omega, specific_force=f, pressure=p,

@@ -592,3 +592,51 @@ def test_headless_run_writes_estimate_next_to_truth(tmp_path):
     assert row["dU_dz_true"] == 0.002 and row["dV_dz_true"] == 0.0 and row["running"] == 1.0
     assert row["pitch_bias_true"] == 0.0 and row["current_N_std"] == pytest.approx(1.0)
     assert abs(row["u_r"] - row["u_r_true"]) < 0.02 and abs(row["depth"] - row["depth_est"]) < 0.1
+
+
+def test_with_a_period_the_steps_stay_on_the_grid_and_every_dropped_measurement_is_counted(dive):
+    """N = 5 at 10 Hz (the node's period 0.1 s): on a complete stream the grid windows are the counted
+    ones (the same estimate); on one with gaps, duplicates and refused measurements the filter steps
+    come once per 0.5 s at the middle slot of the grid from the start (0.3 + 0.5 k s), a missing
+    middle skips its step, a missing other measurement leaves a gap in its window, and every dropped
+    or skipped measurement is counted once under its own key."""
+    config = EstimatorConfig(measurements_per_update=5, max_step=0.5)
+    counted, grid = FlowEstimator(GliderParams(), config), FlowEstimator(GliderParams(), config, period=0.1)
+    for m in dive[:200]:
+        counted.update(m)
+        grid.update(m)
+    a, b = counted.estimate(), grid.estimate()
+    assert a.t == b.t and counted.n_steps == grid.n_steps == 39
+    for field in ("flow_params", "flow_cov", "q", "v_r", "current"):
+        np.testing.assert_array_equal(getattr(a, field), getattr(b, field))
+
+    est, steps = FlowEstimator(GliderParams(), config, period=0.1), []
+    stream = []
+    for k, m in enumerate(dive[:300]):
+        if k in (103, 107):                                # 103: a middle slot (no step at 10.3), 107: not
+            continue
+        stream.append(m)
+        if k == 112:
+            stream.append(m)                               # a duplicate: out of order
+        elif k == 113:
+            stream.append(dataclasses.replace(m, t=m.t + 0.03))           # a second one in slot 11.3
+        elif k == 119:
+            stream += [dataclasses.replace(dive[120], q=np.full(4, np.nan)), dive[118],   # non-finite, old
+                       dataclasses.replace(dive[120], t=dive[120].t + 60.0),           # a stray stamp
+                       dataclasses.replace(dive[120], actuators=dive[120].actuators + np.array([0.05, 0, 0]))]
+        elif 149 <= k < 154:
+            stream[-1] = dataclasses.replace(m, depth=0.5)                # at the surface: paused
+    for m in stream:
+        n = est.n_steps
+        est.update(m)
+        if est.n_steps > n:
+            steps.append(est.estimate().t)
+    # 10.3: no middle (counted); 14.8: open when the pause came (counted); 15.3: before the restart at 15.4
+    expected = [0.3 + 0.5 * k for k in range(59) if k not in (20, 29, 30)]
+    np.testing.assert_allclose(steps, expected, atol=1e-9)
+    d = est.estimate().diagnostics
+    assert (d.n_dropped_nonfinite, d.n_dropped_out_of_order, d.n_rejected_stamp, d.n_rejected_actuators,
+            d.n_paused, d.n_skipped_slot, d.n_skipped_steps, d.n_resets) == (1, 2, 1, 1, 5, 1, 2, 0)
+    assert d.n_updates + d.n_gated == est.n_steps == len(expected)
+    with pytest.raises(ConfigError, match="period"):
+        FlowEstimator(GliderParams(), config, period=0.0)

@@ -29,7 +29,7 @@ SHEAR = 0.004                                  # dU_north / d depth, 1/s
 class Harness(SensorFeed):
     """The simulator's sensor topics from a Simulation in a shear, and a listener of the estimator's outputs."""
 
-    def __init__(self, context):
+    def __init__(self, context, **parameters):
         params = GliderParams()
         trim = glide_trim(params, 0.35, math.radians(25.0))
         G = np.zeros((3, 3))
@@ -40,7 +40,8 @@ class Harness(SensorFeed):
         sim = Simulation(params, flow, x0, DT, seed=3)
         sim.set_setpoint(sim.x[[13, 14, 17]])
         self.estimator = EstimatorNode(context=context, parameter_overrides=[
-            Parameter("use_sim_time", value=True), Parameter("estimator_rate", value=10.0)])
+            Parameter("use_sim_time", value=True), Parameter("estimator_rate", value=10.0),
+            *(Parameter(k, value=v) for k, v in parameters.items())])
         super().__init__(context, sim, self.estimator, extra_publishers=(("gps", NavSatFix),))
         self.received = {"flow_gradient": [], "current": [], "estimator/odom": [], "/diagnostics": []}
         for topic, kind in (("flow_gradient", Float64MultiArray), ("current", TwistWithCovarianceStamped),
@@ -136,7 +137,7 @@ def test_samples_stamped_in_the_future_are_refused_and_every_in_order_sample_is_
     warned = [s.status[0] for s in h.received["/diagnostics"] if "from the clock refused" in s.status[0].message]
     for _ in range(30):
         h.step()
-    assert len(h.received["flow_gradient"]) >= n_before + 25
+    assert len(h.received["flow_gradient"]) >= n_before + 20            # from the restart's first step on
     values = report(h)
     assert values["rejected stamp imu"] == "50" and values["rejected stamp pressure"] == "50"
     assert values["rejected stamp actuator_states"] == "50" and values["n_resets"] == "1"   # 5.1 s without data:
@@ -157,3 +158,33 @@ def test_a_vehicle_without_gyro_noise_is_refused_at_start_up_in_one_line(capfd):
     assert capfd.readouterr().err.splitlines() == [
         "estimator: invalid parameter gyro_noise: must be > 0 for the estimator, got 0.0: the filter needs a "
         "positive-definite measurement covariance"]
+
+
+def stamps_ns(msgs) -> list[int]:
+    return [m.header.stamp.sec * 1_000_000_000 + m.header.stamp.nanosec for m in msgs]
+
+
+@pytest.fixture
+def harness5():
+    yield from in_own_context(lambda context: Harness(context, measurements_per_update=5, max_step=0.5))
+
+
+def test_outputs_come_once_per_filter_step_on_the_grid_and_unused_samples_are_counted(harness5):
+    """N = 5 at 10 Hz: one estimate per filter step (2 Hz, 0.5 s apart, stamped with the filter time),
+    not one per measurement; imu samples that never paired (no actuator read-out yet) are counted."""
+    h = harness5
+    for _ in range(3):
+        h.step(topics=("imu", "pressure"))
+    for _ in range(60):
+        h.step()
+    core = h.estimator.core
+    n = len(h.received["current"])
+    assert n == len(h.received["flow_gradient"]) == len(h.received["estimator/odom"]) == core.n_steps >= 10
+    current, odom = stamps_ns(h.received["current"]), stamps_ns(h.received["estimator/odom"])
+    assert current == odom and set(np.diff(current)) == {500_000_000}
+    assert current[-1] == round(core.estimate().t * 1e9)
+    values = report(h)
+    # the imu samples before the first read-out: the last of them pairs with it if it is taken first
+    assert values["unpaired imu"] in ("2", "3") and values["skipped imu"] == "0"
+    for key in ("n_paused", "n_skipped_slot", "n_skipped_steps", "n_dropped_nonfinite", "n_rejected_stamp"):
+        assert values[key] == "0"

@@ -149,3 +149,50 @@ def test_without_a_clock_a_clock_that_went_back_restarts_the_rate_limit():
         sync.add("pressure", t, pressure(5.0))
         sync.add("actuator_states", t, actuators(0.0))
         assert sync.add("imu", t, imu(t)).t == t
+
+
+def test_every_imu_sample_not_used_is_counted_once_and_the_grid_is_kept():
+    """10 Hz sensors into a 10 Hz synchroniser, with an imu sample whose pressure and actuator read-out
+    never came (unpaired), a duplicate and an early extra sample (skipped: their slot was used) and one
+    stamped far from the clock (refused): every other sample makes a measurement, on the 0.1 s grid."""
+    sync = MeasurementSynchronizer(10.0, P_ATM, RHO, G, window=5.0)
+    made = []
+    for k in range(60):
+        t = 0.1 * k
+        samples = [("pressure", t, pressure(5.0)), ("actuator_states", t, actuators(0.0)), ("imu", t, imu(t))]
+        if k == 20:
+            samples = samples[2:]                                         # no pressure, no read-out
+        elif k == 21:
+            samples = samples[2:] + samples[:2]                           # the next imu sample first
+        if k == 30:
+            samples.append(("imu", t, imu(t)))                            # a duplicate
+        elif k == 40:
+            samples.append(("imu", t + 0.05, imu(t + 0.05)))              # early: slot 40 is taken
+        elif k == 50:
+            samples.append(("imu", t + 100.0, imu(t + 100.0)))            # refused by its stamp
+        for name, stamp, value in samples:
+            m = sync.add(name, stamp, value, t)
+            if m is not None:
+                made.append(round(m.t * 10))
+    assert made == [k for k in range(60) if k != 20]
+    assert (sync.unpaired_imu, sync.skipped_imu, sync.rejected_stamps["imu"]) == (1, 2, 1)
+
+
+def test_a_sample_that_never_paired_does_not_shift_the_grid(sync):
+    """2 Hz from 10 Hz sensors: the imu sample at 1.0 s never pairs (no pressure from 0.8 s to 1.0 s), 1.1 s
+    is used in its slot, and the
+    grid goes on at 1.5, 2.0 (a rate limit from the previous measurement went on at 1.6, 2.1, ...)."""
+    made = []
+    for k in range(31):
+        t = 0.1 * k
+        samples = [("pressure", t, pressure(5.0)), ("actuator_states", t, actuators(0.0)), ("imu", t, imu(t))]
+        if k in (8, 9, 10):
+            samples = samples[2:]                               # imu only: no pressure within 0.25 s of 1.0
+        elif k == 11:
+            samples = samples[2:] + samples[:2]                 # the imu sample first
+        for name, stamp, value in samples:
+            m = sync.add(name, stamp, value)
+            if m is not None:
+                made.append(round(m.t * 10))
+    assert made == [0, 5, 11, 15, 20, 25, 30]
+    assert (sync.unpaired_imu, sync.skipped_imu) == (1, 31 - 7 - 1)

@@ -6,7 +6,9 @@ Subscribes ``imu`` (sensor_msgs/Imu), ``pressure`` (sensor_msgs/FluidPressure),
 ``gps_origin_lat``/``gps_origin_lon``). The samples, by their header stamps, go to
 ``glider_estimation.synchronizer`` (an imu sample, at most one per ``1 / estimator_rate`` s,
 with the latest pressure and actuator read-out once both have caught up), each measurement
-it makes to the filter, and the node then publishes
+it makes to the filter (its period ``1 / estimator_rate``: the filter steps on a grid,
+docs/estimator.md), and after each filter step (not each measurement) the node publishes, stamped
+with the filter time,
 
     flow_gradient    std_msgs/Float64MultiArray, shape (2, 3, 3), dims field, row, col:
                      field 0 the gradient dV/dX (1/s) in the world frame, field 1 its standard
@@ -21,8 +23,9 @@ Parameters: the vehicle file's (the nominal vehicle), the estimator's (config/es
 ``estimator_rate``, ``frame_convention`` and the GPS origin; all fixed at start-up (a vehicle
 with zero attitude, gyro or depth noise is refused: exit 2). Malformed inputs are counted and
 ignored; so are samples stamped more than ``max_gap`` from the node's clock (once the clock has
-started: sim time with ``use_sim_time``); out-of-order, non-finite or implausible measurements
-are dropped (and counted) by the core.
+started: sim time with ``use_sim_time``), imu samples that never paired or fell in a used grid
+slot are counted by the synchroniser; out-of-order, non-finite, implausible or shallow
+measurements are dropped (and counted) by the core.
 """
 from __future__ import annotations
 
@@ -81,9 +84,11 @@ class EstimatorNode(Node):
                        as_float("gps_origin_lon", values["gps_origin_lon"]))
         self.params = GliderParams().replace({n: values[n] for n in VEHICLE_FIELDS})
         v = self.params.vehicle
-        self.core = FlowEstimator(self.params, EstimatorConfig.from_dict({n: values[n] for n in CONFIG_FIELDS}))
+        config = EstimatorConfig.from_dict({n: values[n] for n in CONFIG_FIELDS})
         self.sync = MeasurementSynchronizer(as_float("estimator_rate", values["estimator_rate"]),
-                                            self.params.sensors.p_atm, v.rho, v.g, window=self.core.config.max_gap)
+                                            self.params.sensors.p_atm, v.rho, v.g, window=config.max_gap)
+        self.core = FlowEstimator(self.params, config, period=1.0 / self.sync.rate)
+        self._steps = 0                    # filter steps published
         self.rejected = dict.fromkeys(INPUTS, 0)
         self._resets = 0
         self._reported_stamps = 0          # stamps refused up to the last report
@@ -140,18 +145,22 @@ class EstimatorNode(Node):
     # ------------------------------------------------------------ filter and outputs
 
     def _update(self, m: Measurement) -> None:
-        """One measurement into the filter; the estimate published when every number is finite."""
+        """One measurement into the filter; after a filter step, the estimate at the filter time published
+        (once per step, when every number is finite)."""
         self.core.update(m)
         if self.core.n_resets > self._resets:
             self._resets = self.core.n_resets
             self.get_logger().warning(f"estimator reset: {self.core.last_reset_reason}")
+        if self.core.n_steps == self._steps:
+            return
+        self._steps = self.core.n_steps
         e = self.core.estimate()
         if not all(np.all(np.isfinite(a)) for a in (e.G, e.G_std, e.current, e.current_cov, e.q, e.v_r)):
             return
         c = self.convention
         self._gradient_pub.publish(rc.flow_gradient_msg(e.G, e.G_std, c))
-        self._current_pub.publish(rc.estimated_current_msg(m.t, e.current, e.current_cov, e.omega_f, e.omega_f_cov, c))
-        self._odom_pub.publish(rc.estimator_odom_msg(m.t, e.q, e.attitude_cov, e.v_r, e.v_r_cov, e.omega,
+        self._current_pub.publish(rc.estimated_current_msg(e.t, e.current, e.current_cov, e.omega_f, e.omega_f_cov, c))
+        self._odom_pub.publish(rc.estimator_odom_msg(e.t, e.q, e.attitude_cov, e.v_r, e.v_r_cov, e.omega,
                                                      e.omega_cov, c))
 
     def _on_report(self) -> None:
@@ -166,6 +175,7 @@ class EstimatorNode(Node):
                    if new_stamps else "paused (at the surface or waiting)" if not d.running else "running")
         values = {**{f"rejected {k}": n for k, n in self.rejected.items()},
                   **{f"rejected stamp {k}": n for k, n in self.sync.rejected_stamps.items()},
+                  "unpaired imu": self.sync.unpaired_imu, "skipped imu": self.sync.skipped_imu,
                   **{k: v for k, v in dataclasses.asdict(d).items() if k not in ("innovation_rms", "nis_bounds")},
                   "nis_bound_low": d.nis_bounds[0], "nis_bound_high": d.nis_bounds[1]}
         if d.innovation_rms is not None:
