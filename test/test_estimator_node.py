@@ -137,7 +137,8 @@ def test_samples_stamped_in_the_future_are_refused_and_every_in_order_sample_is_
     warned = [s.status[0] for s in h.received["/diagnostics"] if "from the clock refused" in s.status[0].message]
     for _ in range(30):
         h.step()
-    assert len(h.received["flow_gradient"]) >= n_before + 20            # from the restart's first step on
+    # 4 measurements refused while the jump is confirmed, the restart, then a step per measurement
+    assert len(h.received["flow_gradient"]) >= n_before + 25, len(h.received["flow_gradient"]) - n_before
     values = report(h)
     assert values["rejected stamp imu"] == "50" and values["rejected stamp pressure"] == "50"
     assert values["rejected stamp actuator_states"] == "50" and values["n_resets"] == "1"   # 5.1 s without data:
