@@ -1,7 +1,8 @@
 """Simulator, controller and estimator under one namespace, on sim time (docs/ros.md).
 
     ros2 launch glider_sim glider.launch.py [scenario:=FILE] [flow:=shear] [real_time_factor:=1.0]
-                                            [namespace:=/glider] [record:=false] [bag:=DIR]
+                                            [namespace:=/glider] [publish_clock:=true]
+                                            [record:=false] [bag:=DIR]
 
 The scenario file (default ``config/scenarios/default.yaml``) names the vehicle
 file, the flow, the initial state, the mission and the seed; the simulator reads
@@ -11,7 +12,9 @@ does). ``flow:=`` replaces the scenario's flow: a shipped name from
 ``config/flows/`` (``shear``, ``vortex``, ...), a flow YAML file or an inline
 mapping. The controller starts when the scenario's actuators mode is
 ``controller`` (as in ``bringup``). The simulator publishes ``/clock``; the other nodes run with
-``use_sim_time``. ``record:=true`` adds the ``recorder`` (MCAP bag to ``bag:=``).
+``use_sim_time``; ``publish_clock:=false`` (a second vehicle in a graph that already
+has a clock, docs/ros.md) leaves ``/clock`` to the first one, which the nodes then
+follow. ``record:=true`` adds the ``recorder`` (MCAP bag to ``bag:=``).
 Unlike ``bringup``, the nodes run in separate processes, paced by the wall
 clock, and the run does not stop at the scenario's end. If any node exits
 (a bad ``flow:=``, a crash, Ctrl-C in its terminal), the whole launch shuts
@@ -35,6 +38,10 @@ def _shutdown_on_exit(node, name):
     return RegisterEventHandler(OnProcessExit(target_action=node, on_exit=on_exit))
 
 
+def _flag(text):
+    return text.strip().lower() in ("true", "1", "yes")
+
+
 def _nodes(context):
     from glider_sim.ros.parameters import node_parameters
     from glider_sim.scenario import default_scenario_path, load_scenario
@@ -47,11 +54,12 @@ def _nodes(context):
     parameters = node_parameters(scn, flow=arg("flow"))
     namespace = arg("namespace")
     sim_time = {"use_sim_time": True}
-    executables = [("simulator", {**parameters["simulator"], "real_time_factor": float(arg("real_time_factor"))})]
+    executables = [("simulator", {**parameters["simulator"], "real_time_factor": float(arg("real_time_factor")),
+                                  "publish_clock": _flag(arg("publish_clock"))})]
     if scn.actuator_mode == "controller":
         executables.append(("controller", {**parameters["controller"], **sim_time}))
     executables.append(("estimator", {**parameters["estimator"], **sim_time}))
-    if arg("record").lower() in ("true", "1", "yes"):
+    if _flag(arg("record")):
         executables.append(("recorder", {"output": arg("bag"), **sim_time}))
     actions = []
     for executable, values in executables:
@@ -69,6 +77,8 @@ def generate_launch_description():
         DeclareLaunchArgument("flow", default_value="", description="flow override: shipped name, file or inline YAML"),
         DeclareLaunchArgument("real_time_factor", default_value="1.0", description="0 = as fast as possible"),
         DeclareLaunchArgument("namespace", default_value="/glider"),
+        DeclareLaunchArgument("publish_clock", default_value="true",
+                              description="false: a second vehicle follows the /clock already on the graph"),
         DeclareLaunchArgument("record", default_value="false", description="also run the recorder"),
         DeclareLaunchArgument("bag", default_value="glider_bag", description="bag folder for record:=true"),
         OpaqueFunction(function=_nodes),

@@ -230,7 +230,7 @@ def test_launch_shuts_down_when_any_node_exits(monkeypatch, record):
     """Every node of the launch has an OnProcessExit handler whose action is a Shutdown naming the node and
     its exit code (issue 13: flow:=nosuch stops the simulator with code 2, the launch must end too)."""
     values = {"scenario": "default", "flow": "", "real_time_factor": "0", "namespace": "/glider",
-              "record": record, "bag": "bag"}
+              "publish_clock": "true", "record": record, "bag": "bag"}
     kinds = _fake_launch(monkeypatch, values)
     spec = importlib.util.spec_from_file_location('glider_launch_fake', REPO / 'launch' / 'glider.launch.py')
     module = importlib.util.module_from_spec(spec)
@@ -249,6 +249,32 @@ def test_launch_shuts_down_when_any_node_exits(monkeypatch, record):
         assert len(result) == 1 and isinstance(result[0], kinds["Shutdown"])
         reason = result[0].kwargs["reason"]
         assert f"/glider/{executable}" in reason and "exit code 2" in reason
+
+
+def _launched(monkeypatch, **changes):
+    """The Node actions the launch file builds with these launch arguments (fake launch)."""
+    values = {"scenario": "default", "flow": "", "real_time_factor": "1.0", "namespace": "/glider2",
+              "publish_clock": "true", "record": "false", "bag": "bag", **changes}
+    kinds = _fake_launch(monkeypatch, values)
+    spec = importlib.util.spec_from_file_location('glider_launch_fake', REPO / 'launch' / 'glider.launch.py')
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    description = module.generate_launch_description()
+    declared = {a.args[0]: a.kwargs.get("default_value") for a in description.args[0]
+                if isinstance(a, kinds["DeclareLaunchArgument"])}
+    opaque = [a for a in description.args[0] if isinstance(a, kinds["OpaqueFunction"])]
+    nodes = [a for a in opaque[0].kwargs["function"](None) if isinstance(a, kinds["Node"])]
+    return declared, {n.kwargs["executable"]: n.kwargs["parameters"][0] for n in nodes}
+
+
+@pytest.mark.parametrize("text, expected", [("true", True), ("false", False), ("False", False), ("1", True)])
+def test_launch_passes_publish_clock_to_the_simulator(monkeypatch, text, expected):
+    """publish_clock:=false (a second vehicle, issue 13 item 1) reaches the simulator; the default is true and
+    the other nodes stay on sim time either way."""
+    declared, parameters = _launched(monkeypatch, publish_clock=text)
+    assert declared["publish_clock"] == "true"
+    assert parameters["simulator"]["publish_clock"] is expected
+    assert all(parameters[n]["use_sim_time"] is True for n in ("controller", "estimator"))
 
 
 def types_namespace(**kwargs):

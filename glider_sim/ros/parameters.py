@@ -28,7 +28,9 @@ from glider_sim.scenario import STILL_WATER, Scenario, flow_of, initial_state
 NODE_PARAMETERS = {
     "physics_rate": (10.0, "Hz: RK4 steps per simulated second (sensor rates must divide it); read-only"),
     "real_time_factor": (1.0, "simulated s per wall s; 0 = as fast as possible"),
-    "publish_clock": (True, "publish /clock (the other nodes then run with use_sim_time)"),
+    "publish_clock": (True, "publish /clock (the other nodes then run with use_sim_time); started "
+                               "on its own, the simulator refuses to start if another node already publishes "
+                               "/clock (docs/ros.md, two vehicles)"),
     "frame_convention": ("enu", "enu: map/base_link (ENU/FLU); ned: map_ned/base_link_frd"),
     "seed": (0, "sensor-noise seed, integer >= 0"),
     "zero_noise": (False, "sensors report truth plus bias"),

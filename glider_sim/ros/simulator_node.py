@@ -9,9 +9,15 @@ steady-clock timer paces the steps by ``real_time_factor``; ``bringup`` calls
 lock-step with the other nodes. ``~/reset`` restarts from the initial state
 with the current parameters, sim time going on one step later (/clock never
 runs backwards).
+
+Started on its own (``main``) with ``publish_clock`` true, the node first looks for another publisher
+of ``/clock`` on the graph for up to ``CLOCK_DISCOVERY`` s (wall) and refuses to start if it finds
+one (one line, exit code 2: ``clock_refusal``), so that two vehicles never interleave two clocks on
+one ``/clock``. ``bringup`` (not paced, the only clock of its lock-step run) skips the check.
 """
 from __future__ import annotations
 
+import os
 import sys
 import time
 
@@ -43,12 +49,43 @@ TOPICS = {"imu": Imu, "pressure": FluidPressure, "actuator_states": JointState, 
           "battery": BatteryState, "ground_truth/odom": Odometry, "ground_truth/current": TwistStamped,
           "ground_truth/flow_gradient": Float64MultiArray}
 WARN_EVERY = 5.0   # s (wall) between two warnings about actuator_cmd
+CLOCK_DISCOVERY = 4.0   # s (wall) a stand-alone simulator looks for another /clock publisher: DDS discovery
+#                         on this host takes 0.1 s or, often, 2.2 to 2.7 s (Fast DDS, measured)
+
+
+def other_clock_publishers(node: Node, wait: float) -> list[str]:
+    """The nodes (``/namespace/name``) publishing ``/clock`` on ``node``'s graph, polled until one is
+    found with its name (1 s more at most for the name) or ``wait`` s (wall) have passed; call it before
+    ``node`` has a ``/clock`` publisher of its own. The graph cache fills from DDS discovery without
+    spinning; a publisher can be seen before its node's name is (rmw's placeholder then stands for it)."""
+    deadline, naming = time.monotonic() + wait, None
+    while True:
+        found = sorted({f"{i.node_namespace.rstrip('/')}/{i.node_name}"
+                        for i in node.get_publishers_info_by_topic("/clock")})
+        if found and naming is None:          # one more second, at most, for its node's name
+            naming = time.monotonic() + 1.0
+        now = time.monotonic()
+        if found and (not any("_UNKNOWN_" in name for name in found) or now >= naming):
+            return found
+        if not found and now >= deadline:
+            return found
+        time.sleep(0.05)
+
+
+def clock_refusal(others: list[str]) -> ConfigError:
+    """Why a second clock is refused, and how to run a second vehicle (docs/ros.md)."""
+    return ConfigError("publish_clock", f"true, but {', '.join(others)} already publishes /clock on this graph "
+                       f"(ROS_DOMAIN_ID {os.environ.get('ROS_DOMAIN_ID', '0') or '0'}); for a second vehicle "
+                       "either run it with -p publish_clock:=false (its other nodes on use_sim_time follow "
+                       "the first clock) or give it its own ROS_DOMAIN_ID")
 
 
 class Simulator(Node):
     """The simulated glider on the ROS graph; ``paced=False`` leaves the stepping to the caller."""
 
-    def __init__(self, paced: bool = True, **kwargs):
+    def __init__(self, paced: bool = True, clock_discovery: float = 0.0, **kwargs):
+        """``clock_discovery`` > 0 (``main``): with ``publish_clock`` true, refuse (ConfigError) if
+        another node publishes /clock, looked for that long (s, wall)."""
         super().__init__("simulator", **kwargs)
         scenario = self.declare_parameter("scenario", "", ParameterDescriptor(
             description="scenario YAML: vehicle, flow, initial state, step and seed (defaults of the rest); "
@@ -67,9 +104,16 @@ class Simulator(Node):
                 description=description, dynamic_typing=not isinstance(default, (bool, str)),
                 read_only=name == "physics_rate"))    # the topic rates are counted in its steps
         self.config = sp.sim_config(self._values(), self._scenario)
+        if clock_discovery > 0 and self.config.publish_clock:
+            others = other_clock_publishers(self, clock_discovery)
+            if others:
+                self.destroy_node()
+                raise clock_refusal(others)
 
         self._pub = {name: self.create_publisher(kind, name, RELIABLE) for name, kind in TOPICS.items()}
-        self._clock_pub = self.create_publisher(ClockMsg, "/clock", CLOCK_QOS)
+        self._clock_pub = None               # exists while publish_clock is true: no idle /clock publisher
+        if self.config.publish_clock:
+            self._clock_pub = self.create_publisher(ClockMsg, "/clock", CLOCK_QOS)
         self._diag_pub = self.create_publisher(DiagnosticArray, "/diagnostics", RELIABLE)
         self.create_subscription(JointState, "actuator_cmd", self._on_actuator_cmd, RELIABLE)
         self.create_service(Trigger, "~/reset", self._on_reset)
@@ -168,8 +212,15 @@ class Simulator(Node):
             self._publish_diagnostics()
 
     def publish_clock(self) -> None:
+        """/clock at the current sim time while ``publish_clock`` is true; the publisher exists only then, so
+        that a simulator with ``publish_clock`` false is not seen as a /clock publisher on the graph."""
         if self.config.publish_clock:
+            if self._clock_pub is None:
+                self._clock_pub = self.create_publisher(ClockMsg, "/clock", CLOCK_QOS)
             self._clock_pub.publish(rc.clock_msg(self.now()))
+        elif self._clock_pub is not None:
+            self.destroy_publisher(self._clock_pub)
+            self._clock_pub = None
 
     def publish_outputs(self) -> None:
         """Every topic due at the current step, stamped with its sim time."""
@@ -258,7 +309,7 @@ class Simulator(Node):
 
 
 def main(args=None) -> int:
-    return spin(Simulator, "simulator", args)
+    return spin(lambda: Simulator(clock_discovery=CLOCK_DISCOVERY), "simulator", args)
 
 
 if __name__ == "__main__":
