@@ -89,12 +89,6 @@ def _mapping(name: str, value: Any, allowed: set[str] | None = None) -> Mapping[
     return value
 
 
-def _resolve(file: Any, base: Path | None, name: str, kind: str | None = None) -> Path:
-    """A file named in a scenario: relative to the scenario's folder, as given, then relative to the
-    package share dir (glider_sim.share.resolve); ConfigError naming every place tried."""
-    return resolve(file, name, kind, base)
-
-
 def _positive(name: str, value: Any) -> float:
     x = as_float(name, value)
     if x <= 0:
@@ -126,7 +120,7 @@ def flow_of(spec: Any, base: Path | None, name: str = "flow") -> Flow:
     (``config/flows/<name>.yaml``)."""
     if not isinstance(spec, str):
         return make_flow(spec, base)
-    return load_flow(_resolve(spec, base, name, "flow"), f"{name} ({spec})")
+    return load_flow(resolve(spec, name, "flow", base), f"{name} ({spec})")
 
 
 def initial_state(spec: Mapping[str, Any], params: GliderParams, flow: Flow,
@@ -159,7 +153,7 @@ def parse_scenario(doc: Any, base: Path | None = None, path: Path | None = None)
     """Validate a scenario mapping; files are resolved relative to ``base``, then the share dir."""
     doc = _mapping("scenario", doc, _KEYS)
     vehicle = doc.get("vehicle", "config/glider.yaml")
-    vehicle_file = _resolve(vehicle, base, "vehicle")
+    vehicle_file = resolve(vehicle, "vehicle", base=base)
     overrides = dict(_mapping("vehicle_overrides", doc.get("vehicle_overrides")))
     truth = dict(_mapping("truth_overrides", doc.get("truth_overrides")))
     model_params = load_params(vehicle_file, overrides, name=f"vehicle ({vehicle})")

@@ -5,6 +5,8 @@ import os
 import sys
 from pathlib import Path
 
+from .errors import ConfigError
+
 PACKAGE = 'glider_sim'
 
 
@@ -70,7 +72,6 @@ def candidates(file: str | Path, kind: str | None = None, base: Path | None = No
 def resolve(file: str | Path, field: str, kind: str | None = None, base: Path | None = None) -> Path:
     """The file a file argument names (the first of ``candidates`` that exists and is not a folder); ConfigError naming
     ``field`` and every place tried if none is."""
-    from .errors import ConfigError
     if not isinstance(file, (str, Path)) or not str(file):
         raise ConfigError(field, f"must be a file path, got {file!r}")
     places = candidates(file, kind, base)
