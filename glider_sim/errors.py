@@ -26,3 +26,8 @@ class NotPositiveDefinite(NumericalError):
 
     def __init__(self, message: str = "the generalised mass Mtot (M6) is not positive definite"):
         super().__init__(message)
+
+
+class OutsideDomain(NumericalError):
+    """A gridded field (a NetCDF flow or water column) sampled outside its file's domain, in space or time,
+    or where the file has no value (land, below the sea floor): one line, the last good state kept."""
