@@ -1,0 +1,90 @@
+"""The measured vertical velocity of a logged flight and a model's score against it (REAL_FLIGHTS.md).
+
+- ``measured_w``: w = -(dp/dt) / (rho g), positive up (m/s), the central difference of the record's
+  pressure converted with the in-situ density (hydrostatic).
+- ``running_mean``: the centred running mean over WINDOW s; the raw 4 s rate scatters ~5 cm/s, so
+  models are compared against its 60 s mean.
+- ``sample_mask``: the samples scored: deeper than MIN_DEPTH, more than PUMP_MARGIN s from any pump
+  activity, w finite.
+- ``score``: a model's w (and pitch, depth where it gives them) on the record's times against the
+  log, per leg kind and per leg, in the shape of ``summary.json`` (issue 12).
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from .frames import wrap
+from .slocum import FlightRecord
+
+G = 9.81                  # m/s^2 (MODEL.md section 1)
+WINDOW = 60.0             # s, width of the centred running mean
+MIN_DEPTH = 10.0          # m; shallower samples are not scored (surface waves, pumping at the surface)
+PUMP_MARGIN = 60.0        # s; samples this close to pump activity are not scored (the steady glide is not there)
+LEG_KINDS = ("dive", "climb")
+
+
+def vertical_velocity(t: np.ndarray, pressure: np.ndarray, density: np.ndarray) -> np.ndarray:
+    """w (m/s, positive up) of pressure (Pa) sampled at t (s) in water of in-situ density (kg/m^3):
+    -(p[i+1] - p[i-1]) / (t[i+1] - t[i-1]) / (rho g), one-sided at the ends."""
+    return -np.gradient(pressure) / np.gradient(t) / (density * G)
+
+
+def running_mean(t: np.ndarray, x: np.ndarray, window: float = WINDOW) -> np.ndarray:
+    """The mean of x over the samples within window / 2 of each t (s), NaNs left out (NaN if none)."""
+    ok = np.isfinite(x)
+    sums = np.r_[0.0, np.cumsum(np.where(ok, x, 0.0))]
+    counts = np.r_[0, np.cumsum(ok)]
+    lo = np.searchsorted(t, t - window / 2, side="left")
+    hi = np.searchsorted(t, t + window / 2, side="right")
+    n = counts[hi] - counts[lo]
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return np.where(n > 0, (sums[hi] - sums[lo]) / n, np.nan)
+
+
+def measured_w(record: FlightRecord) -> tuple[np.ndarray, np.ndarray]:
+    """The log's w (m/s, positive up) on its time base: raw and its centred running mean."""
+    w = vertical_velocity(record.t, record.pressure, record.density)
+    return w, running_mean(record.t, w)
+
+
+def sample_mask(record: FlightRecord) -> np.ndarray:
+    """The samples scored: deeper than MIN_DEPTH and more than PUMP_MARGIN s from pump activity."""
+    near_pump = np.zeros(record.t.shape, dtype=bool)
+    for a, b in record.pump_intervals:
+        near_pump |= (record.t >= a - PUMP_MARGIN) & (record.t <= b + PUMP_MARGIN)
+    return (record.depth > MIN_DEPTH) & ~near_pump
+
+
+def _metrics(keep, dw, dpitch, ddepth) -> dict:
+    """RMS and bias (model - log) over the samples ``keep``; None where there are none or no model value."""
+    def rms(x, scale):
+        return None if x is None or not keep.any() else float(np.sqrt(np.mean(x[keep] ** 2)) * scale)
+    return {"n": int(keep.sum()),
+            "w_rms_cm_s": rms(dw, 100.0),
+            "w_bias_cm_s": float(np.mean(dw[keep]) * 100.0) if keep.any() else None,
+            "pitch_rms_deg": rms(dpitch, 180.0 / np.pi),
+            "depth_rms_m": rms(ddepth, 1.0)}
+
+
+def score(record: FlightRecord, w: np.ndarray, pitch: np.ndarray | None = None,
+          depth: np.ndarray | None = None, mask: np.ndarray | None = None) -> dict:
+    """A model's w (m/s, positive up), pitch (rad) and depth (m) on ``record.t`` against the log, over
+    ``sample_mask(record)`` (and ``mask``, if given, e.g. an evaluation subset):
+    ``{"dive": M, "climb": M, "all": M, "legs": [{"kind", "t0", "t1", **M}, ...]}`` with
+    M = ``{"n", "w_rms_cm_s", "w_bias_cm_s", "pitch_rms_deg", "depth_rms_m"}`` (bias: model - log;
+    w against the log's 60 s running mean; pitch and depth None when not given)."""
+    keep = sample_mask(record) if mask is None else sample_mask(record) & mask
+    dw = np.asarray(w, dtype=float) - measured_w(record)[1]
+    keep &= np.isfinite(dw)
+    dpitch = None if pitch is None else wrap(np.asarray(pitch, dtype=float) - record.pitch)
+    ddepth = None if depth is None else np.asarray(depth, dtype=float) - record.depth
+    result = {kind: _metrics(keep & record.leg_mask(kind), dw, dpitch, ddepth) for kind in LEG_KINDS}
+    result["all"] = _metrics(keep & (record.leg_mask("dive") | record.leg_mask("climb")), dw, dpitch, ddepth)
+    legs = []
+    for leg in record.legs:
+        if leg.kind in LEG_KINDS:
+            on_leg = np.zeros(record.t.shape, dtype=bool)
+            on_leg[leg.start:leg.stop] = True
+            legs.append({"kind": leg.kind, "t0": leg.t0, "t1": leg.t1, **_metrics(keep & on_leg, dw, dpitch, ddepth)})
+    result["legs"] = legs
+    return result
