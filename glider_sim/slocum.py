@@ -50,6 +50,8 @@ BUOYANCY_SENSORS = ("m_de_oil_vol", "m_ballast_pumped")     # oil-bladder (deep)
 CTD_SENSORS = {"science": ("sci_water_cond", "sci_water_temp", "sci_water_pressure"),
                "engineering": ("m_water_cond", "m_water_temp", "m_water_pressure")}
 FLIGHT_SENSORS = ("m_pressure", "m_pitch", "m_roll", "m_heading", "m_battpos", "m_fin")
+MAX_VERTICAL_SPEED = 1.0     # m/s; faster is no glider (they fly at 0.1-0.5 m/s): a corrupt record
+RHO_G = 1.0e4                # Pa/m, seawater's hydrostatic gradient (1 dbar per m) for that bound
 _HEADER_MIN_BYTES = 128      # shorter than the ASCII header: truncated (dbdreader 0.6.3 would loop forever on it)
 
 
@@ -167,6 +169,18 @@ def _cache_folder(cache_dir) -> str:
     return str(cache_dir)
 
 
+def _open_header(path: str, cache: str) -> None:
+    """Read one file's header with dbdreader (which stores a full header's sensor list in the cache
+    folder); a failed read leaves no new cache file behind (a truncated one would break later reads)."""
+    cached = set(os.listdir(cache))
+    try:
+        dbdreader.DBD(path, cacheDir=cache).close()
+    except Exception:
+        for name in set(os.listdir(cache)) - cached:    # a cache file dbdreader began from a bad header
+            os.remove(os.path.join(cache, name))
+        raise
+
+
 def _check_file(path: str, cache: str) -> None:
     """Open one file's header with dbdreader; every problem as a one-line ConfigError naming the file."""
     if not os.path.isfile(path):
@@ -174,7 +188,7 @@ def _check_file(path: str, cache: str) -> None:
     if os.path.getsize(path) < _HEADER_MIN_BYTES:
         raise ConfigError(path, f"not a Slocum log: {os.path.getsize(path)} bytes, shorter than a log's header")
     try:
-        dbdreader.DBD(path, cacheDir=cache).close()
+        _open_header(path, cache)
     except dbdreader.DbdError as e:
         if e.value == dbdreader.DBD_ERROR_CACHE_NOT_FOUND:
             cache_id = next(iter(e.data.missing_cache_files))
@@ -188,47 +202,77 @@ def _check_file(path: str, cache: str) -> None:
         raise ConfigError(path, f"truncated Slocum log header ({type(e).__name__}: {e})") from None
 
 
-def _series(log, name: str, files: str, needed_for: str | None = None):
-    """(t, v) of one sensor over all files (epoch s, Slocum units); empty unless ``needed_for``."""
-    t, v = log.get(name, decimalLatLon=False) if log.has_parameter(name) else (np.array([]), np.array([]))
-    if needed_for is not None and len(t) == 0:
-        raise ConfigError(name, f"no data in {files} (needed for the {needed_for})")
-    return np.asarray(t, dtype=float), np.asarray(v, dtype=float)
+class _Log:
+    """The files through dbdreader's MultiDBD: each sensor's (epoch s, Slocum units) samples, less
+    the cycles found corrupt (``bad``, epoch s)."""
+
+    def __init__(self, paths: list[str], cache: str):
+        self.files = ", ".join(os.path.basename(p) for p in paths)
+        self.dbd = dbdreader.MultiDBD(filenames=paths, cacheDir=cache)
+        self.bad = np.array([])
+
+    def has(self, name: str) -> bool:
+        return self.dbd.has_parameter(name) and len(self.series(name)[0]) > 0
+
+    def series(self, name: str, needed_for: str | None = None, with_source: bool = False):
+        """(t, v) of one sensor over all files (and the file of each sample); empty (or a ConfigError
+        naming the sensor when it is ``needed_for`` something) if the files have no data."""
+        t, v, source = np.array([]), np.array([]), []
+        if self.dbd.has_parameter(name):
+            (t, v), source = self.dbd.get(name, decimalLatLon=False, include_source=True)
+        keep = ~np.isin(t, self.bad)
+        t, v, source = np.asarray(t, dtype=float)[keep], np.asarray(v, dtype=float)[keep], \
+            [s for s, k in zip(source, keep) if k]
+        if needed_for is not None and len(t) == 0:
+            raise ConfigError(name, f"no data in {self.files} (needed for the {needed_for})")
+        return (t, v, source) if with_source else (t, v)
+
+    def on(self, t_epoch: np.ndarray, name: str, needed_for: str | None = None) -> np.ndarray:
+        """One sensor interpolated linearly in time onto ``t_epoch``."""
+        return np.interp(t_epoch, *self.series(name, needed_for or name))
 
 
-def _flight_sensors(log, files: str, t_epoch: np.ndarray):
+def corrupt_cycles(t: np.ndarray, pressure: np.ndarray) -> np.ndarray:
+    """Cycles (bool) that are no measurement: a time not after the cycles before it, a pressure (Pa)
+    not finite or jumping faster than MAX_VERTICAL_SPEED from both neighbours (from its one neighbour
+    at an end). The partial last cycle of a truncated file is such a cycle."""
+    bad = ~(t > np.maximum.accumulate(np.r_[-np.inf, t[:-1]])) | ~np.isfinite(pressure)
+    good = np.flatnonzero(~bad)
+    jump = ~(np.abs(np.diff(pressure[good])) <= MAX_VERTICAL_SPEED * RHO_G * np.diff(t[good]))
+    if len(jump):
+        bad[good[np.r_[jump[:1], jump] & np.r_[jump, jump[-1:]]]] = True
+    return bad
+
+
+def _flight_sensors(log: _Log, t_epoch: np.ndarray):
     """FLIGHT_SENSORS on the time base ``t_epoch``, in SI (pressure Pa, angles rad, battery m); the
     heading interpolated unwrapped, then wrapped to [-pi, pi)."""
-    (tp, p), (tq, q), (tr, r), (th, h), (tb, b), (tf, f) = (_series(log, name, files, name)
-                                                            for name in FLIGHT_SENSORS)
-    return (bar_to_pa(np.interp(t_epoch, tp, p)), np.interp(t_epoch, tq, q), np.interp(t_epoch, tr, r),
-            wrap(np.interp(t_epoch, th, np.unwrap(h))), inches_to_m(np.interp(t_epoch, tb, b)),
-            np.interp(t_epoch, tf, f))
+    th, h = log.series("m_heading", "heading")
+    return (bar_to_pa(log.on(t_epoch, "m_pressure")), log.on(t_epoch, "m_pitch"), log.on(t_epoch, "m_roll"),
+            wrap(np.interp(t_epoch, th, np.unwrap(h))), inches_to_m(log.on(t_epoch, "m_battpos")),
+            log.on(t_epoch, "m_fin"))
 
 
-def _buoyancy_sensor(log, files: str) -> str:
+def _buoyancy_sensor(log: _Log) -> str:
     """The buoyancy drive the log records: the one of BUOYANCY_SENSORS with the most samples."""
-    counts = {name: len(_series(log, name, files)[0]) for name in BUOYANCY_SENSORS}
+    counts = {name: len(log.series(name)[0]) for name in BUOYANCY_SENSORS}
     name = max(counts, key=counts.get)
     if counts[name] < 2:
-        raise ConfigError(" / ".join(BUOYANCY_SENSORS), f"no data in {files} (needed for the buoyancy drive)")
+        raise ConfigError(" / ".join(BUOYANCY_SENSORS), f"no data in {log.files} (needed for the buoyancy drive)")
     return name
 
 
-def _ctd(log, files: str, gps_t, gps_lat, gps_lon, epoch0: float) -> CTDSamples:
+def _ctd(log: _Log, gps_t, gps_lat, gps_lon, epoch0: float) -> CTDSamples:
     """CTD samples (science files' if they have them, else the engineering copies), each file's first
     record dropped, with TEOS-10 absolute salinity and in-situ density at the GPS position."""
-    kind = "science" if all(log.has_parameter(n) for n in CTD_SENSORS["science"]) and \
-        len(_series(log, CTD_SENSORS["science"][0], files)[0]) else "engineering"
-    names = CTD_SENSORS[kind]
-    (tc, cond), sources = log.get(names[0], include_source=True)
-    first_of_file = np.r_[True, [a is not b for a, b in zip(sources[1:], sources[:-1])]]
-    tc, cond = np.asarray(tc, dtype=float), np.asarray(cond, dtype=float)
-    temp = np.interp(tc, *_series(log, names[1], files, "CTD temperature"))
-    p = bar_to_pa(np.interp(tc, *_series(log, names[2], files, "CTD pressure")))
+    names = CTD_SENSORS["science" if log.has(CTD_SENSORS["science"][0]) else "engineering"]
+    tc, cond, source = log.series(names[0], "CTD conductivity", with_source=True)
+    first_of_file = np.r_[True, [a is not b for a, b in zip(source[1:], source[:-1])]]
+    temp = log.on(tc, names[1], "CTD temperature")
+    p = bar_to_pa(log.on(tc, names[2], "CTD pressure"))
     keep = ~first_of_file & (cond > 0)
     if keep.sum() < 2:
-        raise ConfigError(names[0], f"fewer than 2 CTD records in {files} (needed for the in-situ density)")
+        raise ConfigError(names[0], f"fewer than 2 CTD records in {log.files} (needed for the in-situ density)")
     tc, cond, temp, p = tc[keep], cond[keep], temp[keep], p[keep]
     lat, lon = np.interp(tc, gps_t, gps_lat), np.interp(tc, gps_t, gps_lon)
     p_dbar = pa_to_dbar(p)
@@ -285,23 +329,24 @@ def read_flight(paths: Sequence[str | Path], cache_dir: str | Path | None = None
     cache = _cache_folder(cache_dir)
     for path in paths:
         _check_file(path, cache)
-    files = ", ".join(os.path.basename(p) for p in paths)
-    log = dbdreader.MultiDBD(filenames=paths, cacheDir=cache)
+    log = _Log(paths, cache)
     try:
-        t_epoch, _ = _series(log, "m_present_time", files, "time base")
+        t_epoch = log.series("m_present_time", "time base")[0]
+        log.bad = t_epoch[corrupt_cycles(t_epoch, bar_to_pa(log.on(t_epoch, "m_pressure")))]
+        t_epoch = t_epoch[~np.isin(t_epoch, log.bad)]
         epoch0 = float(t_epoch[0])
         t = t_epoch - epoch0
-        pressure, pitch, roll, heading, battpos, fin = _flight_sensors(log, files, t_epoch)
-        drive_name = _buoyancy_sensor(log, files)
-        drive = cc_to_m3(np.interp(t_epoch, *_series(log, drive_name, files)))
-        gps_te, gps_lat = _series(log, "m_gps_lat", files, "GPS position")
-        gps_te_lon, gps_lon = _series(log, "m_gps_lon", files, "GPS position")
-        gps_lat, gps_lon = ddmm_to_degrees(gps_lat), ddmm_to_degrees(np.interp(gps_te, gps_te_lon, gps_lon))
-        ctd = _ctd(log, files, gps_te, gps_lat, gps_lon, epoch0)
-        cur_t, vx = _series(log, "m_water_vx", files)
-        vy = np.interp(cur_t, *_series(log, "m_water_vy", files)) if len(cur_t) else cur_t
+        pressure, pitch, roll, heading, battpos, fin = _flight_sensors(log, t_epoch)
+        drive_name = _buoyancy_sensor(log)
+        drive = cc_to_m3(log.on(t_epoch, drive_name))
+        gps_te, gps_lat = log.series("m_gps_lat", "GPS position")
+        gps_lat, gps_lon = ddmm_to_degrees(gps_lat), ddmm_to_degrees(log.on(gps_te, "m_gps_lon", "GPS position"))
+        ctd = _ctd(log, gps_te, gps_lat, gps_lon, epoch0)
+        cur_t, vx = log.series("m_water_vx")
+        vy = log.on(cur_t, "m_water_vy") if len(cur_t) else cur_t
     finally:
-        log.close()
+        log.dbd.close()
+    files = log.files
     lat = np.interp(t_epoch, gps_te, gps_lat)
     depth = -gsw.z_from_p(pa_to_dbar(pressure), lat)
     legs = segment(t, depth)

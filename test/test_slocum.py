@@ -1,0 +1,203 @@
+"""The Slocum log reader on the log dbdreader ships: the measured facts of REAL_FLIGHTS.md, the unit
+conversions at the edge, and bad input as one line naming the file or sensor (issue 12 item 1)."""
+import numpy as np
+import pytest
+
+from glider_sim import flightscore
+from glider_sim.errors import ConfigError
+from glider_sim.slocum import (bar_to_pa, cc_to_m3, ddmm_to_degrees, inches_to_m, read_flight, shipped_log,
+                               siemens_per_m_to_ms_per_cm)
+
+DATA = shipped_log().parent
+
+
+@pytest.fixture(scope="module")
+def cache(tmp_path_factory):
+    """An empty cache folder of our own (dbdreader stores full headers' sensor lists in it)."""
+    return tmp_path_factory.mktemp("cache")
+
+
+@pytest.fixture(scope="module")
+def ammonite(cache):
+    return read_flight([shipped_log()], cache_dir=cache)
+
+
+def scored_on(record, kind):
+    return flightscore.sample_mask(record) & record.leg_mask(kind)
+
+
+def test_the_units_are_converted_at_the_edge():
+    assert inches_to_m(1.0) == pytest.approx(0.0254)
+    assert cc_to_m3(270.0) == pytest.approx(270e-6)
+    assert bar_to_pa(60.84) == pytest.approx(6.084e6)
+    assert siemens_per_m_to_ms_per_cm(4.48) == pytest.approx(44.8)
+    # DDMM.mmm: 43 deg 00.6016 min N, 5 deg 59.61 min E, and a southern / western position
+    assert ddmm_to_degrees(4300.6016) == pytest.approx(43 + 0.6016 / 60)
+    assert ddmm_to_degrees(559.61) == pytest.approx(5 + 59.61 / 60)
+    assert ddmm_to_degrees(-3330.0) == pytest.approx(-33.5)
+
+
+def test_the_time_base_is_the_flight_computer_cycle(ammonite):
+    dt = np.diff(ammonite.t)
+    assert ammonite.t[0] == 0.0 and np.all(dt > 0)
+    assert np.median(dt) == pytest.approx(4.0, abs=0.01)
+    assert ammonite.epoch[0] == ammonite.epoch0 > 1.2e9          # January 2008, UTC
+    assert 1.7 < ammonite.t[-1] / 3600 < 1.9                     # about 1.8 h
+    for series in (ammonite.pressure, ammonite.density, ammonite.pitch, ammonite.heading,
+                   ammonite.battery_position, ammonite.buoyancy_drive, ammonite.rudder):
+        assert series.shape == ammonite.t.shape and np.all(np.isfinite(series))
+
+
+def test_one_yo_to_603_m(ammonite):
+    assert ammonite.depth.max() == pytest.approx(603, abs=0.5)                 # 603 m
+    assert ammonite.pressure.max() == pytest.approx(60.84e5, abs=0.005e5)      # 60.84 bar, gauge
+    assert [leg.kind for leg in ammonite.legs] == ["surface", "dive", "climb", "surface"]
+    dive, climb = ammonite.legs[1:3]
+    assert dive.t1 == climb.t0 == ammonite.t[np.argmax(ammonite.depth)]        # the turn at the bottom
+    assert [(leg.start, leg.stop) for leg in ammonite.legs][0][0] == 0 and ammonite.legs[-1].stop == len(ammonite.t)
+
+
+def test_pitch_on_the_legs(ammonite):
+    # REAL_FLIGHTS.md: -23.8 deg diving, +25.8 deg climbing (to the published 0.1 deg)
+    assert np.degrees(ammonite.pitch[scored_on(ammonite, "dive")].mean()) == pytest.approx(-23.8, abs=0.05)
+    assert np.degrees(ammonite.pitch[scored_on(ammonite, "climb")].mean()) == pytest.approx(25.8, abs=0.05)
+
+
+def test_oil_bladder_and_battery(ammonite):
+    assert ammonite.buoyancy_sensor == "m_de_oil_vol"                           # a deep, oil-bladder Slocum
+    # on the legs' scored samples, to the published figures' last digit: -265 / +269 cc, 0.10 / 0.21 in
+    oil = [ammonite.buoyancy_drive[scored_on(ammonite, k)].mean() / 1e-6 for k in ("dive", "climb")]
+    assert oil == pytest.approx([-265, 269], abs=0.5)
+    battery = [ammonite.battery_position[scored_on(ammonite, k)].mean() / 0.0254 for k in ("dive", "climb")]
+    assert battery == pytest.approx([0.10, 0.21], abs=0.005)                    # same sign both legs
+
+
+def test_in_situ_density_over_the_dive(ammonite):
+    below = ammonite.leg_mask("dive") & (ammonite.depth > flightscore.MIN_DEPTH)
+    assert ammonite.density[below].min() == pytest.approx(1028.6, abs=0.05)     # TEOS-10, 1028.6 -> 1031.8
+    assert ammonite.density[below].max() == pytest.approx(1031.8, abs=0.05)
+    assert np.corrcoef(ammonite.depth[below], ammonite.density[below])[0, 1] > 0.95   # denser with depth
+
+
+def test_the_bogus_first_ctd_record_is_dropped(ammonite):
+    ctd = ammonite.ctd
+    assert not np.any((ctd.temperature == 10.0) & (ctd.conductivity == 3.0))    # the file's value in memory
+    assert np.median(np.diff(ctd.t)) == pytest.approx(20.4, abs=0.5)            # CTD every ~20 s
+    assert np.all((ctd.temperature > 12.5) & (ctd.temperature < 14.5))          # Mediterranean, winter
+
+
+def test_pump_activity(ammonite):
+    (a0, a1), (b0, b1) = ammonite.pump_intervals
+    volume = ammonite.buoyancy_drive
+    # two runs, each the full swing of the oil (pumping in at the surface, out at the bottom at ~4 cc/s)
+    swing = [np.interp(b, ammonite.t, volume) - np.interp(a, ammonite.t, volume) for a, b in ammonite.pump_intervals]
+    assert swing == pytest.approx([-535e-6, 535e-6], abs=5e-6)
+    rate = np.diff(volume) / np.diff(ammonite.t)
+    climb_pump = (ammonite.t[:-1] >= b0 + 8) & (ammonite.t[1:] <= b1 - 8)
+    assert np.median(rate[climb_pump]) == pytest.approx(4e-6, rel=0.05)
+    idle = ~ammonite.pump_active
+    assert np.ptp(volume[idle & (ammonite.t > a1) & (ammonite.t < b0)]) < 10e-6  # held to 2 % of the swing
+    # REAL_FLIGHTS.md: 84-436 s and 3488-3620 s. The ends agree within two flight-computer cycles (4.67 s,
+    # the 95th percentile); the first start does not: the log's command (c_de_oil_vol) changes at 98.5 s and
+    # the oil first moves between 98.5 and 104.4 s (the start is at the surface, outside every scored sample).
+    assert (a1, b0, b1) == pytest.approx((436, 3488, 3620), abs=2 * 4.67)
+    assert a0 == pytest.approx(98.5, abs=0.1)
+
+
+def test_the_gliders_own_current_in_ned(ammonite):
+    # m_water_vx (east) = -0.054, m_water_vy (north) = +0.055 m/s: NED (north, east) = (+0.055, -0.054)
+    assert ammonite.current_ned[-1] == pytest.approx([0.0554, -0.0542], abs=0.0001)
+    assert ammonite.current_t[-1] > ammonite.legs[2].t1                         # after the yo
+
+
+def test_gps_fixes_in_decimal_degrees(ammonite):
+    assert len(ammonite.gps_t) > 10 and np.all(ammonite.depth[np.searchsorted(ammonite.t, ammonite.gps_t)
+                                                               .clip(0, len(ammonite.t) - 1)] < 2)   # at the surface
+    assert np.all(np.abs(ammonite.gps_lat - 43.01) < 0.01) and np.all(np.abs(ammonite.gps_lon - 5.99) < 0.01)
+
+
+def test_attitude_in_ned_frd(ammonite):
+    assert np.all((ammonite.heading >= -np.pi) & (ammonite.heading < np.pi))
+    # |roll| small in a straight glide
+    assert np.abs(np.median(ammonite.roll[scored_on(ammonite, "dive")])) < np.radians(15)
+
+
+# ------------------------------------------------------------------ small logs made from ammonite
+
+
+def truncated(tmp_path, n_bytes):
+    path = tmp_path / f"ammonite-{n_bytes}.mbd"
+    path.write_bytes(shipped_log().read_bytes()[:n_bytes])
+    return path
+
+
+def test_a_log_cut_in_the_dive_reads_to_where_it_stops(tmp_path):
+    record = read_flight([truncated(tmp_path, 150_000)], cache_dir=tmp_path)
+    assert [leg.kind for leg in record.legs] == ["surface", "dive"]     # the partial last cycle dropped
+    assert np.all(np.diff(record.depth[record.leg_mask("dive")][-20:]) > 0)      # still going down
+    assert 300 < record.depth.max() < 603
+    assert np.all(np.abs(record.gps_lat - 43.01) < 0.01)                # no position from the cut cycle
+
+
+def test_a_log_with_no_dive_is_refused(tmp_path):
+    with pytest.raises(ConfigError, match=r"^log: no dive or climb deeper than 10 m in ammonite-70000.mbd "
+                                          r"\(maximum depth 3\.\d m\)$"):
+        read_flight([truncated(tmp_path, 70_000)], cache_dir=tmp_path)
+
+
+def test_a_log_without_records_is_refused(tmp_path):
+    with pytest.raises(ConfigError, match=r"^m_present_time: no data in ammonite-60000.mbd"):
+        read_flight([truncated(tmp_path, 60_000)], cache_dir=tmp_path)
+
+
+def test_a_header_cut_short_is_refused_and_leaves_the_cache_clean(tmp_path):
+    cache = tmp_path / "cache"
+    cache.mkdir()
+    with pytest.raises(ConfigError, match=r"ammonite-56000.mbd: truncated Slocum log header"):
+        read_flight([truncated(tmp_path, 56_000)], cache_dir=cache)
+    assert list(cache.iterdir()) == []                       # no half-written 813b137d.cac
+    with pytest.raises(ConfigError, match=r"ammonite-40.mbd: not a Slocum log: 40 bytes"):
+        read_flight([truncated(tmp_path, 40)], cache_dir=cache)
+
+
+# ------------------------------------------------------------------ bad input: one line naming the problem
+
+
+def one_line(excinfo):
+    message = str(excinfo.value)
+    assert "\n" not in message
+    return message
+
+
+def test_a_missing_file(tmp_path, cache):
+    with pytest.raises(ConfigError) as e:
+        read_flight([tmp_path / "nope.dbd"], cache_dir=cache)
+    assert one_line(e) == f"{tmp_path / 'nope.dbd'}: no such file"
+
+
+def test_a_file_that_is_not_a_slocum_log(tmp_path, cache):
+    path = tmp_path / "notes.dbd"
+    path.write_text("not a glider log\n" * 20)
+    with pytest.raises(ConfigError) as e:
+        read_flight([path], cache_dir=cache)
+    assert one_line(e) == f"{path}: not a Slocum log (no dbd_label header)"
+
+
+def test_a_file_that_needs_a_missing_cache(tmp_path):
+    path = DATA / "amadeus-2014-204-05-000.sbd"                 # factored header, cache 093bd5ed
+    with pytest.raises(ConfigError) as e:
+        read_flight([path], cache_dir=tmp_path)
+    assert one_line(e) == (f"{path}: needs the cache file 093bd5ed.cac, not in {tmp_path} "
+                           f"(cache_dir / --cache-dir sets the folder)")
+
+
+def test_a_cache_folder_that_does_not_exist(tmp_path):
+    with pytest.raises(ConfigError, match=r"^cache_dir: .*/missing is not a folder$"):
+        read_flight([shipped_log()], cache_dir=tmp_path / "missing")
+
+
+def test_a_log_without_the_needed_sensors(tmp_path):
+    path = DATA / "amadeus-2014-204-05-000.tbd"                  # a science file alone: no flight computer
+    with pytest.raises(ConfigError) as e:
+        read_flight([path], cache_dir=tmp_path)
+    assert one_line(e).startswith("m_present_time: no data in amadeus-2014-204-05-000.tbd")
