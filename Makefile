@@ -6,7 +6,7 @@ VENV := .venv
 STAMP := $(VENV)/.bootstrap-stamp
 ARGS ?=
 
-.PHONY: venv test run bench clean
+.PHONY: venv test run bench bench-flight clean
 
 venv: $(STAMP)
 
@@ -34,6 +34,11 @@ run: venv
 bench: venv
 	mkdir -p out
 	$(VENV)/bin/glider-sim bench --json out/bench.json
+
+# gliderflight's flight model on the shipped Slocum log, scored as `glider-sim replay` will be (README table)
+bench-flight: venv
+	mkdir -p out
+	$(VENV)/bin/glider-sim bench-flight --json out/bench_flight.json
 
 clean:
 	rm -rf $(VENV) .venv-colcon .venv-colcon.lock build install log *.egg-info

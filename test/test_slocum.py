@@ -1,5 +1,8 @@
 """The Slocum log reader on the log dbdreader ships: the measured facts of REAL_FLIGHTS.md, the unit
 conversions at the edge, and bad input as one line naming the file or sensor (issue 12 item 1)."""
+import subprocess
+import sys
+
 import numpy as np
 import pytest
 
@@ -201,3 +204,10 @@ def test_a_log_without_the_needed_sensors(tmp_path):
     with pytest.raises(ConfigError) as e:
         read_flight([path], cache_dir=tmp_path)
     assert one_line(e).startswith("m_present_time: no data in amadeus-2014-204-05-000.tbd")
+
+
+def test_the_command_line_refuses_a_bad_log_in_one_line_exit_2(tmp_path):
+    r = subprocess.run([sys.executable, "-m", "glider_sim.apps.cli", "bench-flight", str(tmp_path / "nope.mbd"),
+                        "--cache-dir", str(tmp_path)], capture_output=True, text=True, timeout=120)
+    assert r.returncode == 2
+    assert r.stderr == f"glider-sim: error: {tmp_path / 'nope.mbd'}: no such file\n"

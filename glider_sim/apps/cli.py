@@ -5,6 +5,7 @@
     glider-sim estimate SCENARIO.yaml --out est.csv      (the flow-gradient filter on simulated data)
     glider-sim compare SCENARIO.yaml --out DIR           (full vs particle models)
     glider-sim sweep SWEEP.yaml --out table.csv          (a parameter grid in parallel)
+    glider-sim bench-flight [LOG ...] [--cache-dir DIR] [--json FILE]   (gliderflight on a Slocum log)
 
 Every command checks the whole scenario at start-up (glider_sim.apps.checked: also its mission and
 estimator blocks) and its options. A bad scenario or option gets one line naming the key, and exit code 2
@@ -26,7 +27,7 @@ import numpy as np
 from glider_control.controller import scenario_controller
 from glider_sim.checks import check_output
 from glider_sim.errors import ConfigError, NumericalError
-from glider_sim.apps import compare, estimate, sweep
+from glider_sim.apps import compare, estimate, flightbench, sweep
 from glider_sim.apps.checked import load_checked
 from glider_sim.apps.particle import run_particle
 from glider_sim.headless import csv_rows, run_scenario, write_csv
@@ -132,7 +133,7 @@ def main(argv=None) -> int:
 
 # where each command writes: (option attribute, a folder?)
 _OUTPUTS = {"run": ("out", False), "estimate": ("out", False), "compare": ("out", True), "sweep": ("out", False),
-            "bench": ("json", False)}
+            "bench": ("json", False), "bench-flight": ("json", False)}
 
 
 def check_options(args) -> None:
@@ -163,6 +164,9 @@ def _add_external(sub) -> None:
     p = sub.add_parser("sweep", help="run a parameter grid of a scenario in parallel")
     sweep.add_sweep_arguments(p)
     p.set_defaults(func=sweep.sweep_main)
+    p = sub.add_parser("bench-flight", help="gliderflight's flight model on a Slocum log, scored as replay will be")
+    flightbench.add_arguments(p)
+    p.set_defaults(func=flightbench.main)
 
 
 if __name__ == "__main__":
