@@ -35,6 +35,11 @@ bench: venv
 	mkdir -p out
 	$(VENV)/bin/glider-sim bench --json out/bench.json
 
+# the ROS graph's speed, every executor rclpy offers side by side (glider_sim/apps/bench_ros.py)
+bench-ros: venv
+	mkdir -p out
+	$(VENV)/bin/python -m glider_sim.apps.bench_ros --json out/bench_ros.json $(ARGS)
+
 # gliderflight's flight model on the shipped Slocum log, scored as `glider-sim replay` will be (README table)
 bench-flight: venv
 	mkdir -p out

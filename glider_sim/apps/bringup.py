@@ -35,7 +35,7 @@ import numpy as np
 import rclpy
 from rclpy.duration import Duration
 from rclpy.event_handler import EventHandler
-from rclpy.executors import SingleThreadedExecutor, TimeoutException
+from rclpy.executors import TimeoutException
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import ReliabilityPolicy
@@ -51,7 +51,7 @@ from glider_sim.ros import convert as rc
 from glider_sim.ros.parameters import node_parameters
 from glider_sim.ros.recorder import Recorder
 from glider_sim.ros.simulator_node import Simulator
-from glider_sim.ros.spin import RELIABLE
+from glider_sim.ros.spin import EXECUTORS, FASTEST, RELIABLE, make_executor
 from glider_sim.scenario import Scenario, default_scenario_path, load_scenario, with_duration
 
 NAMESPACE = "/glider"
@@ -94,26 +94,37 @@ class SetpointSchedule(Node):
 
 
 class LockStep:
-    """A single-threaded executor over ``nodes`` that runs a stage to completion (see the module doc).
+    """One single-threaded executor over ``nodes`` that runs a stage to completion (see the module doc).
 
-    A round runs the callbacks ready at one wait of the executor. Only the nodes that can have work
-    take part in the next round: the active nodes of this round that may publish from a callback, and
-    the subscribers of what those publish. ``passive`` nodes (the simulator, the recorder) never
-    publish from a callback, so a round that ran only them ends the stage.
+    ``executor`` ``events`` (the EventsExecutor, the default where rclpy has it): the middleware queues
+    an event per message as it is published (in the publishing thread, in publish order), and a round
+    runs every event queued before it, up to a marker task put at the end of the queue; rounds repeat
+    until one ran no callback and no timer of the nodes is due. ``wait`` (SingleThreadedExecutor): a
+    round runs the callbacks ready at one wait of the executor. Only the nodes that can have work take
+    part in the next round: the active nodes of this round that may publish from a callback, and the
+    subscribers of what those publish. ``passive`` nodes (the simulator, the recorder) never publish from
+    a callback, so a round that ran only them ends the stage.
     """
 
-    def __init__(self, nodes: list[Node], passive: list[Node]):
+    def __init__(self, nodes: list[Node], passive: list[Node], executor: str = FASTEST):
         self.nodes = nodes
         self.passive = set(passive)
-        self.executor = SingleThreadedExecutor()
+        self.kind = executor
+        self.executor = make_executor(executor)
+        self.callbacks = 0                 # callbacks run (events executor), to see a round that ran none
         # QoS event handlers only warn of incompatible QoS, which cannot arise between these nodes, and
         # each costs a slot in every wait: set aside while stepping (``close`` puts them back)
-        self._set_aside = {node: [w for w in node.waitables if isinstance(w, EventHandler)] for node in nodes}
+        self._set_aside = {node: [w for w in node.waitables if isinstance(w, EventHandler)] if executor == "wait"
+                           else [] for node in nodes}
         for node, handlers in self._set_aside.items():
             for handler in handlers:
                 node.remove_waitable(handler)
+            if executor == "events":
+                for entity in (*node.subscriptions, *node.timers):
+                    entity.callback = self._counted(entity.callback)
             self.executor.add_node(node)
         self.clocked = [n for n in nodes if n.get_parameter("use_sim_time").value]
+        self.timers = [timer for n in self.clocked for timer in n.timers]
         subscribers: dict[str, set[Node]] = {}
         for node in nodes:
             for sub in node.subscriptions:
@@ -123,6 +134,12 @@ class LockStep:
         self.reliable = [p for n in nodes for p in n.publishers
                          if p.qos_profile.reliability == ReliabilityPolicy.RELIABLE]
 
+    def _counted(self, callback):
+        def run(*args):
+            self.callbacks += 1
+            return callback(*args)
+        return run
+
     def settle(self, t: float) -> None:
         """Handle everything published so far at sim time t: first round over every node, which must leave
         every clock at t (else /clock was not delivered with the data), then rounds until none is left."""
@@ -131,11 +148,17 @@ class LockStep:
             for pub in self.reliable:
                 if not pub.wait_for_all_acked(Duration(seconds=SETTLE_TIMEOUT)):
                     raise RuntimeError(f"lock-step: {pub.topic_name} not acknowledged within {SETTLE_TIMEOUT} s")
-            active = self._spin_round(nodes)
+            if self.kind == "events":
+                before = self.callbacks
+                self.executor.spin_until_future_complete(self.executor.create_task(_marker))
+                done = self.callbacks == before and not any(timer.time_until_next_call() <= 0 for timer in self.timers)
+            else:
+                active = self._spin_round(nodes)
+                nodes = [n for n in self.nodes if any(n in self.woken[a] for a in active if a in self.woken)]
+                done = not nodes
             if round_index == 0 and any(n.get_clock().now().nanoseconds != ns for n in self.clocked):
                 raise RuntimeError(f"lock-step: /clock at t = {t} s did not arrive with the data stamped t")
-            nodes = [n for n in self.nodes if any(n in self.woken[a] for a in active if a in self.woken)]
-            if not nodes:
+            if done:
                 return
         raise RuntimeError(f"lock-step: the nodes still had work after {MAX_ROUNDS} rounds at t = {t} s")
 
@@ -160,14 +183,18 @@ class LockStep:
             active.add(node)
 
 
+def _marker() -> None:
+    """The task that ends a round of the events executor (queued after every event of the round)."""
+
+
 def _say(line: str) -> None:
     print(line, flush=True)
 
 
 def run(scn: Scenario, out: Path, duration: float, storage: str = "mcap", estimator: bool = True,
-        progress=_say) -> dict:
+        progress=_say, executor: str = FASTEST) -> dict:
     """Fly ``scn`` for ``duration`` s through the ROS graph, recording to ``out/bag``; returns a summary.
-    ``estimator=False`` leaves the estimator out."""
+    ``estimator=False`` leaves the estimator out; ``executor`` is a kind of glider_sim.ros.spin.EXECUTORS."""
     params = node_parameters(scn)
     sim = Simulator(paced=False, namespace=NAMESPACE, **LEAN, parameter_overrides=overrides(
         {**params["simulator"], "real_time_factor": 0.0, "publish_clock": True}, use_sim_time=False))
@@ -187,7 +214,7 @@ def run(scn: Scenario, out: Path, duration: float, storage: str = "mcap", estima
     out.mkdir(parents=True, exist_ok=True)
     recorder = Recorder(topics, namespace=NAMESPACE, **LEAN, parameter_overrides=overrides(
         {"output": str(bag), "storage": storage}, use_sim_time=True))
-    lock = LockStep(nodes + [recorder], passive=[sim, recorder])
+    lock = LockStep(nodes + [recorder], passive=[sim, recorder], executor=executor)
     n_steps = int(round(duration / sim.sim.dt))
     report_every = max(1, n_steps // 10)
     names = [n.get_name() for n in lock.nodes]
@@ -231,6 +258,8 @@ def main(argv=None) -> int:
     parser.add_argument("--storage", choices=("mcap", "sqlite3"), default="mcap")
     parser.add_argument("--no-plots", action="store_true", help="record the bag only")
     parser.add_argument("--no-estimator", action="store_true", help="leave the estimator out (faster)")
+    parser.add_argument("--executor", choices=EXECUTORS, default=FASTEST,
+                        help=f"rclpy executor (default {FASTEST}, the fastest this rclpy has)")
     args = parser.parse_args(argv)
     try:
         scn = check_scenario(load_scenario(args.scenario or default_scenario_path()))
@@ -242,7 +271,8 @@ def main(argv=None) -> int:
             raise ConfigError("--out", f"{args.out / 'bag'} exists and is not a bag; not replacing it")
         rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
         try:
-            summary = run(scn, args.out, duration, args.storage, estimator=not args.no_estimator)
+            summary = run(scn, args.out, duration, args.storage, estimator=not args.no_estimator,
+                          executor=args.executor)
         finally:
             rclpy.try_shutdown()
     except ConfigError as e:

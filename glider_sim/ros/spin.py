@@ -5,6 +5,10 @@ cannot take (a parameter file missing, malformed, not UTF-8 or not in the ``NODE
 form, a ``-p`` value that is a mapping), a parameter of the wrong type (``-p cycles:=1.5`` for an
 integer) and a value the node's checks refuse (``ConfigError``). A numerical failure while the node
 is built (``NumericalError``) is one line and exit code 1.
+
+Every node spins on the fastest executor the installed rclpy offers (``make_executor``): the
+``EventsExecutor`` of ``rclpy.experimental`` where present (Jazzy), the ``SingleThreadedExecutor``
+otherwise; both run one callback at a time in the spinning thread.
 """
 from __future__ import annotations
 
@@ -19,7 +23,7 @@ from typing import Callable, Sequence
 import rclpy
 import yaml
 from rclpy.exceptions import NameValidationException, ParameterException
-from rclpy.executors import SingleThreadedExecutor
+from rclpy.executors import Executor, SingleThreadedExecutor
 from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
@@ -43,12 +47,31 @@ _KINDS = {"BOOL": "true or false", "INTEGER": "an integer", "DOUBLE": "a number"
           "DOUBLE_ARRAY": "a list of numbers", "STRING_ARRAY": "a list of strings", "NOT_SET": "no value"}
 
 
+try:
+    from rclpy.experimental import EventsExecutor
+except ImportError:                      # an rclpy before Jazzy
+    EventsExecutor = None
+
+# executor kinds, fastest first: "events" (rclpy.experimental.EventsExecutor: events queued by the
+# middleware as messages arrive, run in order) and "wait" (SingleThreadedExecutor: a wait set
+# built and waited on in Python for every callback)
+EXECUTORS = ("events", "wait") if EventsExecutor is not None else ("wait",)
+FASTEST = EXECUTORS[0]
+
+
+def make_executor(kind: str = FASTEST) -> Executor:
+    """A single-threaded executor of ``kind`` (one of EXECUTORS)."""
+    if kind not in EXECUTORS:
+        raise ValueError(f"executor must be one of {', '.join(EXECUTORS)} with this rclpy, got {kind!r}")
+    return EventsExecutor() if kind == "events" else SingleThreadedExecutor()
+
+
 def spin_until_signal(node: Node) -> None:
-    """Spin ``node`` until SIGINT or SIGTERM. The signal only sets a flag, so the loop ends between
-    two callbacks: no exception lands in the middle of one (of a bag write, say)."""
+    """Spin ``node`` on the fastest executor until SIGINT or SIGTERM. The signal only sets a flag, so the
+    loop ends between two callbacks: no exception lands in the middle of one (of a bag write, say)."""
     stop = []
     previous = {sig: signal.signal(sig, lambda *_: stop.append(True)) for sig in (signal.SIGINT, signal.SIGTERM)}
-    executor = SingleThreadedExecutor()
+    executor = make_executor()
     executor.add_node(node)
     try:
         while not stop and rclpy.ok():

@@ -1,0 +1,101 @@
+"""``python -m glider_sim.apps.bench_ros [SCENARIO] [--duration S] [--runs N] [--json FILE]`` (``make bench-ros``).
+
+The ROS graph's speed, every executor the installed rclpy offers (glider_sim.ros.spin.EXECUTORS) in one
+go: ``bringup`` of a scenario (default the shipped default) with simulator, controller, estimator and
+recorder, and without the estimator, each ``--runs`` times, alternating the executors so that both see
+the same machine load; the figure is the fastest run (simulated s per wall s of the stepping loop, as
+``bringup`` prints it), every run listed. Prints a table, executors side by side, and the ratio of each
+to the slowest; ``--json`` writes the same numbers.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import tempfile
+from pathlib import Path
+
+import rclpy
+from rclpy.signals import SignalHandlerOptions
+
+from glider_sim.apps import bringup
+from glider_sim.apps.checked import load_checked
+from glider_sim.checks import check_output
+from glider_sim.errors import ConfigError
+from glider_sim.ros.spin import EXECUTORS
+from glider_sim.scenario import default_scenario_path, with_duration
+
+GRAPHS = {"with estimator": True, "without estimator": False}
+WARM_UP = 10.0          # s simulated before timing: the kernels compiled or loaded, the caches warm
+
+
+def measure(scn, duration: float, runs: int) -> dict:
+    """{graph: {executor: [real-time factor of each run]}} of ``bringup.run`` on ``scn``."""
+    figures = {graph: {kind: [] for kind in EXECUTORS} for graph in GRAPHS}
+    with tempfile.TemporaryDirectory() as tmp:
+        out = Path(tmp)
+        for kind in EXECUTORS:
+            bringup.run(scn, out, WARM_UP, estimator=True, progress=lambda _: None, executor=kind)
+        for _ in range(runs):
+            for graph, estimator in GRAPHS.items():
+                for kind in EXECUTORS:
+                    summary = bringup.run(scn, out, duration, estimator=estimator, progress=lambda _: None,
+                                          executor=kind)
+                    figures[graph][kind].append(round(summary["real_time_factor"], 1))
+    return figures
+
+
+def report(figures: dict, scenario: str, duration: float) -> dict:
+    """The JSON document: each figure (the fastest run) and the speed-up over the slowest executor."""
+    result = {"scenario": scenario, "duration_s": duration, "executors": list(EXECUTORS), "graphs": {}}
+    for graph, by_kind in figures.items():
+        best = {kind: max(runs) for kind, runs in by_kind.items()}
+        slowest = min(best.values())
+        result["graphs"][graph] = {"real_time_factor": best, "runs": by_kind,
+                                   "speed_up": {kind: round(v / slowest, 2) for kind, v in best.items()}}
+    return result
+
+
+def print_table(result: dict) -> None:
+    kinds = result["executors"]
+    print(f"bringup of {result['scenario']}, {result['duration_s']:g} s simulated: x real time "
+          f"(fastest run; all runs in brackets)")
+    print(f"{'graph':<20}" + "".join(f"{kind:>28}" for kind in kinds) + "   speed-up")
+    for graph, g in result["graphs"].items():
+        cells = "".join(f"{g['real_time_factor'][k]:>8.1f} {str(g['runs'][k]):>19}" for k in kinds)
+        print(f"{graph:<20}{cells}   " + ", ".join(f"{k} {g['speed_up'][k]:.2f}x" for k in kinds))
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(prog="bench-ros", description=__doc__.split("\n\n")[1].replace("\n", " "))
+    parser.add_argument("scenario", nargs="?", default=None, help="scenario YAML or shipped name (default: default)")
+    parser.add_argument("--duration", type=float, default=600.0, help="simulated s of each run (default 600)")
+    parser.add_argument("--runs", type=int, default=2, help="runs of each graph and executor, >= 1 (default 2)")
+    parser.add_argument("--json", type=Path, help="write the figures to this JSON file")
+    args = parser.parse_args(argv)
+    try:
+        scn = load_checked(args.scenario or default_scenario_path())
+        scn = with_duration(scn, args.duration)
+        if args.runs < 1:
+            raise ConfigError("--runs", f"must be an integer >= 1, got {args.runs}")
+        if args.json is not None:
+            check_output("--json", args.json)
+    except ConfigError as e:
+        print(f"bench-ros: error: {e}", file=sys.stderr)
+        return 2
+    # the nodes' log lines (start-up, recorder, mission state) would bury the table
+    rclpy.init(args=["--ros-args", "--log-level", "error"], signal_handler_options=SignalHandlerOptions.NO)
+    try:
+        figures = measure(scn, scn.duration, args.runs)
+    finally:
+        rclpy.try_shutdown()
+    result = report(figures, str(scn.path), scn.duration)
+    print_table(result)
+    if args.json is not None:
+        args.json.parent.mkdir(parents=True, exist_ok=True)
+        args.json.write_text(json.dumps(result, indent=2) + "\n")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
