@@ -76,23 +76,25 @@ def _cm(value) -> str:
     return "-" if value is None else f"{value:.2f}"
 
 
+def _parameters(p: dict) -> str:
+    return f"Cd0 {p['Cd0']:.3f}, Vg {p['Vg'] * 1e3:.2f} l, epsilon {p['epsilon']:.2e} 1/Pa"
+
+
 def table(result: dict) -> str:
-    """The markdown table the command prints (and README carries)."""
+    """The markdown table the command prints (and README carries); published: REAL_FLIGHTS.md."""
     default, calibrated, split = result["gliderflight"]
     pub = result["published"]
-    cal = calibrated["parameters"]
-    lines = ["| model | w RMS dive (cm/s) | w RMS climb (cm/s) | w bias dive / climb (cm/s) | published RMS (cm/s) |",
-             "|---|---|---|---|---|"]
+    lines = ["| model | parameters (mg 55 kg) | w RMS dive (cm/s) | w RMS climb (cm/s) | "
+             "w bias dive / climb (cm/s) | published w RMS (cm/s) |", "|---|---|---|---|---|---|"]
     for row, published in ((default, f"{pub['default']['dive']} / {pub['default']['climb']}"),
                            (calibrated, f"{pub['calibrated']['dive']} / {pub['calibrated']['climb']}")):
-        name = row["name"]
-        if row is calibrated:
-            name += f" (Cd0 {cal['Cd0']:.3f}, Vg {cal['Vg'] * 1e3:.2f} l, epsilon {cal['epsilon']:.2e} 1/Pa)"
-        lines.append(f"| {name} | {_cm(row['dive']['w_rms_cm_s'])} | {_cm(row['climb']['w_rms_cm_s'])} | "
-                     f"{_cm(row['dive']['w_bias_cm_s'])} / {_cm(row['climb']['w_bias_cm_s'])} | {published} |")
-    lines.append(f"| {split['name']} (both legs above) | {_cm(split['all']['w_rms_cm_s'])} | | "
-                 f"{_cm(split['all']['w_bias_cm_s'])} | {pub['deep_fit_shallow_eval']['all']} |")
-    lines.append(f"| {result['this_project']['name']} | {NOT_YET_RUN} | {NOT_YET_RUN} | | |")
+        lines.append(f"| {row['name']} | {_parameters(row['parameters'])} | {_cm(row['dive']['w_rms_cm_s'])} | "
+                     f"{_cm(row['climb']['w_rms_cm_s'])} | {_cm(row['dive']['w_bias_cm_s'])} / "
+                     f"{_cm(row['climb']['w_bias_cm_s'])} | {published} |")
+    lines.append(f"| {split['name']} | {_parameters(split['parameters'])} | "
+                 f"{_cm(split['all']['w_rms_cm_s'])} (both legs) | | {_cm(split['all']['w_bias_cm_s'])} | "
+                 f"{pub['deep_fit_shallow_eval']['all']} |")
+    lines.append(f"| {result['this_project']['name']} | | {NOT_YET_RUN} | {NOT_YET_RUN} | | |")
     return "\n".join(lines)
 
 
