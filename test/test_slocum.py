@@ -184,6 +184,10 @@ def test_a_file_that_is_not_a_slocum_log(tmp_path, cache):
     with pytest.raises(ConfigError) as e:
         read_flight([path], cache_dir=cache)
     assert one_line(e) == f"{path}: not a Slocum log (no dbd_label header)"
+    empty = DATA / "empty-2014-204-05-000.dbd"                     # dbdreader's empty log
+    with pytest.raises(ConfigError) as e:
+        read_flight([shipped_log(), empty], cache_dir=cache)
+    assert one_line(e) == f"{empty}: not a Slocum log: 0 bytes, shorter than a log's header"
 
 
 def test_a_file_that_needs_a_missing_cache(tmp_path):
