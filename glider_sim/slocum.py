@@ -10,7 +10,9 @@ or sensor and the problem: a missing file, a file that is not a Slocum log, a mi
 (its id and the folder searched), a needed sensor without data, a log with no dive or climb.
 
 The record's time base is the flight computer's cycle (``m_present_time``, every ~4 s); every
-other sensor is interpolated onto it linearly in time (heading unwrapped first). Slocum's units
+other sensor is interpolated onto it linearly in time (heading unwrapped first). Cycles that are no
+measurement (a repeated time, an impossible pressure jump: the partial last cycle of a truncated
+file) are dropped. Slocum's units
 are converted once, here, by the named functions below (``inches_to_m``, ``cc_to_m3``,
 ``bar_to_pa``, ``ddmm_to_degrees``, ``siemens_per_m_to_ms_per_cm``). Sign conventions (Slocum
 masterdata, checked against MODEL.md section 1):
@@ -49,7 +51,6 @@ PUMP_MIN_VOLUME = 10e-6      # m^3 (10 cc): a pump run moves at least this much 
 BUOYANCY_SENSORS = ("m_de_oil_vol", "m_ballast_pumped")     # oil-bladder (deep) and seawater-pump Slocums
 CTD_SENSORS = {"science": ("sci_water_cond", "sci_water_temp", "sci_water_pressure"),
                "engineering": ("m_water_cond", "m_water_temp", "m_water_pressure")}
-FLIGHT_SENSORS = ("m_pressure", "m_pitch", "m_roll", "m_heading", "m_battpos", "m_fin")
 MAX_VERTICAL_SPEED = 1.0     # m/s; faster is no glider (they fly at 0.1-0.5 m/s): a corrupt record
 RHO_G = 1.0e4                # Pa/m, seawater's hydrostatic gradient (1 dbar per m) for that bound
 _HEADER_MIN_BYTES = 128      # shorter than the ASCII header: truncated (dbdreader 0.6.3 would loop forever on it)
@@ -204,7 +205,7 @@ def _check_file(path: str, cache: str) -> None:
 
 class _Log:
     """The files through dbdreader's MultiDBD: each sensor's (epoch s, Slocum units) samples, less
-    the cycles found corrupt (``bad``, epoch s)."""
+    the flight-computer cycles found corrupt (``bad``, epoch s)."""
 
     def __init__(self, paths: list[str], cache: str):
         self.files = ", ".join(os.path.basename(p) for p in paths)
@@ -245,7 +246,7 @@ def corrupt_cycles(t: np.ndarray, pressure: np.ndarray) -> np.ndarray:
 
 
 def _flight_sensors(log: _Log, t_epoch: np.ndarray):
-    """FLIGHT_SENSORS on the time base ``t_epoch``, in SI (pressure Pa, angles rad, battery m); the
+    """m_pressure, m_pitch, m_roll, m_heading, m_battpos, m_fin on the time base ``t_epoch``, in SI (pressure Pa, angles rad, battery m); the
     heading interpolated unwrapped, then wrapped to [-pi, pi)."""
     th, h = log.series("m_heading", "heading")
     return (bar_to_pa(log.on(t_epoch, "m_pressure")), log.on(t_epoch, "m_pitch"), log.on(t_epoch, "m_roll"),
@@ -346,12 +347,11 @@ def read_flight(paths: Sequence[str | Path], cache_dir: str | Path | None = None
         vy = log.on(cur_t, "m_water_vy") if len(cur_t) else cur_t
     finally:
         log.dbd.close()
-    files = log.files
     lat = np.interp(t_epoch, gps_te, gps_lat)
     depth = -gsw.z_from_p(pa_to_dbar(pressure), lat)
     legs = segment(t, depth)
     if not any(leg.kind != "surface" for leg in legs):
-        raise ConfigError("log", f"no dive or climb deeper than {LEG_MIN_EXCURSION:g} m in {files} "
+        raise ConfigError("log", f"no dive or climb deeper than {LEG_MIN_EXCURSION:g} m in {log.files} "
                                  f"(maximum depth {depth.max():.1f} m)")
     runs = pump_runs(t, drive)
     pump_active = np.zeros(t.shape, dtype=bool)
