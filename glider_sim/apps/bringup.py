@@ -47,12 +47,14 @@ from glider_estimation.ros.estimator_node import EstimatorNode
 from glider_sim.apps.checked import check_scenario
 from glider_sim.checks import check_output
 from glider_sim.errors import ConfigError, NumericalError
+from glider_sim.fleet import Fleet, FleetVehicle, load_fleet
+from glider_sim.fleet import with_duration as fleet_with_duration
 from glider_sim.ros import convert as rc
+from glider_sim.ros.fleet_simulator import FleetSimulator
 from glider_sim.ros.parameters import node_parameters
 from glider_sim.ros.recorder import Recorder
-from glider_sim.ros.simulator_node import Simulator
 from glider_sim.ros.spin import EXECUTORS, FASTEST, RELIABLE, make_executor
-from glider_sim.scenario import Scenario, default_scenario_path, load_scenario, with_duration
+from glider_sim.scenario import Scenario, default_scenario_path
 
 NAMESPACE = "/glider"
 RECORDED_GLOBALS = ("/clock", "/diagnostics")
@@ -72,9 +74,9 @@ def overrides(values: Mapping[str, object], use_sim_time: bool) -> list[Paramete
     return out
 
 
-def graph_node(node_class, parameters: Mapping[str, object]) -> Node:
-    """A node of the graph under NAMESPACE on sim time, lean (no parameter services), with ``parameters``."""
-    return node_class(namespace=NAMESPACE, parameter_overrides=overrides(parameters, use_sim_time=True), **LEAN)
+def graph_node(node_class, parameters: Mapping[str, object], namespace: str = NAMESPACE) -> Node:
+    """A node of the graph under ``namespace`` on sim time, lean (no parameter services), with ``parameters``."""
+    return node_class(namespace=namespace, parameter_overrides=overrides(parameters, use_sim_time=True), **LEAN)
 
 
 class SetpointSchedule(Node):
@@ -98,8 +100,9 @@ class LockStep:
 
     ``executor`` ``events`` (the EventsExecutor, the default where rclpy has it): the middleware queues
     an event per message as it is published (in the publishing thread, in publish order), and a round
-    runs every event queued before it, up to a marker task put at the end of the queue; rounds repeat
-    until one ran no callback and no timer of the nodes is due. ``wait`` (SingleThreadedExecutor): a
+    runs every event queued before it, up to a marker task put at the end of the queue, then the timers
+    that fired in it, in the order of the nodes and their timers (the executor runs timers due at one
+    time in no fixed order); rounds repeat until one ran no callback and no timer of the nodes is due. ``wait`` (SingleThreadedExecutor): a
     round runs the callbacks ready at one wait of the executor. Only the nodes that can have work take
     part in the next round: the active nodes of this round that may publish from a callback, and the
     subscribers of what those publish. ``passive`` nodes (the simulator, the recorder) never publish from
@@ -112,6 +115,8 @@ class LockStep:
         self.kind = executor
         self.executor = make_executor(executor)
         self.callbacks = 0                 # callbacks run (events executor), to see a round that ran none
+        self._timer_order: list = []       # the timers, nodes in order (events executor)
+        self._due: list = []               # (timer index, callback) of the timers that fired in this round
         # QoS event handlers only warn of incompatible QoS, which cannot arise between these nodes, and
         # each costs a slot in every wait: set aside while stepping (``close`` puts them back)
         self._set_aside = {node: [w for w in node.waitables if isinstance(w, EventHandler)] if executor == "wait"
@@ -120,8 +125,11 @@ class LockStep:
             for handler in handlers:
                 node.remove_waitable(handler)
             if executor == "events":
-                for entity in (*node.subscriptions, *node.timers):
-                    entity.callback = self._counted(entity.callback)
+                for sub in node.subscriptions:
+                    sub.callback = self._counted(sub.callback)
+                for timer in node.timers:
+                    timer.callback = self._deferred(timer.callback, len(self._timer_order))
+                    self._timer_order.append(timer)
             self.executor.add_node(node)
         self.clocked = [n for n in nodes if n.get_parameter("use_sim_time").value]
         self.timers = [timer for n in self.clocked for timer in n.timers]
@@ -140,6 +148,19 @@ class LockStep:
             return callback(*args)
         return run
 
+    def _deferred(self, callback, index: int):
+        """A timer's callback held until the end of the round: the executor runs timers due at one time
+        in no fixed order, the round runs them in the order of the nodes and of their timers."""
+        def hold():
+            self.callbacks += 1
+            self._due.append((index, callback))
+        return hold
+
+    def _run_due_timers(self) -> None:
+        due, self._due = sorted(self._due, key=lambda entry: entry[0]), []
+        for _, callback in due:
+            callback()
+
     def settle(self, t: float) -> None:
         """Handle everything published so far at sim time t: first round over every node, which must leave
         every clock at t (else /clock was not delivered with the data), then rounds until none is left."""
@@ -151,6 +172,7 @@ class LockStep:
             if self.kind == "events":
                 before = self.callbacks
                 self.executor.spin_until_future_complete(self.executor.create_task(_marker))
+                self._run_due_timers()
                 done = self.callbacks == before and not any(timer.time_until_next_call() <= 0 for timer in self.timers)
             else:
                 active = self._spin_round(nodes)
@@ -191,33 +213,44 @@ def _say(line: str) -> None:
     print(line, flush=True)
 
 
-def run(scn: Scenario, out: Path, duration: float, storage: str = "mcap", estimator: bool = True,
+def run(scn: Scenario | Fleet, out: Path, duration: float, storage: str = "mcap", estimator: bool = True,
         progress=_say, executor: str = FASTEST) -> dict:
-    """Fly ``scn`` for ``duration`` s through the ROS graph, recording to ``out/bag``; returns a summary.
-    ``estimator=False`` leaves the estimator out; ``executor`` is a kind of glider_sim.ros.spin.EXECUTORS."""
-    params = node_parameters(scn)
-    sim = Simulator(paced=False, namespace=NAMESPACE, **LEAN, parameter_overrides=overrides(
-        {**params["simulator"], "real_time_factor": 0.0, "publish_clock": True}, use_sim_time=False))
-    nodes: list[Node] = [sim]
-    controller = graph_node(ControllerNode, params["controller"]) if scn.actuator_mode == "controller" else None
-    schedule = SetpointSchedule(scn, namespace=NAMESPACE, **LEAN, parameter_overrides=overrides(
-        {}, use_sim_time=False)) if controller is None else None
-    estimation = graph_node(EstimatorNode, params["estimator"]) if estimator else None
-    nodes += [n for n in (controller, schedule, estimation) if n is not None]
+    """Fly ``scn`` (a scenario, under NAMESPACE, or a fleet, each vehicle under its namespace) for
+    ``duration`` s through the ROS graph, recording to ``out/bag``; returns a summary.
+    ``estimator=False`` leaves the estimators out; ``executor`` is a kind of glider_sim.ros.spin.EXECUTORS."""
+    fleet = scn if isinstance(scn, Fleet) else Fleet(scn.path, (FleetVehicle(NAMESPACE, scn),))
+    sim = FleetSimulator(fleet, paced=False, **LEAN, parameter_overrides=overrides(
+        {"real_time_factor": 0.0, "publish_clock": True}, use_sim_time=False),
+        vehicle_kwargs={**LEAN, "parameter_overrides": overrides({}, use_sim_time=False)})
+    nodes: list[Node] = [sim, *sim.vehicles]
+    schedules = []
+    for vehicle in fleet.vehicles:
+        vehicle_scn, ns = vehicle.scenario, vehicle.namespace
+        params = node_parameters(vehicle_scn)
+        if vehicle_scn.actuator_mode == "controller":
+            nodes.append(graph_node(ControllerNode, params["controller"], ns))
+        else:
+            schedules.append(SetpointSchedule(vehicle_scn, namespace=ns, **LEAN,
+                                              parameter_overrides=overrides({}, use_sim_time=False)))
+        if estimator:
+            nodes.append(graph_node(EstimatorNode, params["estimator"], ns))
+    nodes += schedules
     topics = {p.topic_name: (p.msg_type, p.qos_profile) for n in nodes for p in n.publishers
-              if p.topic_name.startswith(NAMESPACE + "/") or p.topic_name in RECORDED_GLOBALS}
+              if p.topic_name in RECORDED_GLOBALS
+              or any(p.topic_name.startswith(v.namespace + "/") for v in fleet.vehicles)}
     bag = out / "bag"
     if bag.exists():
         if not (bag / "metadata.yaml").is_file():
             raise ConfigError("--out", f"{bag} exists and is not a bag; not replacing it")
         shutil.rmtree(bag)
     out.mkdir(parents=True, exist_ok=True)
-    recorder = Recorder(topics, namespace=NAMESPACE, **LEAN, parameter_overrides=overrides(
+    recorder = Recorder(topics, namespace=fleet.vehicles[0].namespace if len(fleet.vehicles) == 1 else "/", **LEAN, parameter_overrides=overrides(
         {"output": str(bag), "storage": storage}, use_sim_time=True))
-    lock = LockStep(nodes + [recorder], passive=[sim, recorder], executor=executor)
-    n_steps = int(round(duration / sim.sim.dt))
+    lock = LockStep(nodes + [recorder], passive=[sim, *sim.vehicles, recorder], executor=executor)
+    n_steps = int(round(duration / sim.dt))
     report_every = max(1, n_steps // 10)
-    names = [n.get_name() for n in lock.nodes]
+    names = [n.get_name() if len(fleet.vehicles) == 1 else n.get_fully_qualified_name() for n in lock.nodes
+             if n is not sim]
     stop = []          # SIGINT/SIGTERM end the run between two steps, the bag closed
     previous = {sig: signal.signal(sig, lambda *_: stop.append(sig)) for sig in (signal.SIGINT, signal.SIGTERM)}
     wall0 = time.perf_counter()
@@ -232,7 +265,7 @@ def run(scn: Scenario, out: Path, duration: float, storage: str = "mcap", estima
             t = sim.now()
             sim.publish_clock()
             sim.publish_outputs()
-            if schedule is not None:
+            for schedule in schedules:
                 schedule.publish_at(t)
             lock.settle(t)
             if k and k % report_every == 0:
@@ -262,16 +295,18 @@ def main(argv=None) -> int:
                         help=f"rclpy executor (default {FASTEST}, the fastest this rclpy has)")
     args = parser.parse_args(argv)
     try:
-        scn = check_scenario(load_scenario(args.scenario or default_scenario_path()))
+        fleet = load_fleet(args.scenario or default_scenario_path())
+        for vehicle in fleet.vehicles:
+            check_scenario(vehicle.scenario)
         if args.duration is not None:           # finite, > 0, within the step bound: it caps the run
-            scn = with_duration(scn, args.duration)
-        duration = scn.duration
+            fleet = fleet_with_duration(fleet, args.duration)
+        duration = fleet.duration
         check_output("--out", args.out, folder=True)
         if (args.out / "bag").exists() and not (args.out / "bag" / "metadata.yaml").is_file():
             raise ConfigError("--out", f"{args.out / 'bag'} exists and is not a bag; not replacing it")
         rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
         try:
-            summary = run(scn, args.out, duration, args.storage, estimator=not args.no_estimator,
+            summary = run(fleet, args.out, duration, args.storage, estimator=not args.no_estimator,
                           executor=args.executor)
         finally:
             rclpy.try_shutdown()

@@ -98,10 +98,7 @@ def sim_config(values: Mapping[str, object], scn: Scenario | None) -> SimConfig:
     params = neutral_checks(GliderParams().replace({name: values[name] for name in GLIDER_FIELDS}))
     physics_rate = as_float("physics_rate", values["physics_rate"])
     check_range("physics_rate", physics_rate, *PHYSICS_RATE_RANGE, unit="Hz")
-    rtf = as_float("real_time_factor", values["real_time_factor"])
-    lo, hi = REAL_TIME_FACTOR_RANGE
-    if rtf != 0.0 and not lo <= rtf <= hi:
-        raise ConfigError("real_time_factor", f"must be 0 (as fast as possible) or in [{lo:g}, {hi:g}], got {rtf:g}")
+    rtf = check_real_time_factor(as_float("real_time_factor", values["real_time_factor"]))
     seed = as_seed("seed", values["seed"])
     rates = {**{n: values[n] for n in ("actuator_rate", "truth_rate", "battery_rate")},
              **{n: getattr(params.sensors, n) for n in ("imu_rate", "pressure_rate", "gps_rate")}}
@@ -121,6 +118,14 @@ def sim_config(values: Mapping[str, object], scn: Scenario | None) -> SimConfig:
                      real_time_factor=rtf, publish_clock=bool(values["publish_clock"]),
                      convention=check_convention(values["frame_convention"]), every=every,
                      gps_origin=(lat, lon), battery=battery)
+
+
+def check_real_time_factor(rtf: float) -> float:
+    """``rtf`` (simulated s per wall s) if it is 0 (as fast as possible) or in REAL_TIME_FACTOR_RANGE."""
+    lo, hi = REAL_TIME_FACTOR_RANGE
+    if rtf != 0.0 and not lo <= rtf <= hi:
+        raise ConfigError("real_time_factor", f"must be 0 (as fast as possible) or in [{lo:g}, {hi:g}], got {rtf:g}")
+    return rtf
 
 
 def _steps_per_message(name: str, rate: object, physics_rate: float) -> int:

@@ -40,7 +40,7 @@ from glider_sim.model import ENERGY, POS
 from glider_sim.ros import convert as rc
 from glider_sim.ros import parameters as sp
 from glider_sim.ros.spin import RELIABLE, spin
-from glider_sim.scenario import load_scenario
+from glider_sim.scenario import Scenario, load_scenario
 from glider_sim.sensors import geodetic_from_local
 from glider_sim.simulation import Simulation
 
@@ -83,19 +83,23 @@ def clock_refusal(others: list[str]) -> ConfigError:
 class Simulator(Node):
     """The simulated glider on the ROS graph; ``paced=False`` leaves the stepping to the caller."""
 
-    def __init__(self, paced: bool = True, clock_discovery: float = 0.0, **kwargs):
+    def __init__(self, paced: bool = True, clock_discovery: float = 0.0, scenario: Scenario | None = None,
+                 own_clock: bool = True, **kwargs):
         """``clock_discovery`` > 0 (``main``): with ``publish_clock`` true, refuse (ConfigError) if
-        another node publishes /clock, looked for that long (s, wall)."""
+        another node publishes /clock, looked for that long (s, wall). ``scenario`` (a fleet's vehicle)
+        instead of the file the ``scenario`` parameter names; ``own_clock`` False (a fleet's vehicle, on
+        the fleet's clock): never a /clock publisher, whatever ``publish_clock`` says."""
         super().__init__("simulator", **kwargs)
-        scenario = self.declare_parameter("scenario", "", ParameterDescriptor(
+        path = self.declare_parameter("scenario", "" if scenario is None else str(scenario.path), ParameterDescriptor(
             description="scenario YAML: vehicle, flow, initial state, step and seed (defaults of the rest); "
                         "as given, else relative to the package share dir; a bare name is "
                         "config/scenarios/<name>.yaml",
             read_only=True)).value
         try:
-            self._scenario = load_scenario(scenario) if scenario else None
+            self._scenario = scenario if scenario is not None else load_scenario(path) if path else None
         except ConfigError as e:
             raise ConfigError("scenario", str(e)) from None
+        self._own_clock = own_clock
         defaults = sp.parameter_defaults(self._scenario)
         self._names = tuple(defaults)
         for name, default in defaults.items():
@@ -112,7 +116,7 @@ class Simulator(Node):
 
         self._pub = {name: self.create_publisher(kind, name, RELIABLE) for name, kind in TOPICS.items()}
         self._clock_pub = None               # exists while publish_clock is true: no idle /clock publisher
-        if self.config.publish_clock:
+        if self.config.publish_clock and own_clock:
             self._clock_pub = self.create_publisher(ClockMsg, "/clock", CLOCK_QOS)
         self._diag_pub = self.create_publisher(DiagnosticArray, "/diagnostics", RELIABLE)
         self.create_subscription(JointState, "actuator_cmd", self._on_actuator_cmd, RELIABLE)
@@ -214,7 +218,7 @@ class Simulator(Node):
     def publish_clock(self) -> None:
         """/clock at the current sim time while ``publish_clock`` is true; the publisher exists only then, so
         that a simulator with ``publish_clock`` false is not seen as a /clock publisher on the graph."""
-        if self.config.publish_clock:
+        if self.config.publish_clock and self._own_clock:
             if self._clock_pub is None:
                 self._clock_pub = self.create_publisher(ClockMsg, "/clock", CLOCK_QOS)
             self._clock_pub.publish(rc.clock_msg(self.now()))

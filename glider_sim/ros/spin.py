@@ -29,6 +29,11 @@ from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rclpy.signals import SignalHandlerOptions
 
+try:
+    from rclpy.experimental import EventsExecutor
+except ImportError:                      # an rclpy before Jazzy
+    EventsExecutor = None
+
 from glider_sim.checks import parse_yaml, read_text
 from glider_sim.errors import ConfigError, NumericalError
 
@@ -47,11 +52,6 @@ _KINDS = {"BOOL": "true or false", "INTEGER": "an integer", "DOUBLE": "a number"
           "DOUBLE_ARRAY": "a list of numbers", "STRING_ARRAY": "a list of strings", "NOT_SET": "no value"}
 
 
-try:
-    from rclpy.experimental import EventsExecutor
-except ImportError:                      # an rclpy before Jazzy
-    EventsExecutor = None
-
 # executor kinds, fastest first: "events" (rclpy.experimental.EventsExecutor: events queued by the
 # middleware as messages arrive, run in order) and "wait" (SingleThreadedExecutor: a wait set
 # built and waited on in Python for every callback)
@@ -67,17 +67,21 @@ def make_executor(kind: str = FASTEST) -> Executor:
 
 
 def spin_until_signal(node: Node) -> None:
-    """Spin ``node`` on the fastest executor until SIGINT or SIGTERM. The signal only sets a flag, so the
-    loop ends between two callbacks: no exception lands in the middle of one (of a bag write, say)."""
+    """Spin ``node`` (and a fleet's ``vehicles``, nodes it steps) on the fastest executor until SIGINT or
+    SIGTERM. The signal only sets a flag, so the loop ends between two callbacks: no exception lands in
+    the middle of one (of a bag write, say)."""
     stop = []
     previous = {sig: signal.signal(sig, lambda *_: stop.append(True)) for sig in (signal.SIGINT, signal.SIGTERM)}
     executor = make_executor()
-    executor.add_node(node)
+    nodes = [node, *getattr(node, "vehicles", ())]
+    for n in nodes:
+        executor.add_node(n)
     try:
         while not stop and rclpy.ok():
             executor.spin_once(timeout_sec=0.1)
     finally:
-        executor.remove_node(node)
+        for n in nodes:
+            executor.remove_node(n)
         for sig, handler in previous.items():
             signal.signal(sig, handler)
 

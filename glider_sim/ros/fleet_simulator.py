@@ -1,0 +1,135 @@
+"""``fleet_simulator`` node: every glider of a fleet file stepped in one process, on one ``/clock``.
+
+    fleet_simulator --ros-args -p scenario:=fleet [-p real_time_factor:=1.0] [-p publish_clock:=true]
+
+Each vehicle of the fleet (glider_sim.fleet) is a ``simulator`` node under its namespace (its topics,
+``~/reset``, ``~/pause`` and parameters exactly as a lone simulator's, docs/ros.md), built from its
+vehicle's scenario; this node, ``/fleet_simulator``, steps them all on one time grid and publishes the
+one ``/clock``. Every physics step: each running vehicle takes its RK4 step (its own held set-point),
+/clock goes out at the new time t, then each vehicle publishes what is due at t, stamped t. A vehicle
+that is paused, stopped or reset stays on the fleet's clock (its stamps are always the fleet's time).
+The vehicles step one by one: a step costs ~30 us of physics against ~0.5 ms of messages per vehicle,
+so batching the RK4 calls would save under 5 % (docs/ros.md, "Fleets"). ``bringup`` steps the same
+object in lock-step (``paced=False``). Started on its own with ``publish_clock`` true, it refuses to
+start when another node publishes /clock, as the simulator does.
+"""
+from __future__ import annotations
+
+import sys
+
+from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
+from rclpy.clock import Clock, ClockType
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from rosgraph_msgs.msg import Clock as ClockMsg
+
+from glider_sim.checks import as_float
+from glider_sim.errors import ConfigError
+from glider_sim.fleet import Fleet, load_fleet
+from glider_sim.ros import convert as rc
+from glider_sim.ros.parameters import check_real_time_factor
+from glider_sim.ros.simulator_node import CLOCK_DISCOVERY, CLOCK_QOS, Simulator, clock_refusal, other_clock_publishers
+from glider_sim.ros.spin import spin
+
+
+class FleetSimulator(Node):
+    """The fleet's vehicles (``vehicles``: one Simulator node each) on one clock."""
+
+    def __init__(self, fleet: Fleet | None = None, paced: bool = True, clock_discovery: float = 0.0,
+                 vehicle_kwargs: dict | None = None, **kwargs):
+        """``fleet`` instead of the file the ``scenario`` parameter names; ``vehicle_kwargs``: what each
+        vehicle's Simulator node is built with besides its namespace and scenario."""
+        super().__init__("fleet_simulator", **kwargs)
+        path = self.declare_parameter("scenario", "" if fleet is None else str(fleet.path), ParameterDescriptor(
+            description="fleet (or scenario) YAML, found as the simulator's scenario is", read_only=True)).value
+        rtf = self.declare_parameter("real_time_factor", 1.0, ParameterDescriptor(
+            description="simulated s per wall s; 0 = as fast as possible", dynamic_typing=True)).value
+        self.publish_clock_enabled = self.declare_parameter("publish_clock", True, ParameterDescriptor(
+            description="publish /clock (the vehicles' nodes then run with use_sim_time)", read_only=True)).value
+        if fleet is None:
+            if not path:
+                raise ConfigError("scenario", "a fleet file is required (a scenario file with vehicles:), e.g. fleet")
+            try:
+                fleet = load_fleet(path)
+            except ConfigError as e:
+                raise ConfigError("scenario", str(e)) from None
+        self.real_time_factor = check_real_time_factor(as_float("real_time_factor", rtf))
+        self.dt = fleet.dt
+        if clock_discovery > 0 and self.publish_clock_enabled:
+            others = other_clock_publishers(self, clock_discovery)
+            if others:
+                self.destroy_node()
+                raise clock_refusal(others)
+        extra = dict(vehicle_kwargs or {})
+        overrides = [Parameter("real_time_factor", value=0.0), Parameter("publish_clock", value=False),
+                     *extra.pop("parameter_overrides", [])]
+        self.vehicles = [Simulator(paced=False, scenario=v.scenario, own_clock=False, namespace=v.namespace,
+                                   parameter_overrides=overrides, **extra) for v in fleet.vehicles]
+        self.steps = 0
+        self._clock_pub = self.create_publisher(ClockMsg, "/clock", CLOCK_QOS) if self.publish_clock_enabled else None
+        self._timer = None
+        self.add_on_set_parameters_callback(self._check_parameters)
+        if paced:
+            self._set_pace()
+
+    def now(self) -> float:
+        """The fleet's sim time, s."""
+        return self.steps * self.dt
+
+    @property
+    def failure(self) -> str | None:
+        """Why a vehicle stopped (the first), None while all run."""
+        return next((f"{v.get_namespace()}: {v.failure}" for v in self.vehicles if v.failure is not None), None)
+
+    def _check_parameters(self, changes) -> SetParametersResult:
+        for p in changes:
+            if p.name == "real_time_factor":
+                try:
+                    self.real_time_factor = check_real_time_factor(as_float(p.name, p.value))
+                except ConfigError as e:
+                    return SetParametersResult(successful=False, reason=str(e))
+                if self._timer is not None:
+                    self._set_pace()
+        return SetParametersResult(successful=True)
+
+    def _set_pace(self) -> None:
+        if self._timer is not None:
+            self.destroy_timer(self._timer)
+        rtf = self.real_time_factor
+        self._timer = self.create_timer(self.dt / rtf if rtf > 0 else 0.0, self.tick,
+                                        clock=Clock(clock_type=ClockType.STEADY_TIME))
+
+    def tick(self) -> None:
+        self.advance()
+        self.publish_clock()
+        self.publish_outputs()
+
+    def advance(self) -> None:
+        """One physics step of every running vehicle; every vehicle's time set to the fleet's."""
+        self.steps += 1
+        t = self.now()
+        for vehicle in self.vehicles:
+            if vehicle.running:
+                vehicle.advance()
+            vehicle.t_origin = t - vehicle.sim.t
+
+    def publish_clock(self) -> None:
+        if self._clock_pub is not None:
+            self._clock_pub.publish(rc.clock_msg(self.now()))
+
+    def publish_outputs(self) -> None:
+        """What each vehicle has due at the fleet's time (a paused or stopped one: its diagnostics at 1 Hz wall)."""
+        for vehicle in self.vehicles:
+            vehicle.publish()
+
+    def close(self) -> None:
+        for vehicle in self.vehicles:
+            vehicle.destroy_node()
+
+
+def main(args=None) -> int:
+    return spin(lambda: FleetSimulator(clock_discovery=CLOCK_DISCOVERY), "fleet_simulator", args)
+
+
+if __name__ == "__main__":
+    sys.exit(main())
