@@ -14,7 +14,8 @@ Flows are built from a mapping ``{type: ..., **params}`` by ``make_flow``:
     stagnation  {a}                                 V = [a xi, -a eta, 0]
     vortex      {center, circulation, core_radius}  Lamb-Oseen vortex, vertical axis
     sum         {flows: [spec, ...]}                sum of the listed flows
-    grid        {file}                              trilinear in space, linear in time, from an .npz
+    netcdf      {file, origin, time_origin, variables}   an ocean model's current, CF NetCDF (oceandata.py):
+                                                    trilinear in space, linear in time (GridFlow)
 
 Keys are refused if unknown; a bad value raises ``ConfigError`` naming it
 (``flow.V0``, ``flow.flows[1].period``, ...).
@@ -22,8 +23,6 @@ Keys are refused if unknown; a bad value raises ``ConfigError`` naming it
 from __future__ import annotations
 
 import math
-import zipfile
-import zlib
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Mapping, Sequence
@@ -31,7 +30,7 @@ from typing import Any, Mapping, Sequence
 import numpy as np
 
 from glider_sim.jit import njit
-from glider_sim.errors import ConfigError
+from glider_sim.errors import ConfigError, OutsideDomain
 from glider_sim.checks import as_float, as_matrix3, as_real_array, as_vector, check_positive, check_range, read_yaml
 
 
@@ -40,8 +39,7 @@ MAX_GRADIENT = 1.0              # 1/s, any entry of a flow gradient (and the sta
 MIN_CORE_RADIUS = 1.0           # m: a vortex narrower than a glider is outside a model that samples the flow at its CB
 MIN_PERIOD, MAX_PERIOD = 1.0, 1e9   # s, of a tidal flow
 MAX_EXTENT = 2e7                # m: coordinates, grid axes and vortex sizes (half the Earth's circumference)
-MAX_GRID_BYTES = 2 ** 30        # an .npz grid, on disk and uncompressed
-MAX_GRID_POINTS = 10 ** 7       # nodes of a grid (all axes together)
+MAX_TIME = 1e9                  # s: a grid's time axis, either side of t = 0
 
 
 @dataclass(frozen=True)
@@ -251,103 +249,108 @@ def _velocity(name: str, value: Any) -> np.ndarray:
 
 
 def _axis(name: str, key: str, a: Any) -> np.ndarray:
-    """A 1-D strictly increasing finite axis of at least 2 points."""
+    """A 1-D strictly increasing finite axis of at least 2 points, within +-MAX_EXTENT m (t: +-MAX_TIME s)."""
     a = np.ascontiguousarray(as_real_array(name, a, f"array '{key}'", finite=False))
     if a.ndim != 1 or a.size < 2 or not np.all(np.isfinite(a)) or not np.all(np.diff(a) > 0):
         raise ConfigError(name, f"array '{key}' must be 1-D, finite, strictly increasing, "
                           f"with at least 2 points (got shape {a.shape})")
-    check_range(name, a, -MAX_EXTENT, MAX_EXTENT, f"(array '{key}', m or s)")
+    bound = MAX_TIME if key == "t" else MAX_EXTENT
+    check_range(name, a, -bound, bound, f"(axis '{key}', {'s' if key == 't' else 'm'})")
     return a
 
 
-class GridFlow(Flow):
-    """Gridded flow: trilinear in space, linear in time.
+# where a point lies outside axis k: (k, 0) before its first node, (k, 1) beyond its last
+_BEYOND = {(0, 0): "before its first time", (0, 1): "after its last time", (1, 0): "south of it",
+           (1, 1): "north of it", (2, 0): "west of it", (2, 1): "east of it", (3, 1): "deeper than its deepest level"}
+_MISSING = 9                    # status of a point whose cell has a missing value (NaN: land, below the sea floor)
 
-    Axes ``xi, eta, zeta`` (m, NED) and optionally ``t`` (s) are 1-D strictly
-    increasing (not necessarily evenly spaced); ``V`` is (nt, nxi, neta, nzeta, 3)
-    with ``t``, or (nxi, neta, nzeta, 3) for a steady field, m/s NED. The gradient is
-    the exact derivative of the trilinear interpolant in each cell (so it jumps across
-    cell faces), and dVdt the exact derivative of the linear-in-time interpolant.
-    Outside the grid (in space or time) each coordinate is clamped to the boundary:
-    the velocity is the boundary value and the derivative along a clamped coordinate
-    is zero (the exact derivative of the clamped interpolant).
+
+class GridInterpolant:
+    """A gridded field of C components, linear along each of the axes t, xi, eta, zeta (quadrilinear), with
+    the exact derivatives of that interpolant (constant within a cell, jumping across cell faces).
+
+    Axes ``xi, eta, zeta`` (m, NED) and optionally ``t`` (s) 1-D strictly increasing (not necessarily evenly
+    spaced); ``F`` is (nt, nxi, neta, nzeta, C) with ``t``, or (nxi, neta, nzeta, C) for a steady field. NaN
+    entries are missing values (land, below the sea floor). Above the shallowest level (zeta < zeta[0]: the
+    surface layer up to the surface, and the hull of a surfacing glider) the field is held at that level, its
+    zeta-derivative zero; a steady field holds at every time. Anywhere else outside the axes, or in a cell with
+    a missing value at one of its 16 corners, sampling raises OutsideDomain (one line naming ``name``).
     """
 
-    def __init__(self, xi, eta, zeta, V, t=None, name: str = "flow"):
+    def __init__(self, xi, eta, zeta, F, t=None, name: str = "flow"):
+        self.name = name
         self.xi, self.eta, self.zeta = (_axis(name, k, a) for k, a in (("xi", xi), ("eta", eta), ("zeta", zeta)))
         nxi, neta, nzeta = len(self.xi), len(self.eta), len(self.zeta)
-        V = as_real_array(name, V, "array 'V'")
-        if t is None:
-            if V.shape != (nxi, neta, nzeta, 3):
-                raise ConfigError(name, f"array 'V' must have shape (nxi, neta, nzeta, 3) = "
-                                  f"{(nxi, neta, nzeta, 3)} when there is no 't', got {V.shape}")
+        F = as_real_array(name, F, "the field", finite=False)
+        steady = t is None
+        if steady:
             self.t = np.array([0.0, 1.0])   # a steady field: both time corners read the one slice
-            t_stride = 0
+            shape = (nxi, neta, nzeta)
         else:
             self.t = _axis(name, "t", t)
-            if V.shape != (len(self.t), nxi, neta, nzeta, 3):
-                raise ConfigError(name, f"array 'V' must have shape (nt, nxi, neta, nzeta, 3) = "
-                                  f"{(len(self.t), nxi, neta, nzeta, 3)}, got {V.shape}")
-            t_stride = nxi * neta * nzeta
-        if not np.all(np.isfinite(V)):
-            raise ConfigError(name, "array 'V' contains non-finite values")
-        check_range(name, V, -MAX_SPEED, MAX_SPEED, "m/s (array 'V')")
-        self.V = V
-        self._axes = (self.t, self.xi, self.eta, self.zeta)
-        self._V_flat = V.reshape(-1, 3)
-        self._stride = np.array([t_stride, neta * nzeta, nzeta, 1])   # in rows of _V_flat
+            shape = (len(self.t), nxi, neta, nzeta)
+        if F.ndim != len(shape) + 1 or F.shape[:-1] != shape:
+            raise ConfigError(name, f"the field must have shape {'(nxi, neta, nzeta, C)' if steady else '(nt, nxi, neta, nzeta, C)'}"
+                              f" = {shape + ('C',)}, got {F.shape}")
+        if np.isinf(F).any():
+            raise ConfigError(name, "the field contains infinite values")
+        self.F = F
+        self.axes = (self.t, self.xi, self.eta, self.zeta)
+        self._F_flat = np.ascontiguousarray(F.reshape(-1, F.shape[-1]))
+        self._stride = np.array([0 if steady else nxi * neta * nzeta, neta * nzeta, nzeta, 1])   # rows of _F_flat
+        self._clamp = np.array([[steady, steady], [False, False], [False, False], [True, False]])
 
-    @classmethod
-    def from_file(cls, path: str | Path, name: str = "flow") -> "GridFlow":
-        """Read an ``.npz`` with arrays xi, eta, zeta, V and optional t."""
-        allowed = ("xi", "eta", "zeta", "t", "V")
-        size = Path(path).stat().st_size
-        if size > MAX_GRID_BYTES:
-            raise ConfigError(name, f"grid file {str(path)!r}: {size} bytes, more than the {MAX_GRID_BYTES} allowed")
-        try:
-            data = np.load(path, allow_pickle=False)
-            if not isinstance(data, np.lib.npyio.NpzFile):
-                raise ValueError("not an .npz archive of named arrays")
-            with data:
-                unpacked = sum(info.file_size for info in data.zip.infolist())
-                if unpacked > MAX_GRID_BYTES:
-                    raise ValueError(f"{unpacked} bytes uncompressed, more than the {MAX_GRID_BYTES} allowed")
-                arrays = {k: data[k] for k in data.files}
-        except (OSError, ValueError, EOFError, KeyError, zipfile.BadZipFile, zlib.error) as e:
-            reason = str(e).splitlines()[0] if str(e) else type(e).__name__
-            raise ConfigError(name, f"cannot read grid file {str(path)!r}: {reason}") from None
-        for k in arrays:
-            if k not in allowed:
-                raise ConfigError(name, f"{path}: unknown array {k!r} (allowed: {', '.join(allowed)})")
-        for k in ("xi", "eta", "zeta", "V"):
-            if k not in arrays:
-                raise ConfigError(name, f"{path}: array {k!r} missing (needs xi, eta, zeta, V; t optional)")
-        points = int(np.prod([arrays[k].size for k in ("xi", "eta", "zeta", "t") if k in arrays]))
-        if points > MAX_GRID_POINTS:
-            raise ConfigError(name, f"{path}: {points} grid nodes, more than the {MAX_GRID_POINTS} allowed")
-        return cls(**arrays, name=name)
-
-    def sample(self, X, t) -> FlowSample:
+    def __call__(self, X: np.ndarray, t) -> np.ndarray:
+        """(N, 5, C): the field and its derivatives d/dt, d/dxi, d/deta, d/dzeta at points X (N, 3) NED m,
+        time t s (one, or (N,)); OutsideDomain at a point outside the domain or with a missing value."""
         n = len(X)
         Q = np.empty((n, 4))                     # coordinates (t, xi, eta, zeta) per point
         Q[:, 0] = t
         Q[:, 1:] = X
-        R = np.empty((n, 5, 3))                  # V, dV/dt, dV/dxi, dV/deta, dV/dzeta
-        _quadrilinear(Q, self._axes, self._V_flat, self._stride, R)
-        return FlowSample(R[:, 0], R[:, 1], R[:, 2:].transpose(0, 2, 1))  # G_ij = dV_i/dX_j
+        R = np.empty((n, 5, self._F_flat.shape[1]))
+        status = np.zeros(n, dtype=np.int64)
+        _quadrilinear(Q, self.axes, self._F_flat, self._stride, self._clamp, R, status)
+        if status.any():
+            self._refuse(Q, status)
+        return R
+
+    def _refuse(self, Q: np.ndarray, status: np.ndarray):
+        k = int(np.argmax(status != 0))
+        s, q = int(status[k]), Q[k]
+        where = (f"at t = {q[0]:.3f} s the glider at [xi, eta, zeta] = "
+                 f"[{q[1]:.6g}, {q[2]:.6g}, {q[3]:.6g}] m (NED)")
+        if s == _MISSING:
+            raise OutsideDomain(f"{self.name}: {where} is in a cell where the file has no value (a missing value: "
+                                f"land or below the sea floor); the simulation is stopped")
+        axis, end = divmod(s - 1, 2)
+        a = self.axes[axis]
+        label = ("t", "xi (north)", "eta (east)", "zeta (down)")[axis]
+        raise OutsideDomain(f"{self.name}: {where} is outside the file's domain, {_BEYOND[axis, end]} "
+                            f"({label} spans [{a[0]:.6g}, {a[-1]:.6g}] {'s' if axis == 0 else 'm'}); "
+                            f"the simulation is stopped")
 
 
 @njit
-def _quadrilinear(Q, axes, V_flat, stride, R):
+def _quadrilinear(Q, axes, F_flat, stride, clamp, R, status):
     """The interpolant (linear along each of the 4 axes t, xi, eta, zeta) at points Q (N,4) and its
-    derivatives along the axes: R[n] = [V, dV/dt, dV/dxi, dV/deta, dV/dzeta] (5,3)."""
+    derivatives along the axes: R[n] = [F, dF/dt, dF/dxi, dF/deta, dF/dzeta] (5,C). Where axis k clamps
+    (clamp[k, 0] before its first node, clamp[k, 1] beyond its last) the coordinate is held at the node and
+    its derivative is zero; where it does not, status[n] = 1 + 2k + end; a non-finite result (a missing
+    value at a corner) gives status[n] = 9. A non-finite point (a blown-up state) gives NaN, status 0."""
     s, d = np.empty(4), np.empty(4)
     for n in range(Q.shape[0]):
+        if not np.all(np.isfinite(Q[n])):
+            R[n] = np.nan
+            continue
         base = 0
         for k in range(4):
             a = axes[k]
             i = min(max(np.searchsorted(a, Q[n, k], side="right") - 1, 0), len(a) - 2)   # the cell
             q = min(max(Q[n, k], a[0]), a[-1])                         # clamped to the grid
+            if q != Q[n, k] and status[n] == 0:
+                end = 0 if Q[n, k] < a[0] else 1
+                if not clamp[k, end]:
+                    status[n] = 1 + 2 * k + end
             inv_h = 1.0 / (a[i + 1] - a[i])
             s[k] = (q - a[i]) * inv_h                                  # position within the cell, 0..1
             d[k] = inv_h if q == Q[n, k] else 0.0                      # d s / d coordinate, 0 where clamped
@@ -365,8 +368,28 @@ def _quadrilinear(Q, axes, V_flat, stride, R):
                         w *= d[k] if o else -d[k]
                     else:
                         w *= s[k] if o else 1.0 - s[k]
-                for j in range(3):
-                    R[n, out, j] += w * V_flat[row, j]
+                for j in range(F_flat.shape[1]):
+                    R[n, out, j] += w * F_flat[row, j]
+        if status[n] == 0 and not np.all(np.isfinite(R[n])):
+            status[n] = 9
+
+
+class GridFlow(Flow):
+    """Gridded flow V (NED, m/s), quadrilinear (GridInterpolant, its domain rules) with the interpolant's
+    exact gradient G_ij = dV_i/dX_j and time derivative; ``V`` is (nt, nxi, neta, nzeta, 3) with ``t`` or
+    (nxi, neta, nzeta, 3) steady. Built from a CF NetCDF file by ``make_flow({type: netcdf, ...})``."""
+
+    def __init__(self, xi, eta, zeta, V, t=None, name: str = "flow"):
+        self.interpolant = GridInterpolant(xi, eta, zeta, V, t, name)
+        if self.interpolant.F.shape[-1] != 3:
+            raise ConfigError(name, f"the velocity must have 3 components (NED), got {self.interpolant.F.shape[-1]}")
+        check_range(name, self.interpolant.F, -MAX_SPEED, MAX_SPEED, "m/s (the velocity)")
+        self.t, self.xi, self.eta, self.zeta = self.interpolant.axes
+        self.V = self.interpolant.F
+
+    def sample(self, X, t) -> FlowSample:
+        R = self.interpolant(X, t)
+        return FlowSample(R[:, 0], R[:, 1], R[:, 2:].transpose(0, 2, 1))  # G_ij = dV_i/dX_j
 
 
 # ---------------------------------------------------------------- construction from a spec
@@ -379,12 +402,12 @@ _TYPES = {
     "stagnation": (StagnationFlow, ("a",), ()),
     "vortex": (VortexFlow, ("circulation", "core_radius"), ("center",)),
     "sum": (SumFlow, ("flows",), ()),
-    "grid": (GridFlow, ("file",), ()),
+    "netcdf": (GridFlow, ("file",), ("origin", "time_origin", "variables")),
 }
 
 
 def make_flow(spec: Mapping[str, Any], base_dir: Path | None = None) -> Flow:
-    """Build a flow from ``{type: ..., **params}``; a grid ``file`` is relative to ``base_dir``
+    """Build a flow from ``{type: ..., **params}``; a NetCDF ``file`` is relative to ``base_dir``
     (default: the working directory). Raises ConfigError naming the offending key."""
     return _build(spec, base_dir, "flow")
 
@@ -419,19 +442,8 @@ def _build(spec: Any, base_dir: Path | None, name: str) -> Flow:
         if not isinstance(flows, list):
             raise ConfigError(f"{name}.flows", f"must be a non-empty list of flow specs, got {flows!r}")
         return cls([_build(s, base_dir, f"{name}.flows[{i}]") for i, s in enumerate(flows)], name)
-    if kind == "grid":
-        return cls.from_file(_grid_path(params["file"], base_dir, f"{name}.file"), f"{name}.file")
+    if kind == "netcdf":
+        from glider_sim.oceandata import read_current      # xarray is imported only for a NetCDF file
+        grid = read_current(spec, base_dir, name)
+        return cls(grid.xi, grid.eta, grid.zeta, grid.fields["V"], grid.t, f"{name}.file")
     return cls(**params, name=name)
-
-
-def _grid_path(file: Any, base_dir: Path | None, name: str) -> Path:
-    if not isinstance(file, str) or not file:
-        raise ConfigError(name, f"must be a file name (.npz), got {file!r}")
-    path = Path(file)
-    if not path.is_absolute() and base_dir is not None:
-        path = Path(base_dir) / path
-    if path.suffix != ".npz":
-        raise ConfigError(name, f"{str(path)!r}: only .npz grids are supported (NetCDF would need xarray)")
-    if not path.is_file():
-        raise ConfigError(name, f"grid file {str(path)!r} not found")
-    return path

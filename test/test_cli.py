@@ -110,9 +110,9 @@ import io
 import os
 
 from glider_sim.apps import bringup, cli
+from glider_sim.oceandata import write_netcdf
 
 DEFAULT = share_dir() / "config" / "scenarios" / "default.yaml"
-GRID = share_dir() / "config" / "flows" / "eddy_grid.npz"
 
 
 def in_process(main, *args):
@@ -140,12 +140,13 @@ def refused(tmp_path, scenario, key, *words, command="run", extra=()):
     return lines[0]
 
 
-def npz(tmp_path, **arrays):
-    ax = np.array([0.0, 100.0, 200.0])
-    values = {"xi": ax, "eta": ax, "zeta": ax, "V": np.zeros((3, 3, 3, 3)), **arrays}
-    path = tmp_path / "g.npz"
-    np.savez(path, **values)
-    return {"type": "grid", "file": str(path)}
+def netcdf(tmp_path, zeta=(0.0, 100.0, 200.0), V=0.1, units="m s-1"):
+    """A steady projected-grid current file (x, y within +-1 km), uniform V (m/s, north)."""
+    ax = np.array([-1000.0, 0.0, 1000.0])
+    path = tmp_path / "g.nc"
+    write_netcdf(path, ax, ax, zeta, np.zeros((3, 3, len(zeta), 3)) + [V, 0.0, 0.0],
+                 units={"vo": units})
+    return {"type": "netcdf", "file": str(path)}
 
 
 @pytest.mark.parametrize("change, key, words", [
@@ -190,29 +191,31 @@ def test_the_mission_and_estimator_blocks_are_checked_by_commands_that_do_not_ru
 
 
 @pytest.mark.parametrize("grid, words", [
-    ("complex", ["array 'V' must hold real numbers", "complex"]),
-    ("strings", ["array 'xi' must hold real numbers"]),
-    ("truncated", ["cannot read grid file", "zip"]),
-    ("empty", ["cannot read grid file"]),
-    ("npy", ["not an .npz archive"]),
-    ("fast", ["[-10, 10] m/s (array 'V')"]),
+    ("missing", ["NetCDF file", "not found"]),
+    ("empty", ["cannot read NetCDF file"]),
+    ("truncated", ["cannot read NetCDF file"]),
+    ("units", ["variable 'vo' (northward) has units 'km h-1', expected m s-1"]),
+    ("fast", ["[-10, 10] m/s (the velocity)"]),
+    ("unmonotonic", ["axis 'depth' must be finite and strictly monotonic"]),
 ])
-def test_bad_grids_are_refused_naming_flow_file(tmp_path, grid, words):
-    if grid == "complex":
-        flow = npz(tmp_path, V=np.zeros((3, 3, 3, 3)) + 1j)
-    elif grid == "strings":
-        flow = npz(tmp_path, xi=np.array(["a", "b", "c"]))
-    elif grid == "fast":
-        flow = npz(tmp_path, V=np.full((3, 3, 3, 3), 50.0))
-    else:
-        path = tmp_path / "g.npz"
-        if grid == "npy":
-            np.save(tmp_path / "g.npy", np.zeros(3))
-            (tmp_path / "g.npy").rename(path)
-        else:
-            path.write_bytes(GRID.read_bytes()[:300] if grid == "truncated" else b"")
-        flow = {"type": "grid", "file": str(path)}
+def test_bad_netcdf_files_are_refused_naming_flow_file(tmp_path, grid, words):
+    flow = netcdf(tmp_path, V=50.0 if grid == "fast" else 0.1, units="km h-1" if grid == "units" else "m s-1",
+                  zeta=(0.0, 200.0, 100.0) if grid == "unmonotonic" else (0.0, 100.0, 200.0))
+    path = tmp_path / "g.nc"
+    if grid == "missing":
+        path.unlink()
+    elif grid in ("empty", "truncated"):
+        path.write_bytes(path.read_bytes()[:300] if grid == "truncated" else b"")
     refused(tmp_path, scenario_file(tmp_path, flow=flow), "flow.file", *words)
+
+
+def test_a_glider_leaving_the_netcdf_domain_stops_in_one_line_with_exit_1(tmp_path):
+    out = tmp_path / "out.csv"
+    code, lines = in_process(cli.main, "run", scenario_file(tmp_path, flow=netcdf(tmp_path, zeta=(0.0, 1.0))),
+                             "--out", out)
+    assert code == 1 and len(lines) == 1, lines
+    assert lines[0].startswith("glider-sim: error: flow.file: at t = ") and "deeper than its deepest level" in lines[0]
+    assert not out.exists()
 
 
 def test_a_bad_value_in_the_vehicle_file_names_the_file_and_the_key(tmp_path):

@@ -31,6 +31,7 @@ from glider_sim.model import M_B, MU, OMEGA, POS, QUAT, R_PX
 from glider_sim.errors import ConfigError
 from glider_sim.params import GliderParams
 from glider_sim.headless import run_scenario
+from glider_sim.oceandata import write_netcdf
 from glider_sim.scenario import parse_scenario
 from glider_sim.simulation import Measurement, Simulation
 
@@ -153,9 +154,9 @@ def sign_change(tmp_path_factory):
     U = 0.1 + 0.005 * np.minimum(zeta, 50.0) - 0.005 * np.maximum(zeta - 50.0, 0.0)
     V = np.zeros((2, 2, 3, 3))
     V[..., 0] = U
-    path = tmp_path_factory.mktemp("flow") / "jet.npz"
-    np.savez(path, xi=[-1e5, 1e5], eta=[-1e5, 1e5], zeta=zeta, V=V)
-    return fly(mission({"type": "grid", "file": str(path)}, 760.0, seed=5))
+    path = tmp_path_factory.mktemp("flow") / "jet.nc"
+    write_netcdf(path, [-1e5, 1e5], [-1e5, 1e5], zeta, V)
+    return fly(mission({"type": "netcdf", "file": str(path)}, 760.0, seed=5))
 
 
 # the filter runs, once each: a calibrated vehicle (no nuisance parameters), and the default set

@@ -1,5 +1,6 @@
 """Flow library (MODEL.md section 4): values, gradients and time derivatives against
-central finite differences, incompressibility, the grid interpolant, and validation."""
+central finite differences, incompressibility, the grid interpolant, and validation
+(the NetCDF reader itself: test_oceandata.py)."""
 import math
 import runpy
 from pathlib import Path
@@ -8,7 +9,8 @@ import numpy as np
 import pytest
 
 from glider_sim.flow import FlowSample, GridFlow, load_flow, make_flow
-from glider_sim.errors import ConfigError
+from glider_sim.errors import ConfigError, OutsideDomain
+from glider_sim.oceandata import read_current, read_water
 
 ROOT = Path(__file__).resolve().parent.parent
 FLOWS = ROOT / "config" / "flows"
@@ -207,31 +209,35 @@ def test_grid_gradient_and_time_derivative_match_finite_differences():
     assert np.abs(s.G).max() > 1e-5 and np.abs(s.dVdt).max() > 1e-7   # the checks are not vacuous
 
 
-def test_grid_clamps_outside_the_grid():
+def test_grid_stops_outside_its_domain_and_holds_its_top_level_to_the_surface():
     flow = load_flow(FLOWS / "eddy_grid.yaml")
-    X_in = np.array([[4999.9, -4999.9, 199.9], [-200.0, 300.0, 0.0]])
-    X_out = np.array([[9000.0, -7000.0, 500.0], [-200.0, 300.0, -50.0]])   # beyond xi, eta, zeta / above zeta = 0
-    X_edge = np.array([[5000.0, -5000.0, 200.0], [-200.0, 300.0, 0.0]])
-    for t in (-3600.0, 90000.0):                                          # before and after the time axis
-        t_edge = min(max(t, flow.t[0]), flow.t[-1])
-        s_out, s_edge = flow.sample(X_out, t), flow.sample(X_edge, t_edge)
-        np.testing.assert_allclose(s_out.V, s_edge.V, rtol=0, atol=1e-15)
-        np.testing.assert_array_equal(s_out.dVdt, 0.0)
-        np.testing.assert_array_equal(s_out.G[0], 0.0)                    # clamped along all three axes
-        np.testing.assert_array_equal(s_out.G[1][:, 2], 0.0)              # clamped along zeta only
-        np.testing.assert_allclose(s_out.G[1][:, :2], fd_gradient(flow, X_out, t, 1.0)[1][:, :2], rtol=0, atol=1e-13)
-    s_in = flow.sample(X_in, 40000.0)
-    assert np.all(np.isfinite(s_in.G)) and np.abs(s_in.G[0]).max() > 0
+    X_edge = np.array([[5000.0 - 1e-6, -5000.0 + 1e-6, 200.0], [-200.0, 300.0, 0.0]])
+    assert np.all(np.isfinite(flow.sample(X_edge, 86400.0).G))
+    for X, t, where in [([[5001.0, 0.0, 10.0]], 0.0, "north of it"), ([[0.0, -5001.0, 10.0]], 0.0, "west of it"),
+                        ([[0.0, 0.0, 200.1]], 0.0, "deeper than its deepest level"),
+                        ([[0.0, 0.0, 10.0]], -1.0, "before its first time"),
+                        ([[0.0, 0.0, 10.0]], 86401.0, "after its last time")]:
+        with pytest.raises(OutsideDomain, match=where):
+            flow.sample(np.array(X), t)
+    above, top = flow.sample(np.array([[-200.0, 300.0, -0.2]]), 4e4), flow.sample(np.array([[-200.0, 300.0, 0.0]]), 4e4)
+    np.testing.assert_array_equal(above.V, top.V)
+    np.testing.assert_array_equal(above.G[0][:, 2], 0.0)                 # held above zeta = 0: no vertical gradient
+    np.testing.assert_array_equal(above.G[0][:, :2], top.G[0][:, :2])
 
 
 def test_sample_grid_file_is_small_and_regenerates_identically():
-    path = FLOWS / "eddy_grid.npz"
+    path = FLOWS / "eddy_grid.nc"
     assert path.stat().st_size < 1_000_000
     arrays = runpy.run_path(str(ROOT / "scripts" / "make_sample_grid.py"))["eddy_grid"]()
-    with np.load(path) as stored:
-        assert sorted(stored.files) == sorted(arrays)
-        for k in arrays:
-            np.testing.assert_array_equal(stored[k], arrays[k])
+    spec = {"file": str(path), "origin": [43.0, 7.5]}
+    current, water = read_current(spec), read_water(spec)
+    for k in ("xi", "eta"):     # through the projection and back: a latitude's last bit at 43 deg is 1.1e-9 m
+        np.testing.assert_allclose(getattr(current, k), arrays[k], rtol=0, atol=2e-9)
+    for k in ("zeta", "t"):
+        np.testing.assert_array_equal(getattr(current, k), arrays[k])
+    np.testing.assert_array_equal(current.fields["V"], arrays["V"])
+    np.testing.assert_array_equal(water.fields["temperature"], arrays["temperature"])
+    np.testing.assert_array_equal(water.fields["salinity"], arrays["salinity"])
     V = arrays["V"]
     assert V.shape == (5, 21, 21, 11, 3) and np.all(V[..., 2] == 0)
     speed = np.linalg.norm(V[..., :2] - V[:, :1, :1, :, :2], axis=-1)   # relative to the far corner (background)
@@ -244,7 +250,9 @@ def test_sample_grid_file_is_small_and_regenerates_identically():
 
 @pytest.mark.parametrize("name", ["uniform", "tidal", "shear", "stagnation", "vortex", "eddy_grid"])
 def test_yaml_snippets_load(name):
-    s = load_flow(FLOWS / f"{name}.yaml").sample(points(3), 0.0)
+    X = points(3)
+    X[:, 2] = np.abs(X[:, 2]) / 20.0                 # within the sample grid's 200 m
+    s = load_flow(FLOWS / f"{name}.yaml").sample(X, 0.0)
     assert np.all(np.isfinite(s.V)) and np.all(np.isfinite(s.G))
 
 
@@ -257,7 +265,7 @@ def test_shear_snippet_is_vertical_shear():
 
 
 def test_grid_file_relative_to_base_dir():
-    flow = make_flow({"type": "grid", "file": "flows/eddy_grid.npz"}, base_dir=ROOT / "config")
+    flow = make_flow({"type": "netcdf", "file": "flows/eddy_grid.nc", "origin": [43.0, 7.5]}, base_dir=ROOT / "config")
     assert isinstance(flow, GridFlow)
 
 
@@ -266,8 +274,9 @@ U0 = {"type": "uniform", "V": [0.0, 0.0, 0.0]}
 
 @pytest.mark.parametrize("spec, field, text", [
     ([1, 2], "flow", "mapping"),
-    ({"V": [0, 0, 0]}, "flow.type", "uniform, tidal, linear, stagnation, vortex, sum, grid"),
-    ({"type": "whirlpool"}, "flow.type", "uniform, tidal, linear, stagnation, vortex, sum, grid"),
+    ({"V": [0, 0, 0]}, "flow.type", "uniform, tidal, linear, stagnation, vortex, sum, netcdf"),
+    ({"type": "whirlpool"}, "flow.type", "uniform, tidal, linear, stagnation, vortex, sum, netcdf"),
+    ({"type": "grid", "file": "eddy_grid.npz"}, "flow.type", "unknown flow type 'grid'"),
     ({"type": ["uniform"]}, "flow.type", "unknown flow type"),
     ({"type": "uniform", "V": [0, 0, 0], "foo": 1}, "flow.foo", "allowed: type, V"),
     ({"type": "uniform"}, "flow.V", "required"),
@@ -287,9 +296,9 @@ U0 = {"type": "uniform", "V": [0.0, 0.0, 0.0]}
      "flow.flows[1].period", "> 0"),
     ({"type": "sum", "flows": [U0, {"type": "sum", "flows": [{"type": "vortx"}]}]},
      "flow.flows[1].flows[0].type", "unknown flow type"),
-    ({"type": "grid", "file": "no_such_grid.npz"}, "flow.file", "not found"),
-    ({"type": "grid", "file": "eddy.nc"}, "flow.file", ".npz"),
-    ({"type": "grid"}, "flow.file", "required"),
+    ({"type": "netcdf", "file": "no_such_grid.nc"}, "flow.file", "not found"),
+    ({"type": "netcdf", "file": ""}, "flow.file", "must be a NetCDF file name"),
+    ({"type": "netcdf"}, "flow.file", "required"),
 ])
 def test_validation_names_the_key(spec, field, text):
     with pytest.raises(ConfigError) as e:
@@ -298,28 +307,41 @@ def test_validation_names_the_key(spec, field, text):
     assert str(e.value).startswith(field + ":") and text in str(e.value)
 
 
-def write_grid(path, **overrides):
+def grid_arrays(**overrides):
     ax = np.array([0.0, 1.0, 2.0])
     arrays = {"xi": ax, "eta": ax, "zeta": ax, "t": np.array([0.0, 10.0]), "V": np.zeros((2, 3, 3, 3, 3))}
     arrays.update(overrides)
-    np.savez(path, **{k: v for k, v in arrays.items() if v is not None})
+    return arrays
 
 
 @pytest.mark.parametrize("overrides, text", [
     ({"xi": np.array([0.0, 2.0, 1.0])}, "'xi' must be 1-D, finite, strictly increasing"),
     ({"zeta": np.array([0.0])}, "'zeta' must be 1-D, finite, strictly increasing, with at least 2"),
     ({"t": np.array([0.0, np.nan])}, "'t' must be"),
-    ({"V": np.zeros((2, 3, 3, 3, 2))}, "shape (nt, nxi, neta, nzeta, 3)"),
-    ({"t": None}, "shape (nxi, neta, nzeta, 3)"),
-    ({"V": np.full((2, 3, 3, 3, 3), np.nan)}, "non-finite"),
-    ({"eta": None}, "'eta' missing"),
-    ({"depth": np.zeros(3)}, "unknown array 'depth'"),
+    ({"t": np.array([0.0, 2e9])}, "[-1e+09, 1e+09] (axis 't', s)"),
+    ({"eta": np.array([0.0, 1.0, 3e7])}, "[-2e+07, 2e+07] (axis 'eta', m)"),
+    ({"V": np.zeros((2, 3, 3, 3, 2))}, "the velocity must have 3 components"),
+    ({"t": None}, "shape (nxi, neta, nzeta, C)"),
+    ({"V": np.full((2, 3, 3, 3, 3), np.inf)}, "infinite"),
+    ({"V": np.zeros((2, 3, 3, 3, 3)) + 1j}, "the field must hold real numbers, got dtype complex"),
+    ({"xi": np.array(["a", "b", "c"])}, "array 'xi' must hold real numbers"),
+    ({"V": np.full((2, 3, 3, 3, 3), 11.0)}, "[-10, 10] m/s (the velocity)"),
 ])
-def test_bad_grid_file_is_refused(tmp_path, overrides, text):
-    write_grid(tmp_path / "g.npz", **overrides)
+def test_bad_grid_arrays_are_refused(overrides, text):
     with pytest.raises(ConfigError) as e:
-        make_flow({"type": "grid", "file": "g.npz"}, base_dir=tmp_path)
-    assert e.value.field == "flow.file" and text in str(e.value)
+        GridFlow(**grid_arrays(**overrides), name="flow.file")
+    assert e.value.field == "flow.file" and text in str(e.value) and "\n" not in str(e.value)
+
+
+def test_missing_values_are_refused_only_where_sampled():
+    V = np.zeros((2, 3, 3, 3, 3))
+    V[:, 2, 2, 2] = np.nan                           # one node: land, or below the sea floor
+    flow = GridFlow(**grid_arrays(V=V))
+    assert np.all(flow.sample(np.array([[0.5, 0.5, 0.5]]), 5.0).V == 0.0)
+    with pytest.raises(OutsideDomain, match="no value"):
+        flow.sample(np.array([[1.5, 1.5, 1.5]]), 5.0)
+    nan = flow.sample(np.array([[np.nan, 0.5, 0.5]]), 5.0)    # a blown-up state: NaN, for the integrator to report
+    assert np.isnan(nan.V).all()
 
 
 # ---------------------------------------------------------------- issue 14: physical flows, real grids
@@ -339,22 +361,6 @@ def test_flows_are_refused_beyond_physical_ranges(spec, field, text):
     with pytest.raises(ConfigError) as e:
         make_flow(spec)
     assert e.value.field == field and text in str(e.value)
-
-
-@pytest.mark.parametrize("write, text", [
-    (lambda p: write_grid(p, V=np.zeros((2, 3, 3, 3, 3)) + 1j), "array 'V' must hold real numbers, got dtype complex"),
-    (lambda p: write_grid(p, xi=np.array(["a", "b", "c"])), "array 'xi' must hold real numbers"),
-    (lambda p: write_grid(p, V=np.full((2, 3, 3, 3, 3), 11.0)), "[-10, 10] m/s (array 'V')"),
-    (lambda p: p.write_bytes(b""), "cannot read grid file"),
-    (lambda p: p.write_bytes((FLOWS / "eddy_grid.npz").read_bytes()[:1000]), "cannot read grid file"),
-    (lambda p: np.save(p.with_suffix(".npy"), np.zeros(3)) or p.with_suffix(".npy").rename(p), "not an .npz archive"),
-    (lambda p: np.savez(p, xi=np.array([0, 1], dtype=object)), "cannot read grid file"),
-])
-def test_unreadable_or_unreal_grids_are_refused_naming_flow_file(tmp_path, write, text):
-    write(tmp_path / "g.npz")
-    with pytest.raises(ConfigError) as e:
-        make_flow({"type": "grid", "file": "g.npz"}, base_dir=tmp_path)
-    assert e.value.field == "flow.file" and text in str(e.value) and "\n" not in str(e.value)
 
 
 def test_a_flow_file_names_itself_in_errors(tmp_path):

@@ -26,6 +26,7 @@ import numpy as np
 import yaml
 
 from glider_sim.apps import cli
+from glider_sim.oceandata import write_netcdf
 from glider_sim.params import GliderParams
 from glider_sim.share import share_dir
 
@@ -34,7 +35,7 @@ CORPUS = 600                     # mutations
 CASE_TIMEOUT = 30                # s of wall time per case: a hang fails the test
 BASE_DURATION = 10.0             # s simulated per base scenario
 SCENARIOS = sorted((share_dir() / "config" / "scenarios").glob("*.yaml"))
-GRID = share_dir() / "config" / "flows" / "eddy_grid.npz"
+GRID = share_dir() / "config" / "flows" / "eddy_grid.nc"
 
 NASTY = [math.nan, math.inf, -math.inf, 1e308, -1e308, 1e-320, 0, -1, -1e6, 1e6, 1e20, "x", None, True,
          [1, 2], {"a": 1}, "", 3.5, -0.25]
@@ -174,31 +175,21 @@ def mutate(rng: random.Random, name: str, doc: dict, tmp: Path, index: int):
                 "list": b"- 1\n- 2\n"}[form]
         what += f" {form}"
     elif kind == "grid":
-        grid = tmp / f"grid{index}.npz"
-        form = rng.choice(["truncated", "empty", "strings", "complex", "npy", "missing_V", "nan", "shape"])
-        ax = np.array([0.0, 100.0, 200.0])
-        arrays = {"xi": ax, "eta": ax, "zeta": ax, "V": np.zeros((3, 3, 3, 3))}
+        grid = tmp / f"grid{index}.nc"
+        form = rng.choice(["truncated", "empty", "text", "units", "unmonotonic", "nan_axis", "nan_values",
+                           "small", "fast"])
+        ax = np.array([-300.0, 0.0, 300.0])
+        zeta = {"unmonotonic": [0.0, 200.0, 100.0], "nan_axis": [0.0, np.nan, 200.0],
+                "small": [0.0, 0.5, 1.0]}.get(form, [0.0, 100.0, 200.0])
+        V = np.zeros((3, 3, 3, 3)) + {"fast": 20.0, "nan_values": np.nan}.get(form, 0.1)
         if form == "truncated":
             raw = GRID.read_bytes()
             grid.write_bytes(raw[:rng.randrange(1, len(raw))])
-        elif form == "empty":
-            grid.write_bytes(b"")
-        elif form == "npy":
-            np.save(grid.with_suffix(".npy"), np.zeros(3))
-            grid.with_suffix(".npy").rename(grid)
+        elif form in ("empty", "text"):
+            grid.write_bytes(b"" if form == "empty" else b"xi,eta\n0,1\n")
         else:
-            if form == "strings":
-                arrays["xi"] = np.array(["a", "b", "c"])
-            elif form == "complex":
-                arrays["V"] = arrays["V"] + 1j
-            elif form == "missing_V":
-                del arrays["V"]
-            elif form == "nan":
-                arrays["eta"] = np.array([0.0, np.nan, 1.0])
-            elif form == "shape":
-                arrays["V"] = np.zeros((3, 3, 2, 3))
-            np.savez(grid, **arrays)
-        doc["flow"] = {"type": "grid", "file": str(grid)}
+            write_netcdf(grid, ax, ax, zeta, V, units={"uo": "knots"} if form == "units" else None)
+        doc["flow"] = {"type": "netcdf", "file": str(grid), **({"origin": [43.0, 7.5]} if form == "truncated" else {})}
         what += f" {form}"
     path = tmp / f"case{index}.yaml"
     path.write_bytes(data if data is not None else yaml.safe_dump(doc).encode())

@@ -1,4 +1,4 @@
-# Model comparison (docs/compare.md): the shipped gridded flow config/flows/eddy_grid.npz
+# Model comparison (docs/compare.md): the shipped ocean-model file config/flows/eddy_grid.nc
 # (scripts/make_sample_grid.py): a cyclonic mesoscale eddy (0.3 m/s at 2 km radius, decaying
 # with depth) drifting west, in a sheared background current. The dive stays within the
 # grid's 200 m depth (it reaches about 190 m).
