@@ -72,7 +72,8 @@ def score(record: FlightRecord, w: np.ndarray, pitch: np.ndarray | None = None,
     ``sample_mask(record)`` (and ``mask``, if given, e.g. an evaluation subset):
     ``{"dive": M, "climb": M, "all": M, "legs": [{"kind", "t0", "t1", **M}, ...]}`` with
     M = ``{"n", "w_rms_cm_s", "w_bias_cm_s", "pitch_rms_deg", "depth_rms_m"}`` (bias: model - log;
-    w against the log's 60 s running mean; pitch and depth None when not given)."""
+    w against the log's 60 s running mean; pitch and depth None when not given), and with a depth
+    ``"max_depth_m": {"log", "model"}`` over the whole record."""
     keep = sample_mask(record) if mask is None else sample_mask(record) & mask
     dw = np.asarray(w, dtype=float) - measured_w(record)[1]
     keep &= np.isfinite(dw)
@@ -87,4 +88,6 @@ def score(record: FlightRecord, w: np.ndarray, pitch: np.ndarray | None = None,
             on_leg[leg.start:leg.stop] = True
             legs.append({"kind": leg.kind, "t0": leg.t0, "t1": leg.t1, **_metrics(keep & on_leg, dw, dpitch, ddepth)})
     result["legs"] = legs
+    if depth is not None:
+        result["max_depth_m"] = {"log": float(record.depth.max()), "model": float(np.nanmax(depth))}
     return result

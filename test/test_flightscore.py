@@ -74,6 +74,7 @@ def test_score_of_an_offset_model(ammonite):
     assert [(leg["kind"], leg["t0"], leg["t1"]) for leg in result["legs"]] == \
         [(leg.kind, leg.t0, leg.t1) for leg in ammonite.legs if leg.kind != "surface"]
     assert result["dive"]["n"] + result["climb"]["n"] == result["all"]["n"] == sample_mask(ammonite).sum()
+    assert result["max_depth_m"]["model"] == pytest.approx(result["max_depth_m"]["log"] - 2.0)
 
 
 def test_score_without_pitch_or_depth_and_on_a_subset(ammonite):
@@ -82,5 +83,6 @@ def test_score_without_pitch_or_depth_and_on_a_subset(ammonite):
     shallow = score(ammonite, model, mask=ammonite.depth <= 300.0)
     assert shallow["all"]["w_bias_cm_s"] == pytest.approx(-1.0)
     assert shallow["dive"]["pitch_rms_deg"] is None and shallow["climb"]["depth_rms_m"] is None
+    assert "max_depth_m" not in shallow
     both = score(ammonite, model)["all"]
     assert 1.0 < both["w_rms_cm_s"] < 2.0                    # a mix of the 1 and 2 cm/s errors
