@@ -8,8 +8,8 @@ import pytest
 
 from glider_sim import flightscore
 from glider_sim.errors import ConfigError
-from glider_sim.slocum import (bar_to_pa, cc_to_m3, ddmm_to_degrees, inches_to_m, read_flight, shipped_log,
-                               siemens_per_m_to_ms_per_cm)
+from glider_sim.slocum import (bar_to_pa, cc_to_m3, ddmm_to_degrees, inches_to_m, pump_runs, read_flight,
+                               segment, shipped_log, siemens_per_m_to_ms_per_cm)
 
 DATA = shipped_log().parent
 
@@ -123,6 +123,28 @@ def test_attitude_in_ned_frd(ammonite):
     assert np.all((ammonite.heading >= -np.pi) & (ammonite.heading < np.pi))
     # |roll| small in a straight glide
     assert np.abs(np.median(ammonite.roll[scored_on(ammonite, "dive")])) < np.radians(15)
+
+
+def test_a_shallow_glider_with_many_yos_is_cut_at_its_inflections():
+    """Three yos between 5 and 40 m at 0.2 m/s after 2 min at the surface, 1 m surface waves, then up."""
+    t = np.arange(0.0, 2400.0, 4.0)
+    saw = 22.5 - 17.5 * np.cos(np.pi * np.clip(t - 120.0, 0.0, None) / 175.0)     # 5 <-> 40 m every 175 s
+    depth = np.where(t < 120.0, 0.5 + 0.5 * np.sin(t), saw)
+    depth = np.where(t > 120.0 + 6 * 175.0, np.maximum(0.3, 5.0 - 0.2 * (t - 120.0 - 6 * 175.0)), depth)
+    legs = segment(t, depth)
+    assert [leg.kind for leg in legs] == ["surface"] + ["dive", "climb"] * 3 + ["surface"]
+    bottoms = [leg.t1 for leg in legs if leg.kind == "dive"]
+    assert bottoms == pytest.approx([120.0 + 175.0 * k for k in (1, 3, 5)], abs=4.0)   # to one cycle
+    assert [leg.start for leg in legs[1:]] == [leg.stop for leg in legs[:-1]]        # contiguous
+
+
+def test_a_seawater_pump_run():
+    """A shallow Slocum's pump: +230 cc in ~7 s (32 cc/s) with 1 cc sensor noise is one run."""
+    rng = np.random.default_rng(0)
+    t = np.arange(0.0, 200.0, 4.0)
+    volume = cc_to_m3(np.clip((t - 100.0) * 32.0, 0.0, 230.0) - 115.0 + rng.normal(0.0, 1.0, t.size))
+    (start, end), = pump_runs(t, volume)
+    assert (start, end) == (100.0, 108.0)                   # the cycles bracketing 100-107 s
 
 
 # ------------------------------------------------------------------ small logs made from ammonite
