@@ -308,15 +308,13 @@ class GridInterpolant:
         Q[:, 0] = t
         Q[:, 1:] = X
         R = np.empty((n, 5, self._F_flat.shape[1]))
-        status = np.zeros(n, dtype=np.int64)
-        _quadrilinear(Q, self.axes, self._F_flat, self._stride, self._clamp, R, status)
-        if status.any():
-            self._refuse(Q, status)
+        k, status = _quadrilinear(Q, self.axes, self._F_flat, self._stride, self._clamp, R)
+        if status:
+            self._refuse(Q[k], status)
         return R
 
-    def _refuse(self, Q: np.ndarray, status: np.ndarray):
-        k = int(np.argmax(status != 0))
-        s, q = int(status[k]), Q[k]
+    def _refuse(self, q: np.ndarray, s: int):
+        """OutsideDomain for the point q = (t, xi, eta, zeta) of status s (_quadrilinear)."""
         where = (f"at t = {q[0]:.3f} s the glider at [xi, eta, zeta] = "
                  f"[{q[1]:.6g}, {q[2]:.6g}, {q[3]:.6g}] m (NED)")
         if s == _MISSING:
@@ -331,15 +329,18 @@ class GridInterpolant:
 
 
 @njit
-def _quadrilinear(Q, axes, F_flat, stride, clamp, R, status):
+def _quadrilinear(Q, axes, F_flat, stride, clamp, R):
     """The interpolant (linear along each of the 4 axes t, xi, eta, zeta) at points Q (N,4) and its
     derivatives along the axes: R[n] = [F, dF/dt, dF/dxi, dF/deta, dF/dzeta] (5,C). Where axis k clamps
     (clamp[k, 0] before its first node, clamp[k, 1] beyond its last) the coordinate is held at the node and
-    its derivative is zero; where it does not, status[n] = 1 + 2k + end; a non-finite result (a missing
-    value at a corner) gives status[n] = 9. A non-finite point (a blown-up state) gives NaN, status 0."""
+    its derivative is zero. Returns (n, status) of the first point outside the domain, status = 1 + 2k + end
+    outside axis k where it does not clamp, 9 for a non-finite result (a missing value at a corner); (0, 0)
+    when all are inside. A non-finite point (a blown-up state) gives NaN, inside."""
     s, d = np.empty(4), np.empty(4)
+    status = 0
     for n in range(Q.shape[0]):
-        if not np.all(np.isfinite(Q[n])):
+        if not (math.isfinite(Q[n, 0]) and math.isfinite(Q[n, 1]) and math.isfinite(Q[n, 2])
+                and math.isfinite(Q[n, 3])):
             R[n] = np.nan
             continue
         base = 0
@@ -347,10 +348,10 @@ def _quadrilinear(Q, axes, F_flat, stride, clamp, R, status):
             a = axes[k]
             i = min(max(np.searchsorted(a, Q[n, k], side="right") - 1, 0), len(a) - 2)   # the cell
             q = min(max(Q[n, k], a[0]), a[-1])                         # clamped to the grid
-            if q != Q[n, k] and status[n] == 0:
+            if q != Q[n, k]:
                 end = 0 if Q[n, k] < a[0] else 1
-                if not clamp[k, end]:
-                    status[n] = 1 + 2 * k + end
+                if not clamp[k, end] and status == 0:
+                    status = 1 + 2 * k + end
             inv_h = 1.0 / (a[i + 1] - a[i])
             s[k] = (q - a[i]) * inv_h                                  # position within the cell, 0..1
             d[k] = inv_h if q == Q[n, k] else 0.0                      # d s / d coordinate, 0 where clamped
@@ -370,8 +371,11 @@ def _quadrilinear(Q, axes, F_flat, stride, clamp, R, status):
                         w *= s[k] if o else 1.0 - s[k]
                 for j in range(F_flat.shape[1]):
                     R[n, out, j] += w * F_flat[row, j]
-        if status[n] == 0 and not np.all(np.isfinite(R[n])):
-            status[n] = 9
+        if status == 0 and not math.isfinite(R[n].sum()):        # NaN at a corner spreads to every output
+            status = _MISSING
+        if status:
+            return n, status
+    return 0, 0
 
 
 class GridFlow(Flow):
