@@ -1,0 +1,196 @@
+"""Fleets (issue 13 item 1): the schema of ``vehicles:`` and three gliders through ``bringup`` over DDS.
+
+Three gliders in one sheared current, each with its own start, heading and dive depth, one controller
+and one estimator each, one ``/clock``: every vehicle's depth follows its own mission to the surface
+with no ABORT, the three tracks differ as their starts and headings do, and a vehicle flown alone in the
+fleet's flow follows the same trajectory, bit for bit, as in the fleet.
+"""
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+import yaml
+from rosbags.highlevel import AnyReader
+from rosbags.typesys import Stores, get_typestore
+
+from glider_sim.errors import ConfigError
+from glider_sim.fleet import DEFAULT_NAMESPACE, load_fleet, parse_fleet
+from glider_sim.share import share_dir
+from ros_helpers import REPO, ros_env
+
+TYPESTORE = get_typestore(Stores.ROS2_JAZZY)
+DURATION = 700.0            # s: the deepest dive (40 m) and the climb back to the surface
+DT = 0.1
+SENSOR_TOPICS = ("imu", "pressure", "actuator_states", "ground_truth/odom", "ground_truth/current",
+                 "ground_truth/flow_gradient")
+START = {"euler_deg": [0.0, -20.0, 0.0], "velocity": [0.3, 0.0, 0.0], "velocity_frame": "relative_to_flow",
+         "actuators": {"r_px": 0.0103, "mu": 0.0, "m_b": 1.25}}
+# namespace -> (start north, east (m), heading (deg), dive depth (m), glide angle (deg))
+VEHICLES = {"/glider1": (0.0, 0.0, 0.0, 30.0, 25.0),
+            "/glider2": (300.0, 0.0, 90.0, 40.0, 25.0),
+            "/glider3": (0.0, 300.0, 180.0, 20.0, 30.0)}
+
+
+def fleet_doc(namespaces=tuple(VEHICLES)) -> dict:
+    """A one-cycle fleet in the default scenario's sheared current (the shipped fleet.yaml, shorter)."""
+    doc = yaml.safe_load((share_dir() / "config" / "scenarios" / "fleet.yaml").read_text())
+    doc.update(vehicle="config/glider.yaml", duration=DURATION, dt=DT)
+    doc["mission"] = {**doc["mission"], "cycles": 1}
+    doc["vehicles"] = []
+    for ns in namespaces:
+        north, east, heading, depth, angle = VEHICLES[ns]
+        doc["vehicles"].append({
+            "namespace": ns, "seed": list(VEHICLES).index(ns),
+            "initial": {**START, "position": [north, east, 1.0], "euler_deg": [0.0, -20.0, heading]},
+            "mission": {"heading_deg": heading, "dive_depth": depth, "glide_angle_deg": angle}})
+    return doc
+
+
+# ------------------------------------------------------------------ the schema
+
+
+def test_shipped_fleet_has_three_gliders_in_one_flow():
+    fleet = load_fleet("fleet")
+    assert [v.namespace for v in fleet.vehicles] == ["/glider1", "/glider2", "/glider3"]
+    flows = {id(v.scenario.flow) for v in fleet.vehicles}
+    assert len(flows) == 1, "the vehicles of a fleet must share one flow"
+    starts = np.array([v.scenario.x0[:3] for v in fleet.vehicles])
+    assert len({tuple(s) for s in starts}) == 3, f"the three gliders start at the same place: {starts}"
+    depths = [v.scenario.mission["dive_depth"] for v in fleet.vehicles]
+    assert depths == [60, 100, 40], f"dive depths {depths}: the per-vehicle mission is not merged over the fleet's"
+
+
+def test_a_scenario_without_vehicles_is_a_fleet_of_one():
+    fleet = load_fleet("default")
+    assert [v.namespace for v in fleet.vehicles] == [DEFAULT_NAMESPACE]
+
+
+@pytest.mark.parametrize("change, field", [
+    (lambda d: d["vehicles"][1].pop("namespace"), "vehicles[1].namespace"),
+    (lambda d: d["vehicles"][1].update(namespace="glider2"), "vehicles[1].namespace"),
+    (lambda d: d["vehicles"][2].update(namespace="/glider1"), "vehicles[2].namespace"),
+    (lambda d: d["vehicles"][2].update(namespace="/glider1/sub"), "vehicles[2].namespace"),
+    (lambda d: d["vehicles"][0].update(flow={"type": "uniform", "V": [0, 0, 0]}), "vehicles[0].flow"),
+    (lambda d: d["vehicles"][2]["initial"].update(position=[0, 0, 20000]), "vehicles[2].initial.position"),
+    (lambda d: d["vehicles"][1].update(vehicle={"K_D0": -1.0}), "vehicles[1].vehicle.K_D0"),
+    (lambda d: d["vehicles"][0].update(seed=-3), "vehicles[0].seed"),
+    (lambda d: d["vehicles"][0].update(mission=[1, 2]), "vehicles[0].mission"),
+    (lambda d: d.update(vehicles=[]), "vehicles"),
+    (lambda d: d.update(dt=-1.0), "dt"),
+])
+def test_a_bad_vehicle_entry_is_refused_naming_its_key(change, field):
+    doc = fleet_doc()
+    change(doc)
+    with pytest.raises(ConfigError) as e:
+        parse_fleet(doc)
+    assert e.value.field == field, f"refused as {e.value.field!r} ({e.value}), expected {field!r}"
+    assert "\n" not in str(e.value)
+
+
+def test_bringup_refuses_a_bad_fleet_in_one_line(tmp_path):
+    doc = fleet_doc()
+    doc["vehicles"][1]["namespace"] = "/glider1"
+    path = tmp_path / "fleet.yaml"
+    path.write_text(yaml.safe_dump(doc))
+    result = subprocess.run([sys.executable, "-m", "glider_sim.apps.bringup", str(path), "--out", str(tmp_path / "o")],
+                            env=ros_env(), cwd=REPO, capture_output=True, text=True, timeout=120)
+    assert result.returncode == 2, result.stderr[-2000:]
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) == 1 and "vehicles[1].namespace" in lines[0], result.stderr
+
+
+# ------------------------------------------------------------------ three gliders over DDS
+
+
+def bringup(doc: dict, out, *options: str) -> subprocess.CompletedProcess:
+    out.mkdir(parents=True, exist_ok=True)
+    path = out / "fleet.yaml"
+    path.write_text(yaml.safe_dump(doc))
+    result = subprocess.run([sys.executable, "-m", "glider_sim.apps.bringup", str(path), "--out", str(out),
+                             "--no-plots", *options], env=ros_env(), cwd=REPO, capture_output=True, text=True,
+                            timeout=900)
+    assert result.returncode == 0, result.stdout[-2000:] + result.stderr[-4000:]
+    return result
+
+
+def read_bag(bag) -> tuple[dict, dict]:
+    """({topic: [raw bytes]}, {topic: [deserialised message]}) of the topics the checks read."""
+    raw, msgs = {}, {}
+    with AnyReader([bag], default_typestore=TYPESTORE) as reader:
+        for connection, _, data in reader.messages():
+            raw.setdefault(connection.topic, []).append(bytes(data))
+            if connection.topic.endswith(("/ground_truth/odom", "/mission_state")) or connection.topic == "/clock":
+                msgs.setdefault(connection.topic, []).append(reader.deserialize(data, connection.msgtype))
+    return raw, msgs
+
+
+@pytest.fixture(scope="module")
+def fleet_run(tmp_path_factory):
+    out = tmp_path_factory.mktemp("fleet")
+    bringup(fleet_doc(), out)
+    return read_bag(out / "bag")
+
+
+@pytest.fixture(scope="module")
+def lone_run(tmp_path_factory):
+    out = tmp_path_factory.mktemp("lone")
+    bringup(fleet_doc(namespaces=("/glider2",)), out, "--no-estimator")
+    return read_bag(out / "bag")
+
+
+def track(msgs, ns) -> np.ndarray:
+    """(N, 3) ENU positions of ``ns``'s centre of buoyancy: east, north, up (m)."""
+    return np.array([[m.pose.pose.position.x, m.pose.pose.position.y, m.pose.pose.position.z]
+                     for m in msgs[f"{ns}/ground_truth/odom"]])
+
+
+def test_one_clock_and_every_vehicle_topic(fleet_run):
+    raw, msgs = fleet_run
+    steps = round(DURATION / DT)
+    clock = [m.clock.sec + m.clock.nanosec * 1e-9 for m in msgs["/clock"]]
+    assert len(clock) == steps + 1, f"/clock: {len(clock)} messages for {steps + 1} steps (one clock for all)"
+    assert np.allclose(np.diff(clock), DT), "/clock does not advance one step per message"
+    for ns in VEHICLES:
+        for topic in SENSOR_TOPICS:
+            n = len(raw.get(f"{ns}/{topic}", []))
+            assert n == steps + 1, f"{ns}/{topic}: {n} messages, expected {steps + 1}"
+        for topic in ("actuator_cmd", "mission_state", "flow_gradient", "estimator/odom"):
+            assert raw.get(f"{ns}/{topic}"), f"{ns}/{topic} is not in the bag: its controller or estimator did not run"
+
+
+def test_each_vehicle_flies_its_own_mission_to_the_surface(fleet_run):
+    _, msgs = fleet_run
+    for ns, (_, _, _, dive_depth, _) in VEHICLES.items():
+        states = [m.data for m in msgs[f"{ns}/mission_state"]]
+        assert "ABORT" not in states, f"{ns} aborted: {states}"
+        assert states[-1] == "SURFACE", f"{ns} did not complete its mission in {DURATION:g} s: last state {states[-1]}"
+        depth = -track(msgs, ns)[:, 2]
+        assert abs(depth.max() - dive_depth) < 2.0, \
+            f"{ns}: deepest point {depth.max():.1f} m, its mission dives to {dive_depth:g} m"
+        assert depth[-1] < 6.0, f"{ns}: ends at {depth[-1]:.1f} m, not back at the surface"
+
+
+def test_the_tracks_differ_as_the_headings_and_starts_do(fleet_run):
+    _, msgs = fleet_run
+    for ns, (north, east, heading, _, _) in VEHICLES.items():
+        p = track(msgs, ns)
+        assert np.allclose(p[0, :2], [east, north], atol=0.01), f"{ns} starts at E/N {p[0, :2]}, not {east, north}"
+        moved = p[-1, :2] - p[0, :2]
+        through_water = moved - np.array([0.05, 0.10]) * DURATION      # less the surface current's drift (E, N)
+        direction = np.degrees(np.arctan2(through_water[0], through_water[1])) % 360.0
+        off = (direction - heading + 180.0) % 360.0 - 180.0
+        assert abs(off) < 20.0, f"{ns} went {direction:.0f} deg through the water, its mission heading is {heading:g}"
+    ends = [track(msgs, ns)[-1, :2] for ns in VEHICLES]
+    gaps = [np.linalg.norm(a - b) for i, a in enumerate(ends) for b in ends[i + 1:]]
+    assert min(gaps) > 100.0, f"two gliders end within {min(gaps):.0f} m of each other: {ends}"
+
+
+def test_a_vehicle_alone_in_the_fleets_flow_flies_the_same_trajectory(fleet_run, lone_run):
+    fleet_raw, _ = fleet_run
+    lone_raw, _ = lone_run
+    for topic in ("ground_truth/odom", "actuator_cmd", "imu"):
+        a, b = fleet_raw[f"/glider2/{topic}"], lone_raw[f"/glider2/{topic}"]
+        assert len(a) == len(b), f"/glider2/{topic}: {len(a)} messages in the fleet, {len(b)} alone"
+        first = next((i for i, (x, y) in enumerate(zip(a, b)) if x != y), None)
+        assert first is None, f"/glider2/{topic}: message {first} differs between the fleet and the lone run"
