@@ -42,6 +42,7 @@ setup(
     entry_points={
         'console_scripts': [
             'simulator = glider_sim.ros.simulator_node:main',
+            'fleet_simulator = glider_sim.ros.fleet_simulator:main',
             'controller = glider_control.ros.controller_node:main',
             'estimator = glider_estimation.ros.estimator_node:main',
             'recorder = glider_sim.ros.recorder:main',

@@ -6,7 +6,7 @@ Floors, lowest first; a module imports only from its own floor and the floors be
     2. users       glider_control, glider_estimation, except their .ros sub-packages; each depends on
                    the core only, never on the other
     3. ROS shells  glider_sim.ros, glider_control.ros, glider_estimation.ros (floors 1-3, never apps)
-    4. apps        glider_sim.apps and launch/glider.launch.py (anything)
+    4. apps        glider_sim.apps and the launch files (anything)
 
 Only floors 3 and 4 may import rclpy, the ROS message and launch packages or rosbags. Every import
 statement counts, at module level or inside a function (a deferred import is still a dependency),
@@ -22,7 +22,7 @@ import pytest
 
 REPO = Path(__file__).resolve().parent.parent
 PACKAGES = ("glider_sim", "glider_control", "glider_estimation")
-LAUNCH_FILES = ("launch/glider.launch.py",)
+LAUNCH_FILES = ("launch/glider.launch.py", "launch/fleet.launch.py")
 CORE, USERS, SHELLS, APPS = 1, 2, 3, 4
 FLOOR_NAMES = {CORE: "core", USERS: "users", SHELLS: "ROS shell", APPS: "apps"}
 
@@ -259,7 +259,8 @@ def test_the_graph_is_read():
     targets = {(imp.importer, imp.target) for imp in GRAPH}
     assert ("glider_sim.model", "glider_sim.params") in targets               # from .params import ...
     assert ("glider_sim.share", "ament_index_python.packages") in targets     # inside a function
-    assert ("launch/glider.launch.py", "glider_sim.scenario") in targets      # inside a function
+    assert ("glider_sim.apps.launching", "launch_ros.actions") in targets     # inside a function
+    assert ("launch/fleet.launch.py", "glider_sim.ros.launch_plan") in targets
     assert ("glider_sim.ros.simulator_node", "rclpy.node") in targets
     assert floor("glider_sim.model") == CORE and floor("glider_control.trim") == USERS
     assert floor("glider_estimation.ros.estimator_node") == SHELLS and floor("glider_sim.apps.cli") == APPS

@@ -288,3 +288,36 @@ def test_shutdown_reason_names_the_node_and_how_it_ended(code, words):
     from glider_sim.ros.parameters import shutdown_reason
     reason = shutdown_reason("/glider/simulator", code)
     assert reason.startswith("/glider/simulator ") and words in reason
+
+
+@pytest.mark.parametrize("record", ["false", "true"])
+def test_fleet_launch_starts_one_simulator_and_a_controller_and_estimator_per_vehicle(monkeypatch, record):
+    """fleet.launch.py (issue 13 item 1): one fleet_simulator process for the three gliders of the shipped
+    fleet, each vehicle's controller flying that vehicle's own mission and its estimator under its
+    namespace, every node with a handler that shuts the launch down when it exits."""
+    values = {"scenario": "fleet", "real_time_factor": "0", "publish_clock": "true", "record": record,
+              "bag": "fleet_bag"}
+    kinds = _fake_launch(monkeypatch, values)
+    spec = importlib.util.spec_from_file_location('fleet_launch_fake', REPO / 'launch' / 'fleet.launch.py')
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    description = module.generate_launch_description()
+    declared = {a.args[0]: a.kwargs.get("default_value") for a in description.args[0]
+                if isinstance(a, kinds["DeclareLaunchArgument"])}
+    assert set(declared) == set(values) and declared["scenario"] == "fleet"
+    opaque = [a for a in description.args[0] if isinstance(a, kinds["OpaqueFunction"])]
+    actions = opaque[0].kwargs["function"](None)
+    nodes = [a for a in actions if isinstance(a, kinds["Node"])]
+    started = [(n.kwargs["namespace"], n.kwargs["executable"]) for n in nodes]
+    expected = [("/", "fleet_simulator")] + [(ns, exe) for ns in ("/glider1", "/glider2", "/glider3")
+                                             for exe in ("controller", "estimator")]
+    assert started == expected + ([("/", "recorder")] if record == "true" else [])
+    simulator = nodes[0].kwargs["parameters"][0]
+    assert simulator["scenario"].endswith("config/scenarios/fleet.yaml") and simulator["real_time_factor"] == 0.0
+    dives = [n.kwargs["parameters"][0]["dive_depth"] for n in nodes if n.kwargs["executable"] == "controller"]
+    assert dives == [60, 100, 40], f"the controllers' dive depths {dives} are not their vehicles' missions"
+    assert all(n.kwargs["parameters"][0]["use_sim_time"] is True for n in nodes[1:])
+    handlers = [a.args[0] for a in actions if isinstance(a, kinds["RegisterEventHandler"])]
+    assert [h.kwargs["target_action"] for h in handlers] == nodes
+    reason = handlers[3].kwargs["on_exit"](types_namespace(returncode=1), None)[0].kwargs["reason"]
+    assert reason.startswith("/glider2/controller failed (exit code 1")
