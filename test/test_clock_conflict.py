@@ -1,8 +1,9 @@
 """One /clock per graph (issue 13, item 1): a simulator started on its own into a graph that already has a
-clock refuses with one line and exit code 2; with publish_clock false it starts and leaves /clock to the
-first; a lone simulator publishes /clock. Real rclpy over DDS, the simulator in a subprocess."""
+clock refuses with one line and exit code 2; with publish_clock false it starts, leaves /clock to the
+first and follows it (stamps on that clock); a lone simulator publishes /clock. Real rclpy over DDS, the simulator in a subprocess."""
 import time
 
+import numpy as np
 import pytest
 import rclpy
 from rclpy.executors import SingleThreadedExecutor
@@ -13,7 +14,7 @@ from sensor_msgs.msg import Imu
 from glider_sim.ros import convert as rc
 from glider_sim.ros.simulator_node import CLOCK_DISCOVERY
 from glider_sim.ros.spin import RELIABLE
-from ros_helpers import ros_args, spin_for, spin_until, start, stop, write_scenario
+from ros_helpers import ros_args, spin_for, spin_until, stamp_seconds, start, stop, write_scenario
 
 NS = "/clock_test"
 BEST_EFFORT = QoSProfile(depth=10, reliability=ReliabilityPolicy.BEST_EFFORT)
@@ -102,6 +103,13 @@ def test_with_publish_clock_false_it_starts_and_leaves_the_clock_alone(graph, fi
         assert process.poll() is None, log.read_text()
         assert clock_publishers(node) == {"/glider1/first_clock"}
         assert min(m.clock.sec for m in msgs["clock"]) >= 100     # only the first clock's times
+        # it follows the first clock: its stamps are that clock's time (from 100 s), one step apart,
+        # never ahead of it, and it keeps up with it (2x real time here, though its own factor says 10)
+        stamps = np.array([stamp_seconds(m) for m in msgs["imu"]])
+        latest = max(m.clock.sec + m.clock.nanosec * 1e-9 for m in msgs["clock"])
+        assert stamps[0] >= 100.0 and stamps[-1] <= latest + 1e-6, (stamps[[0, -1]], latest)
+        assert np.allclose(np.diff(stamps), 0.1), np.diff(stamps)
+        assert latest - stamps[-1] < 1.0, f"the follower lags the clock by {latest - stamps[-1]:.2f} s"
     finally:
         assert stop(process) == 0, log.read_text()
 

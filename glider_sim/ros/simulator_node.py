@@ -13,7 +13,10 @@ runs backwards).
 Started on its own (``main``) with ``publish_clock`` true, the node first looks for another publisher
 of ``/clock`` on the graph for up to ``CLOCK_DISCOVERY`` s (wall) and refuses to start if it finds
 one (one line, exit code 2: ``clock_refusal``), so that two vehicles never interleave two clocks on
-one ``/clock``. ``bringup`` (not paced, the only clock of its lock-step run) skips the check.
+one ``/clock``. ``bringup`` (not paced, the only clock of its lock-step run) skips the check. Started
+on its own with ``publish_clock`` false, it follows the graph's ``/clock`` (``follow``): it runs on sim
+time, starts at the first /clock it reads and steps to stay within one step of it, whatever
+``real_time_factor`` says (the clock's owner sets the pace); without a /clock it waits.
 """
 from __future__ import annotations
 
@@ -27,6 +30,7 @@ from nav_msgs.msg import Odometry
 from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
+from rclpy.parameter import Parameter
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock as ClockMsg
 from sensor_msgs.msg import BatteryState, FluidPressure, Imu, JointState, NavSatFix
@@ -49,6 +53,7 @@ TOPICS = {"imu": Imu, "pressure": FluidPressure, "actuator_states": JointState, 
           "battery": BatteryState, "ground_truth/odom": Odometry, "ground_truth/current": TwistStamped,
           "ground_truth/flow_gradient": Float64MultiArray}
 WARN_EVERY = 5.0   # s (wall) between two warnings about actuator_cmd
+MAX_CATCH_UP = 1000    # steps a follower of another /clock takes at one beat to catch up with it
 CLOCK_DISCOVERY = 4.0   # s (wall) a stand-alone simulator looks for another /clock publisher: DDS discovery
 #                         on this host takes 0.1 s or, often, 2.2 to 2.7 s (Fast DDS, measured)
 
@@ -106,7 +111,8 @@ class Simulator(Node):
             description = sp.NODE_PARAMETERS.get(name, (None, "vehicle parameter (config/glider.yaml)"))[1]
             self.declare_parameter(name, default, ParameterDescriptor(
                 description=description, dynamic_typing=not isinstance(default, (bool, str)),
-                read_only=name == "physics_rate"))    # the topic rates are counted in its steps
+                read_only=name in ("physics_rate", "publish_clock")))   # the topic rates are counted in
+        #                                 its steps; publish_clock decides at start whose clock it runs on
         self.config = sp.sim_config(self._values(), self._scenario)
         if clock_discovery > 0 and self.config.publish_clock:
             others = other_clock_publishers(self, clock_discovery)
@@ -128,6 +134,11 @@ class Simulator(Node):
         self.paused = False
         self.failure = None                  # why stepping stopped (a non-finite state)
         self._start(t_origin=0.0)
+        # stand-alone with publish_clock false: a follower of the graph's /clock (its node clock on sim time)
+        self.follows_clock = paced and own_clock and not self.config.publish_clock
+        if self.follows_clock:
+            self.set_parameters([Parameter("use_sim_time", value=True)])
+        self._anchored = False               # a follower: its time set from the first /clock
         if paced:
             self._set_pace()
 
@@ -162,9 +173,12 @@ class Simulator(Node):
 
     def _set_pace(self) -> None:
         """Tick on a steady-clock timer: every dt / real_time_factor s, back to back when it is 0, and
-        every dt (wall) while paused or stopped."""
+        every dt (wall) while paused or stopped. A follower ticks every dt of the graph's /clock."""
         if self._timer is not None:
             self.destroy_timer(self._timer)
+        if self.follows_clock:
+            self._timer = self.create_timer(self.sim.dt, self.follow)
+            return
         rtf = self.config.real_time_factor
         period = self.sim.dt if not self.running else self.sim.dt / rtf if rtf > 0 else 0.0
         self._timer = self.create_timer(period, self.tick, clock=self._steady)
@@ -187,6 +201,18 @@ class Simulator(Node):
         if self.running:
             self.advance()
         self.publish()
+
+    def follow(self) -> None:
+        """A follower's beat: as many steps as keep its time within one step behind the graph's /clock
+        (at most MAX_CATCH_UP at once), each published. Its time starts at the first /clock it reads;
+        paused or stopped, it stays on that clock without stepping."""
+        clock = self.get_clock().now().nanoseconds * 1e-9
+        if not self._anchored or not self.running:
+            self.t_origin, self._anchored = clock - self.sim.t, True
+            self.publish()
+            return
+        for _ in range(min(int((clock - self.now()) / self.sim.dt + 1e-6), MAX_CATCH_UP)):
+            self.tick()
 
     def advance(self) -> None:
         """One physics step; a numerical failure (a non-finite state, say) stops the stepping, the last
