@@ -100,6 +100,9 @@ class FleetSimulator(Node):
                                         clock=Clock(clock_type=ClockType.STEADY_TIME))
 
     def tick(self) -> None:
+        """A step of every vehicle (free-running: once every vehicle's followers have caught up)."""
+        if self.real_time_factor == 0.0 and any(v.free_running_held(self.now()) for v in self.vehicles):
+            return
         self.advance()
         self.publish_clock()
         self.publish_outputs()

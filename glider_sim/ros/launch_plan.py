@@ -42,15 +42,25 @@ def flag(text: str) -> bool:
     return text.strip().lower() in ("true", "1", "yes")
 
 
-def _real_time_factor(text: str) -> float:
-    return as_float("real_time_factor:=", text.strip())
-
-
-def _vehicle_nodes(scn: Scenario, namespace: str, parameters: Mapping[str, dict]) -> list[tuple[str, str, dict]]:
-    """The controller (closed-loop scenarios) and the estimator of one vehicle, on sim time."""
-    nodes = [("controller", namespace, {**parameters["controller"], **SIM_TIME})] \
+def _vehicle_nodes(scn: Scenario, namespace: str, parameters: Mapping[str, dict],
+                   free_running: bool) -> list[tuple[str, str, dict]]:
+    """The controller (closed-loop scenarios) and the estimator of one vehicle, on sim time; free-running,
+    each reports what it has handled (the simulator waits for them)."""
+    extra = {**SIM_TIME, "report_handled": True} if free_running else SIM_TIME
+    nodes = [("controller", namespace, {**parameters["controller"], **extra})] \
         if scn.actuator_mode == "controller" else []
-    return nodes + [("estimator", namespace, {**parameters["estimator"], **SIM_TIME})]
+    return nodes + [("estimator", namespace, {**parameters["estimator"], **extra})]
+
+
+def _simulator(parameters: Mapping[str, object], args: Mapping[str, str], followers: list[str]) -> dict:
+    """A simulator's parameters: pace and clock from the arguments; free-running, the followers it waits for."""
+    rtf = as_float("real_time_factor:=", args["real_time_factor"].strip())
+    return {**parameters, "real_time_factor": rtf, "publish_clock": flag(args["publish_clock"]),
+            **({"wait_for": followers} if rtf == 0.0 else {})}
+
+
+def _followers(scn: Scenario) -> list[str]:
+    return (["controller"] if scn.actuator_mode == "controller" else []) + ["estimator"]
 
 
 def glider_plan(args: Mapping[str, str]) -> list[tuple[str, str, dict]]:
@@ -58,9 +68,9 @@ def glider_plan(args: Mapping[str, str]) -> list[tuple[str, str, dict]]:
     scn = load_scenario(args["scenario"] or default_scenario_path(), "scenario:=")
     parameters = node_parameters(scn, flow=args["flow"])
     namespace = args["namespace"]
-    plan = [("simulator", namespace, {**parameters["simulator"], "real_time_factor": _real_time_factor(
-        args["real_time_factor"]), "publish_clock": flag(args["publish_clock"])})]
-    plan += _vehicle_nodes(scn, namespace, parameters)
+    simulator = _simulator(parameters["simulator"], args, _followers(scn))
+    plan = [("simulator", namespace, simulator)]
+    plan += _vehicle_nodes(scn, namespace, parameters, "wait_for" in simulator)
     if flag(args["record"]):
         plan.append(("recorder", namespace, {"output": args["bag"], **SIM_TIME}))
     return plan
@@ -72,10 +82,11 @@ def fleet_plan(args: Mapping[str, str]) -> list[tuple[str, str, dict]]:
     fleet = load_fleet(args["scenario"] or "fleet", "scenario:=")
     if fleet.path is None:
         raise ConfigError("scenario:=", "a fleet file is required")
-    plan = [("fleet_simulator", "/", {"scenario": str(fleet.path), "real_time_factor": _real_time_factor(
-        args["real_time_factor"]), "publish_clock": flag(args["publish_clock"])})]
+    simulator = _simulator({"scenario": str(fleet.path)}, args, _followers(fleet.vehicles[0].scenario))
+    plan = [("fleet_simulator", "/", simulator)]
     for vehicle in fleet.vehicles:
-        plan += _vehicle_nodes(vehicle.scenario, vehicle.namespace, node_parameters(vehicle.scenario))
+        plan += _vehicle_nodes(vehicle.scenario, vehicle.namespace, node_parameters(vehicle.scenario),
+                               "wait_for" in simulator)
     if flag(args["record"]):
         plan.append(("recorder", "/", {"output": args["bag"], **SIM_TIME}))
     return plan

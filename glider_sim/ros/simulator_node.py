@@ -43,6 +43,7 @@ from glider_sim.headless import check_physical, flow_relative_velocity
 from glider_sim.model import ENERGY, POS
 from glider_sim.ros import convert as rc
 from glider_sim.ros import parameters as sp
+from glider_sim.ros.followers import Followers
 from glider_sim.ros.spin import RELIABLE, spin
 from glider_sim.scenario import Scenario, load_scenario
 from glider_sim.sensors import geodetic_from_local
@@ -53,6 +54,7 @@ TOPICS = {"imu": Imu, "pressure": FluidPressure, "actuator_states": JointState, 
           "battery": BatteryState, "ground_truth/odom": Odometry, "ground_truth/current": TwistStamped,
           "ground_truth/flow_gradient": Float64MultiArray}
 WARN_EVERY = 5.0   # s (wall) between two warnings about actuator_cmd
+LAG_MESSAGES = 5       # messages of the fastest topic a free-running follower may be behind (of keep-last 10)
 MAX_CATCH_UP = 1000    # steps a follower of another /clock takes at one beat to catch up with it
 CLOCK_DISCOVERY = 4.0   # s (wall) a stand-alone simulator looks for another /clock publisher: DDS discovery
 #                         on this host takes 0.1 s or, often, 2.2 to 2.7 s (Fast DDS, measured)
@@ -126,6 +128,12 @@ class Simulator(Node):
             self._clock_pub = self.create_publisher(ClockMsg, "/clock", CLOCK_QOS)
         self._diag_pub = self.create_publisher(DiagnosticArray, "/diagnostics", RELIABLE)
         self.create_subscription(JointState, "actuator_cmd", self._on_actuator_cmd, RELIABLE)
+        wait_for = self.declare_parameter("wait_for", [""], ParameterDescriptor(
+            description="nodes (names in this namespace, or full names) that report on 'handled'; at "
+                        "real_time_factor 0 the steps wait for them (docs/ros.md, free-running)",
+            read_only=True)).value
+        self.followers = Followers(self, [n for n in wait_for if n], "imu",
+                                   lag=LAG_MESSAGES * self.config.dt * min(self.config.every.values()))
         self.create_service(Trigger, "~/reset", self._on_reset)
         self.create_service(SetBool, "~/pause", self._on_pause)
         self.add_on_set_parameters_callback(self._check_parameters)
@@ -196,9 +204,18 @@ class Simulator(Node):
     def running(self) -> bool:
         return not self.paused and self.failure is None
 
+    def free_running_held(self, t: float) -> bool:
+        """At real_time_factor 0, whether a follower has not yet handled what is stamped t - lag."""
+        return self.config.real_time_factor == 0.0 and not self.followers.caught_up(t)
+
     def tick(self) -> None:
-        """One beat of the timer: a physics step when running, then whatever is due."""
+        """One beat of the timer: a physics step when running (free-running: once the followers have
+        caught up), then whatever is due."""
         if self.running:
+            if not self.follows_clock and self.free_running_held(self.now()):
+                self.get_logger().info(f"free-running: waiting for {', '.join(self.followers.waiting_for(self.now()))}",
+                                       throttle_duration_sec=WARN_EVERY)
+                return
             self.advance()
         self.publish()
 

@@ -26,8 +26,10 @@ from rclpy.exceptions import NameValidationException, ParameterException
 from rclpy.executors import Executor, SingleThreadedExecutor
 from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.node import Node
+from rclpy.parameter import Parameter
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rclpy.signals import SignalHandlerOptions
+from std_msgs.msg import Header
 
 try:
     from rclpy.experimental import EventsExecutor
@@ -39,6 +41,8 @@ from glider_sim.errors import ConfigError, NumericalError
 
 # sensors, truth and commands (INTERFACES.md): reliable, keep-last 10
 RELIABLE = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
+HANDLED = "handled"            # topic of report_handled: what a node has handled so far
+REPORT_HANDLED = "report_handled"   # the ROS argument (-p report_handled:=true) that turns it on, any node
 
 # the ROS arguments that take a value (rcl's arguments.c)
 _WITH_VALUE = ("-p", "--param", "--params-file", "-r", "--remap", "--log-level", "--log-config-file",
@@ -84,6 +88,38 @@ def spin_until_signal(node: Node) -> None:
             executor.remove_node(n)
         for sig, handler in previous.items():
             signal.signal(sig, handler)
+
+
+def report_handled(node: Node) -> None:
+    """Publish on ``handled`` (std_msgs/Header, in the node's namespace; frame_id the node's full name) the
+    latest header stamp of the messages ``node`` has handled, once per new stamp, after the callback ran:
+    what a free-running simulator (``real_time_factor`` 0, ``wait_for``) waits for (docs/ros.md)."""
+    pub = node.create_publisher(Header, HANDLED, RELIABLE)
+    name = node.get_fully_qualified_name()
+    latest = [-1]
+
+    def reporting(callback):
+        def run(msg):
+            callback(msg)
+            stamp = getattr(msg, "header", None)
+            if stamp is not None:
+                ns = stamp.stamp.sec * 1_000_000_000 + stamp.stamp.nanosec
+                if ns > latest[0]:
+                    latest[0] = ns
+                    pub.publish(Header(stamp=stamp.stamp, frame_id=name))
+        return run
+
+    for sub in node.subscriptions:
+        if sub.topic_name != "/clock" and not sub.raw:
+            sub.callback = reporting(sub.callback)
+
+
+def _override(node: Node, name: str):
+    """The value the ROS arguments (``-p``, parameter files) give ``name`` for ``node``, None if none: read,
+    not declared (a node refuses run-time changes to what it has not declared itself)."""
+    with node.handle:
+        given = node.handle.get_parameters(Parameter).get(name)
+    return None if given is None else given.value
 
 
 def one_line(text: str) -> str:
@@ -223,6 +259,8 @@ def spin(make_node: Callable[[], Node], name: str, argv=None) -> int:
         return refuse(f"invalid ROS arguments: {rcl_error_line(e)}")
     try:
         node = make_node()
+        if _override(node, REPORT_HANDLED) is True:
+            report_handled(node)
     except ConfigError as e:
         return refuse(f"invalid parameter {one_line(e)}")
     except ParameterException as e:
