@@ -32,8 +32,17 @@
     d_v: 0.1                # linear translational damping, N s/m
     d_w: 0.05               # linear rotational damping, N m s
     hull_diameter: 0.22     # m: displaced volume leaves the water over this height at the surface (M13)
-    rho: 1025.0             # water density, kg/m^3
+    rho: 1025.0             # reference water density (of the constant column; V0 = mbar / rho), kg/m^3
     g: 9.81                 # m/s^2
+    # --- water column, hull and buoyancy engine (MODEL.md M14, M15): the paper's rigid hull by default
+    hull_compressibility: 0.0   # epsilon, 1/Pa: V = V0 exp(-epsilon p + alpha (T - T0)) (Slocum ~5e-10)
+    thermal_expansion: 0.0      # alpha, 1/K (Seaglider ~7e-5)
+    reference_temperature: 0.0  # T0, deg C
+    r_b: [0.0, 0.0, 0.0]        # buoyancy engine (ballast) from the CB, m (FRD)
+    buoyancy_engine: pump       # pump: m_b is sea water, a mass at r_b; bladder: an oil volume at r_b
+    # --- rudder (M16): none on the default vehicle (rudder_max 0)
+    K_FR: 0.0                   # side force per rad of rudder, N/(m/s)^2
+    K_MR_delta: 0.0             # yaw moment per rad of rudder, N m/(m/s)^2
     # --- actuators (MODEL.md section 6)
     r_px_min: -0.03         # m
     r_px_max: 0.03          # m
@@ -50,6 +59,8 @@
     drive_efficiency: 0.5
     pump_efficiency: 0.3
     hotel_power: 1.0        # W
+    rudder_max: 0.0         # rad: rudder travel +-rudder_max (0: no rudder)
+    rudder_rate_max: 0.17453292519943295  # rad/s (10 deg/s)
     # --- sensors (MODEL.md section 6b): 1-sigma white noise, biases, rates
     attitude_noise: 0.003490658503988659   # rad (0.2 deg) per axis
     gyro_noise: 0.00017453292519943296     # rad/s (0.01 deg/s)

@@ -57,7 +57,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from glider_sim.actuators import clamp_setpoint, travel_limits
+from glider_sim.actuators import SETPOINT_NAMES, clamp_setpoint, travel_limits
 from glider_sim.frames import quat_to_euler, wrap
 from glider_sim.model import M_B, MU, MUDOT, OMEGA, R_PX, RDOT_PX, VEL
 from glider_sim.errors import ConfigError, NumericalError
@@ -65,6 +65,7 @@ from glider_sim.params import GliderParams
 from glider_sim.scenario import Scenario
 from glider_sim.sensors import depth_from_pressure
 from glider_sim.simulation import Measurement
+from glider_sim.water import Water, constant
 
 from .feedback import DEVIATION_NAMES, REGULATED, regulator
 from .mission import RUNTIME_KEYS, Mission, MissionConfig, MissionState
@@ -78,6 +79,7 @@ STATE_MAX = {"phi": math.radians(10.0), "theta": math.radians(2.0), "u": 0.05, "
              "mu": 1.0, "rdot_px": 0.005, "mudot": 0.2, "m_b": 0.2}
 INTEGRAL_MAX = [math.radians(1.0) * 20.0, 0.5]     # of the pitch error (rad s) and the depth error (m)
 SETPOINT_MAX = [0.01, 0.5, 0.1]
+RUDDER_GAIN = 1.0                     # rad of rudder per rad of heading error (then clipped to +-rudder_max)
 TURN_MARGIN = 0.9                     # fraction of the feasible turn rate used when max_turn_rate is beyond it
 SETTLE_PITCH = math.radians(3.0)      # feedback starts when the pitch is this close to the leg's trim...
 FEEDFORWARD_MAX = 60.0                # s: ...or this long after the leg started
@@ -179,10 +181,17 @@ def _vector(a, n: int) -> np.ndarray | None:
 
 
 class Controller:
-    """Closed-loop mission controller: ``update(m) -> set-point [r_px, mu, m_b (absolute)]``, ``state``."""
+    """Closed-loop mission controller: ``update(m) -> set-point [r_px, mu, m_b (absolute), delta_r]``, ``state``.
 
-    def __init__(self, model_params: GliderParams, config: MissionConfig):
+    Heading: a vehicle with a rudder (``rudder_max`` > 0) steers with it, wings level (delta_r =
+    RUDDER_GAIN x heading error, clipped); one without turns by rolling the moving mass (the LQR tracks
+    the steady turn at the heading loop's turn rate). ``water`` is the column the controller believes
+    (pressure to depth, the observer's buoyancy); default the constant column of the vehicle's rho."""
+
+    def __init__(self, model_params: GliderParams, config: MissionConfig, water: Water | None = None):
         self.params = model_params
+        self.water = water if water is not None else constant(model_params.vehicle.rho, model_params.vehicle.g)
+        self.rudder = model_params.actuators.rudder_max > 0.0
         self.config = config
         self.legs = plan(model_params, config)
         self.mission = Mission(config, self.legs[MissionState.DIVE].lead, self.legs[MissionState.CLIMB].lead)
@@ -190,10 +199,10 @@ class Controller:
         self.observer.v = self.legs[MissionState.DIVE].level.state()[VEL]    # launched into the first dive
         self.imu, self.pressure, self.actuators = _Input("imu"), _Input("pressure"), _Input("actuator_states")
         lo, _ = travel_limits(model_params.actuators, model_params.vehicle)
-        self.safe_setpoint = np.array([lo[0], 0.0, lo[2]])    # mass aft, roll neutral, full buoyancy
+        self.safe_setpoint = np.array([lo[0], 0.0, lo[2], 0.0])    # mass aft, roll neutral, full buoyancy
         self.setpoint = self.safe_setpoint.copy()
         self.settled = False
-        self.saturated = np.zeros(3, dtype=bool)
+        self.saturated = np.zeros(4, dtype=bool)
         self.integrals = {state: np.zeros(2) for state in self.legs}    # per leg, kept from one to the next
         self._t0: float | None = None
         self._t_last: float | None = None
@@ -216,17 +225,17 @@ class Controller:
         self.imu.offer(t, (q / norm, omega) if ok else None)
 
     def on_pressure(self, t: float, pressure: float) -> None:
-        """Absolute pressure (Pa) at time t (s); depth = (p - p_atm) / (rho g). Rejected unless finite,
-        positive and of a depth within [DEPTH_MIN, DEPTH_MAX]."""
+        """Absolute pressure (Pa) at time t (s); depth from the believed water column (W2). Rejected unless
+        finite, positive and of a depth within [DEPTH_MIN, DEPTH_MAX]."""
         p, depth = _vector(pressure, 1), None
         if p is not None and p[0] > 0.0:
-            vp = self.params.vehicle
-            depth = float(depth_from_pressure(p[0], self.params.sensors.p_atm, vp.rho, vp.g))
+            depth = float(depth_from_pressure(p[0], self.params.sensors.p_atm, self.water, t))
         self.pressure.offer(t, (depth,) if depth is not None and DEPTH_MIN <= depth <= DEPTH_MAX else None)
 
     def on_actuators(self, t: float, positions, rates) -> None:
-        """Measured [r_px m, mu rad, m_b kg absolute] and their rates, at time t (s)."""
-        positions, rates = _vector(positions, 3), _vector(rates, 3)
+        """Measured [r_px m, mu rad, m_b kg absolute] and their rates, at time t (s) (a rudder angle and
+        rate after them are ignored: the heading loop does not need them)."""
+        positions, rates = _vector(np.ravel(positions)[:3], 3), _vector(np.ravel(rates)[:3], 3)
         self.actuators.offer(t, None if positions is None or rates is None else (positions, rates))
 
     def update(self, m: Measurement) -> np.ndarray:
@@ -254,7 +263,7 @@ class Controller:
         if any(i.value is None for i in (self.imu, self.pressure, self.actuators)):     # waiting for data
             return self._hold(self.legs[self.mission.state].level.setpoint)
         (q, omega), (depth,), (act, rates) = self.imu.value, self.pressure.value, self.actuators.value
-        self.observer.update(dt, q, omega, act, rates, depth)
+        self.observer.update(dt, q, omega, act, rates, depth, self.water.sample(np.array([[0.0, 0.0, depth]]), t)[0])
         if self._t_observer is None:
             self._t_observer = t
         if not np.all(np.isfinite(self.observer.v)):
@@ -266,8 +275,10 @@ class Controller:
             self._leg_state, self._t_leg, self.settled = state, t, False
         leg = self.legs[state]
         euler = quat_to_euler(self.observer.q)
-        turn_rate = min(max(float(wrap(self.mission.heading_ref - euler[2])) / self.config.heading_time_constant,
-                            leg.turn_rates[0]), leg.turn_rates[-1])
+        heading_error = float(wrap(self.mission.heading_ref - euler[2]))
+        turn_rate = 0.0 if self.rudder else \
+            min(max(heading_error / self.config.heading_time_constant, leg.turn_rates[0]), leg.turn_rates[-1])
+        rudder = RUDDER_GAIN * heading_error if self.rudder else 0.0
         ref = leg.reference(turn_rate)
         measured = np.concatenate((euler[:2], self.observer.v, omega, act[:2], rates[:2], act[2:]))
         dx = measured - ref                                        # feedback.REGULATED deviations
@@ -276,15 +287,16 @@ class Controller:
             self.settled = gamma * leg.level.gamma > 0 and t - self._t_observer >= OBSERVER_WARMUP and \
                 (abs(dx[1]) < SETTLE_PITCH or t - self._t_leg >= FEEDFORWARD_MAX)
             if not self.settled:
-                return self._hold(ref[_SETPOINT])
+                return self._hold(np.append(ref[_SETPOINT], rudder))
         xi = self.integrals[state]
-        if not self.saturated.any():                              # anti-windup: conditional integration
+        if not self.saturated[:3].any():                          # anti-windup: conditional integration
             xi += dt * np.array([dx[1], self.observer.depth_rate - leg.level.V * math.sin(leg.level.gamma)])
-        return self._hold(ref[_SETPOINT] - leg.K @ np.concatenate((dx, xi)))
+        return self._hold(np.append(ref[_SETPOINT] - leg.K @ np.concatenate((dx, xi)), rudder))
 
     def _hold(self, sp: np.ndarray) -> np.ndarray:
         clipped = clamp_setpoint(sp, self.params.actuators, self.params.vehicle)
         self.saturated = clipped != sp
+        self.saturated[3] = self.saturated[3] and self.rudder       # a vehicle without a rudder holds it at 0
         self.setpoint = clipped
         return clipped.copy()
 
@@ -305,7 +317,7 @@ class Controller:
         """Diagnostics: state, reason, estimates, saturation, input ages (s) and rejected samples. The
         estimates (V, alpha_deg, gamma_deg) are there only once the observer has a finite one."""
         out = {"state": self.state, "reason": self.mission.reason, "settled": self.settled,
-               "saturated": [n for n, s in zip(("r_px", "mu", "m_b"), self.saturated) if s],
+               "saturated": [n for n, s in zip(SETPOINT_NAMES, self.saturated) if s],
                "heading_ref_deg": math.degrees(self.mission.heading_ref)}
         if self.observer.q is not None and np.all(np.isfinite(self.observer.q)) and \
                 np.all(np.isfinite(self.observer.v)):
@@ -323,4 +335,5 @@ def scenario_controller(scn: Scenario) -> Controller | None:
     nominal vehicle, ``model_params``), else None."""
     if scn.actuator_mode != "controller":
         return None
-    return Controller(scn.model_params, MissionConfig.from_mapping({**scn.mission, "control_rate": scn.control_rate}))
+    return Controller(scn.model_params, MissionConfig.from_mapping({**scn.mission, "control_rate": scn.control_rate}),
+                      scn.water)

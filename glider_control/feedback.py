@@ -69,7 +69,7 @@ def trim_euler(trim: Trim) -> np.ndarray:
 
 
 def states_of(trim: Trim, dx: np.ndarray) -> np.ndarray:
-    """Model states (N,19) at deviations dx (N,14) from the trim (heading 0, position 0)."""
+    """Model states (N,20) at deviations dx (N,14) from the trim (heading 0, position 0)."""
     x0 = trim.state()
     x = np.tile(x0, (len(dx), 1))
     euler = trim_euler(trim) + dx[:, ATTITUDE]
@@ -90,7 +90,7 @@ def linearise(params: GliderParams, trim: Trim) -> tuple[np.ndarray, np.ndarray]
         perturb[2 * j, j], perturb[2 * j + 1, j] = steps[j], -steps[j]
     dx, dsp = perturb[:, :n], perturb[:, n:]
     x = states_of(trim, dx)
-    xdot = plant.rhs(0.0, x, trim.setpoint + dsp)
+    xdot = plant.rhs(0.0, x, trim.setpoint[:3] + dsp)
     dxdot = np.empty((len(x), n))
     euler = trim_euler(trim) + dx[:, ATTITUDE]
     dxdot[:, ATTITUDE] = euler_rates(euler, x[:, OMEGA]) - np.array([0.0, 0.0, trim.turn_rate])

@@ -1,7 +1,8 @@
 """The controller's observer: attitude, flow-relative velocity and depth from the vehicle's sensors.
 
 NED/FRD, SI. It uses what a glider measures (AHRS attitude, gyro rates, depth from the pressure,
-actuator read-outs) and the still-water model (MODEL.md M6), never the true state.
+actuator read-outs) and the still-water model (MODEL.md M6) in the water column the controller believes
+(at the measured depth), never the true state.
 """
 from __future__ import annotations
 
@@ -46,8 +47,9 @@ class Observer:
         self.depth_rate = 0.0                  # m/s, mean rate of the depth estimate over the last update
 
     def update(self, dt: float, q: np.ndarray, omega: np.ndarray, actuators: np.ndarray,
-               rates: np.ndarray, depth: float) -> None:
-        """Advance by dt (s) with the AHRS q, gyro omega, actuators [r_px, mu, m_b] and rates, depth."""
+               rates: np.ndarray, depth: float, W: np.ndarray) -> None:
+        """Advance by dt (s) with the AHRS q, gyro omega, actuators [r_px, mu, m_b(, delta_r)] and rates, depth
+        (m) and the water there, W = [rho, p, T] (water.py)."""
         if self.q is None:
             self.q, self.depth = q.copy(), depth
         x = state_of(q=self.q, omega=omega, actuators=actuators, actuator_rates=rates[:2])   # v set in _observe
@@ -56,7 +58,7 @@ class Observer:
         depth_before = self.depth
         self.v = np.array(self.v, dtype=float)             # own copy: _observe updates it in place
         self.depth = _observe(x, self.v, self.depth, depth, down, dt / n, n, self.l1, self.l2,
-                              constants_of(self.params))
+                              np.ascontiguousarray(W, dtype=float), constants_of(self.params))
         if dt > 0:
             self.depth_rate = (self.depth - depth_before) / dt
         q_pred = quat_multiply(self.q, _small_rotation(dt * omega))                 # M3
@@ -73,15 +75,16 @@ class Observer:
 
 
 @njit
-def _observe(x, v, depth, depth_measured, down, h, n, l1, l2, constants):
+def _observe(x, v, depth, depth_measured, down, h, n, l1, l2, W, constants):
     """``n`` Euler steps of ``h`` (s) of the observer: the still-water M6 for ``v`` (FRD, m/s, updated in
-    place) at the state ``x`` (its v overwritten), corrected by the measured depth; returns the depth (m)."""
+    place) at the state ``x`` (its v overwritten) in the water W, corrected by the measured depth; returns
+    the depth (m)."""
     vc = constants[0]
     u, zero, G = np.zeros(N_INPUT), np.zeros(3), np.zeros((3, 3))     # actuators at rest, still water
     xdot, aux = np.empty(N_STATE), np.empty(N_AUX)
     for _ in range(n):
         x[VEL] = v
-        kernel(x, u, zero, zero, G, vc, xdot, aux)                               # M6
+        kernel(x, u, zero, zero, G, W, vc, xdot, aux)                            # M6
         e = depth_measured - depth
         depth += h * (down[0] * v[0] + down[1] * v[1] + down[2] * v[2] + l1 * e)
         v[:] = v + h * (xdot[VEL] + l2 * e * down)

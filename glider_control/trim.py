@@ -87,11 +87,11 @@ class Trim:
 
     @property
     def setpoint(self) -> np.ndarray:
-        """Actuator set-point [r_px, mu, m_b]."""
-        return np.array([self.r_px, self.mu, self.m_b])
+        """Actuator set-point [r_px, mu, m_b, delta_r = 0] (a trim flies with the rudder centred)."""
+        return np.array([self.r_px, self.mu, self.m_b, 0.0])
 
     def state(self, psi: float = 0.0, X=SUBMERGED) -> np.ndarray:
-        """Model state (19,) of this trim at heading ``psi`` (rad) and position X (NED, m), still water."""
+        """Model state (20,) of this trim at heading ``psi`` (rad) and position X (NED, m), still water."""
         return _state(self.__dict__, psi, X)
 
     def describe(self) -> str:
@@ -182,7 +182,7 @@ def setpoint_trim(params: GliderParams, setpoint: np.ndarray) -> Trim:
     """The steady wings-level glide of fixed actuator set-points [r_px, mu = 0, m_b] (the particle models'
     glide, MODEL.md section 10): the trim with r_px, mu and m_b given. ConfigError for a set-point that
     cannot glide wings level (mu != 0, neutral buoyancy); TrimNotConverged if the solver finds none."""
-    r_px, mu, m_b = (float(s) for s in setpoint)
+    r_px, mu, m_b = (float(s) for s in setpoint[:3])
     if mu != 0.0:
         raise ConfigError("actuators.mu", f"a wings-level glide needs mu = 0, got {mu:g} rad")
     vp = params.vehicle

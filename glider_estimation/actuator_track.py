@@ -6,21 +6,28 @@ import numpy as np
 from glider_sim.simulation import Measurement
 
 
-class ActuatorTrack:
-    """The measured actuator read-outs as known inputs: [r_px, mu, m_b] (m, rad, kg) and their rates
-    at the sample times, joined by cubic Hermite pieces (positions and rates match every sample).
+def _with_rudder(a) -> np.ndarray:
+    """[r_px, mu, m_b, delta_r] (or their rates) of a read-out with or without the rudder (then 0)."""
+    a = np.asarray(a, dtype=float)
+    return a if a.size == 4 else np.append(a, 0.0)
 
-    ``at(t)`` gives positions, rates and the model input u = [rddot_px, muddot, mdot_b] at time t,
-    so the propagation sees the actuators where they were, at every RK4 stage, however long the step.
+
+class ActuatorTrack:
+    """The measured actuator read-outs as known inputs: [r_px, mu, m_b, delta_r] (m, rad, kg, rad) and their
+    rates at the sample times, joined by cubic Hermite pieces (positions and rates match every sample); a
+    read-out without the rudder (three entries) holds it at 0.
+
+    ``at(t)`` gives positions, rates and the model input u = [rddot_px, muddot, mdot_b, deltadot_r] at time
+    t, so the propagation sees the actuators where they were, at every RK4 stage, however long the step.
     """
 
     def __init__(self, samples: list[Measurement]):
         self.t = np.array([m.t for m in samples])
-        self.p = np.array([m.actuators for m in samples])
-        self.v = np.array([m.actuator_rates for m in samples])
+        self.p = np.array([_with_rudder(m.actuators) for m in samples])
+        self.v = np.array([_with_rudder(m.actuator_rates) for m in samples])
 
     def at(self, t) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Positions, rates and u at time(s) t (s): each (3,) for a scalar t, (M, 3) for M times."""
+        """Positions, rates and u at time(s) t (s): each (4,) for a scalar t, (M, 4) for M times."""
         t = np.asarray(t, dtype=float)
         j = np.clip(np.searchsorted(self.t, t, side="right") - 1, 0, len(self.t) - 2)
         h = (self.t[j + 1] - self.t[j])[..., None]

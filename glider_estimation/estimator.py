@@ -28,6 +28,7 @@ from scipy.stats import chi2
 from glider_sim.frames import half_vorticity, quat_to_euler, quat_to_rot, wrap
 from glider_sim.errors import ConfigError
 from glider_sim.params import GliderParams
+from glider_sim.water import Water, constant
 from glider_sim.simulation import Measurement
 
 from .actuator_track import ActuatorTrack
@@ -95,12 +96,14 @@ class FlowEstimator:
     """Parameter-adaptive UKF for flow gradients, fed with ``Measurement`` objects."""
 
     def __init__(self, model_params: GliderParams, config: EstimatorConfig = EstimatorConfig(),
-                 period: float | None = None):
+                 period: float | None = None, water: Water | None = None):
         """``period`` (s): the spacing of the measurements (the node's ``1 / estimator_rate``). With it, the
         windows of ``measurements_per_update`` are anchored to a grid of that spacing from the first measurement
         (kept across restarts), so a missing measurement leaves a gap in its window instead of shifting every later step; without it (the
-        headless loop, whose measurements never miss) a window is the next N accepted measurements."""
+        headless loop, whose measurements never miss) a window is the next N accepted measurements.
+        ``water``: the column the filter's model flies in (default: the constant column of the vehicle's rho)."""
         self.params, self.config = model_params, config
+        self.water = water if water is not None else constant(model_params.vehicle.rho, model_params.vehicle.g)
         if period is not None and not period > 0:
             raise ConfigError("estimator period", f"must be > 0 s, got {period}")
         self.period = period
@@ -125,7 +128,7 @@ class FlowEstimator:
                                   "positive-definite measurement covariance")
         a = model_params.actuators
         self._actuator_rate_max = config.actuator_rate_margin * np.array([a.r_px_rate_max, a.mu_rate_max,
-                                                                          a.mdot_b_max])
+                                                                          a.mdot_b_max, a.rudder_rate_max])
         self._gate = float(chi2.isf(config.gate_probability, N_MEAS)) if config.gate_probability > 0 else math.inf
         self.n_dropped_nonfinite = self.n_dropped_out_of_order = self.n_resets = self.n_updates = 0
         self.n_gated = self.n_rejected_stamp = self.n_rejected_actuators = 0
@@ -294,9 +297,10 @@ class FlowEstimator:
         """b's actuator read-outs reachable from a's within the servo rate limits (times the margin)."""
         dt = b.t - a.t
         limit = self._actuator_rate_max
-        jump = np.asarray(b.actuators, dtype=float) - np.asarray(a.actuators, dtype=float)
-        return bool(dt > 0 and np.all(np.abs(np.asarray(b.actuator_rates, dtype=float)) <= limit)
-                    and np.all(np.abs(jump) <= limit * dt))
+        n = min(np.size(a.actuators), np.size(b.actuators))          # with or without the rudder
+        jump = np.ravel(b.actuators)[:n] - np.ravel(a.actuators)[:n]
+        return bool(dt > 0 and np.all(np.abs(np.ravel(b.actuator_rates)[:n]) <= limit[:n])
+                    and np.all(np.abs(jump) <= limit[:n] * dt))
 
     def _log_reset(self, reason: str) -> None:
         self.n_resets += 1
@@ -357,7 +361,7 @@ class FlowEstimator:
         track = ActuatorTrack(self._track[:k + 1])
         dt = mid.t - self._t
         n_steps = max(1, math.ceil(dt / self.config.max_step - 1e-9))
-        self.ukf.predict(lambda X: propagate(X, track, self._t, mid.t, n_steps, L, self.params),
+        self.ukf.predict(lambda X: propagate(X, track, self._t, mid.t, n_steps, L, self.params, self.water),
                          np.diag(self._Q_rate * dt))
         euler = quat_to_euler(np.array([m.q for m in window]))
         euler = euler[0] + wrap(euler - euler[0])              # unwrapped about the first
@@ -448,7 +452,7 @@ def _depth_column(fm: FlowModel, theta: np.ndarray, cov: np.ndarray) -> tuple[np
 
 
 def _finite(m: Measurement) -> bool:
-    """All fields finite and of the right size, the quaternion of (nearly) unit norm, GPS finite when present."""
+    """All fields finite and of the right size (actuators and rates: 3, or 4 with the rudder), the quaternion of (nearly) unit norm, GPS finite when present."""
     try:
         q = np.asarray(m.q, dtype=float)
         parts = [np.ravel(np.asarray(a, dtype=float)) for a in (m.q, m.omega, m.actuators, m.actuator_rates)]
@@ -456,5 +460,6 @@ def _finite(m: Measurement) -> bool:
                                 + ([np.asarray(m.gps, dtype=float)] if m.gps is not None else []))
     except (TypeError, ValueError):
         return False
-    sizes_ok = [len(a) for a in parts] == [4, 3, 3, 3] and (m.gps is None or len(m.gps) == 2)
+    sizes_ok = [len(a) for a in parts[:2]] == [4, 3] and len(parts[2]) == len(parts[3]) in (3, 4) \
+        and (m.gps is None or len(m.gps) == 2)                 # actuators with the rudder or without
     return sizes_ok and bool(np.all(np.isfinite(values))) and abs(np.sqrt(q @ q) - 1.0) < 1e-3

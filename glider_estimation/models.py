@@ -1,11 +1,12 @@
 """The filter's process and measurement models, batched over the sigma points (NED/FRD, SI).
 
-Process model: ``glider_sim.model`` (M1-M12, the equations the simulator integrates), stepped by
+Process model: ``glider_sim.model`` (M1-M16, the equations the simulator integrates), stepped by
 ``glider_sim.integrate.rk4_step`` from one filter time to the next, in a frame moving with the water
 at the vehicle at the start of the interval: the flow over it is ``V_f = V_c + G (X - X_0)``, so the
 relative dynamics see the gradient exactly (flow_models says why the horizontal current itself drops
-out). The moving mass and ballast are known inputs, the measured track (ActuatorTrack) evaluated at
-every RK4 stage's time, with ``mu = mu_measured - mu_offset`` and ``m_b = m_b_measured + net_mass_error``.
+out). The moving mass, ballast and rudder are known inputs, the measured track (ActuatorTrack) evaluated at
+every RK4 stage's time, with ``mu = mu_measured - mu_offset`` and ``m_b = m_b_measured + net_mass_error``;
+the water column (density, pressure, temperature) is the believed one at the sigma point's depth.
 
 Measurement model: ``[roll, pitch + pitch_bias, yaw]`` (ZYX Euler angles, rad: the AHRS noise is on
 these angles), ``omega`` (rad/s), ``zeta`` (depth, m); residuals wrap-aware on the angles.
@@ -19,6 +20,7 @@ from glider_sim.flow import FlowSample
 from glider_sim.frames import quat_to_euler, quat_to_rot, wrap
 from glider_sim.integrate import rk4_step
 from glider_sim.params import GliderParams
+from glider_sim.water import Water
 
 from .actuator_track import ActuatorTrack
 from .layout import Layout
@@ -32,7 +34,7 @@ def _to_body(q: np.ndarray, V: np.ndarray) -> np.ndarray:
 
 
 def propagate(sigmas: np.ndarray, track: ActuatorTrack, t0: float, t1: float, n_steps: int, layout: Layout,
-              p: GliderParams) -> np.ndarray:
+              p: GliderParams, water: Water) -> np.ndarray:
     """Filter states ``sigmas`` (N, n+1) advanced from t0 to t1 (s) through glider_sim.model in n_steps
     RK4 steps, the moving mass and ballast following the measured track (mu offset, net-mass error applied)."""
     N = sigmas.shape[0]
@@ -67,7 +69,9 @@ def propagate(sigmas: np.ndarray, track: ActuatorTrack, t0: float, t1: float, n_
         x[:, model.R_PX], x[:, model.RDOT_PX] = position[0], rate[0]
         x[:, model.MU], x[:, model.MUDOT] = position[1] - mu_offset, rate[1]
         x[:, model.M_B] = position[2] + net_mass_error
-        return model.derivative(x, u, FlowSample(V_f(x[:, model.POS]), dV_f_dt, G), p)
+        x[:, model.DELTA_R] = position[3]
+        return model.derivative(x, u, FlowSample(V_f(x[:, model.POS]), dV_f_dt, G), p,
+                                water.sample(x[:, model.POS], t))
 
     for i in range(n_steps):
         x = rk4_step(xdot, t0 + h * i, x, h)

@@ -32,6 +32,7 @@ import math
 
 from glider_sim.errors import ConfigError
 from glider_sim.sensors import depth_from_pressure
+from glider_sim.water import Water
 from glider_sim.simulation import Measurement
 
 INPUTS = ("imu", "pressure", "actuator_states", "gps")
@@ -46,8 +47,8 @@ def nanoseconds(t: float) -> int:
 class MeasurementSynchronizer:
     """Keeps the latest stamped sample of each input and says when they make a measurement."""
 
-    def __init__(self, rate: float, p_atm: float, rho: float, g: float, window: float = math.inf):
-        """``rate`` (Hz) the most measurements per second; p_atm (Pa), rho (kg/m^3), g (m/s^2) for the
+    def __init__(self, rate: float, p_atm: float, water: Water, window: float = math.inf):
+        """``rate`` (Hz) the most measurements per second; p_atm (Pa) and the water column (water.py) for the
         depth; ``window`` (s) how far from the clock a stamp may lie."""
         if not rate > 0:
             raise ConfigError("estimator_rate", f"must be > 0 Hz, got {rate}")
@@ -57,7 +58,7 @@ class MeasurementSynchronizer:
         self._period_ns, self._tolerance_ns = nanoseconds(1.0 / rate), nanoseconds(0.5 / rate)
         self.window = window
         self._window_ns = nanoseconds(min(window, 1e9))              # 1e9 s: no window
-        self.p_atm, self.rho, self.g = p_atm, rho, g
+        self.p_atm, self.water = p_atm, water
         self.latest = dict.fromkeys(INPUTS)           # name -> (t, value, t in ns) or None
         self.rejected_stamps = dict.fromkeys(INPUTS, 0)
         self._used_imu, self._t_used = None, None     # the imu sample of the last measurement, its ns
@@ -117,5 +118,5 @@ class MeasurementSynchronizer:
         p = pressure[1]
         fix = gps[1] if gps is not None and abs(gps[2] - ns) <= tolerance else None
         return Measurement(t=t, q=q, omega=omega, specific_force=f, pressure=p,
-                           depth=float(depth_from_pressure(p, self.p_atm, self.rho, self.g)),
+                           depth=float(depth_from_pressure(p, self.p_atm, self.water, t)),
                            actuators=actuators[1][0], actuator_rates=actuators[1][1], gps=fix)

@@ -21,7 +21,7 @@ from .errors import NumericalError
 from .flow import Flow
 from .frames import quat_to_euler, quat_to_rot
 from .integrate import Plant
-from .model import ENERGY, POS, QUAT, VEL
+from .model import DELTA_R, ENERGY, POS, QUAT, VEL
 from .scenario import MAX_DEPTH, Scenario, steps_between
 from .simulation import Simulation
 
@@ -29,12 +29,12 @@ MAX_SPEED = 10.0         # m/s through the water: beyond any glider's (they fly 
 CHECK_EVERY = 100        # output rows between two checks of check_physical (batched), and at the end
 
 CSV_COLUMNS = ("t,xi,eta,zeta,q_w,q_x,q_y,q_z,u,v,w,p,q,r,r_px,mu,rdot_px,mudot,m_b,"
-               "phi,theta,psi,V,alpha,beta,energy").split(",")
+               "phi,theta,psi,V,alpha,beta,energy,delta_r").split(",")
 
 
 @dataclass
 class Result:
-    """Output rows of a run: times (M,), states (M,19), set-points (M,3), and what the loop's
+    """Output rows of a run: times (M,), states (M,20), set-points (M,4), and what the loop's
     controller and estimator reported at those times (empty lists when absent)."""
 
     times: np.ndarray
@@ -75,7 +75,7 @@ def check_physical(t, X: np.ndarray, v_r: np.ndarray, hull_diameter: float, what
 
 
 def flow_relative_velocity(flow: Flow, t, x: np.ndarray) -> np.ndarray:
-    """The full model's flow-relative velocity R v - V_f(X, t) (NED, m/s) of states x (19,) or (M, 19) at
+    """The full model's flow-relative velocity R v - V_f(X, t) (NED, m/s) of states x (20,) or (M, 20) at
     times t (one, or (M,))."""
     x = np.atleast_2d(x)
     with np.errstate(all="ignore"):          # a blown-up state is reported by check_physical, not warned of
@@ -86,7 +86,7 @@ def run_scenario(scn: Scenario, controller=None, estimator=None) -> Result:
     """Run the scenario to its end; rows every 1/output_rate s (t = 0 included), checked physical
     (check_physical) at the start and every CHECK_EVERY rows: a run that leaves the water stops within
     that many rows."""
-    sim = Simulation(scn.params, scn.flow, scn.x0, scn.dt, seed=scn.seed, zero_noise=scn.zero_noise)
+    sim = Simulation(scn.params, scn.flow, scn.x0, scn.dt, seed=scn.seed, zero_noise=scn.zero_noise, water=scn.water)
     n = int(round(scn.duration / scn.dt))
     out_k = every(scn.output_rate, scn.dt, "output_rate")
     ctrl_k = every(scn.control_rate, scn.dt, "control_rate") if controller is not None else 0
@@ -126,11 +126,11 @@ def run_scenario(scn: Scenario, controller=None, estimator=None) -> Result:
 
 
 def csv_rows(result: Result, scn: Scenario) -> np.ndarray:
-    """The CSV table (M, 26) of a run, columns CSV_COLUMNS (NED/FRD, SI, angles in rad)."""
+    """The CSV table (M, 27) of a run, columns CSV_COLUMNS (NED/FRD, SI, angles in rad)."""
     x = result.states
-    te = Plant(scn.params, scn.flow).terms(result.times, x, result.setpoints)    # all rows in one call
+    te = Plant(scn.params, scn.flow, scn.water).terms(result.times, x, result.setpoints)    # all rows in one call
     return np.column_stack((result.times, x[:, :ENERGY], quat_to_euler(x[:, QUAT]), te.V, te.alpha, te.beta,
-                            x[:, ENERGY]))
+                            x[:, ENERGY], x[:, DELTA_R]))
 
 
 def write_csv(path: str | Path, table: np.ndarray, columns=CSV_COLUMNS) -> None:

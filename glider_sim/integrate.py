@@ -1,4 +1,4 @@
-"""Stepping the model: the plant (model + flow + servo), fixed-step RK4 and a solve_ivp reference.
+"""Stepping the model: the plant (model + flow + water + servo), fixed-step RK4 and a solve_ivp reference.
 
 The actuator set-point is held constant over a step (zero-order hold, as a
 digital controller delivers it). After every step the quaternion is
@@ -6,19 +6,20 @@ renormalised (M3) and the actuator travel limits are enforced.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from functools import cached_property
 from typing import Callable
 
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from .actuators import hard_stops, servo, servo_input, servo_limits
+from .actuators import hard_stops, servo, servo_input, servo_limits, setpoints
 from .errors import NumericalError
 from .flow import Flow
 from .jit import njit
 from .model import N_AUX, N_INPUT, POS, QUAT, Terms, constants_of, evaluate, kernel
 from .params import GliderParams
+from .water import Water, constant, water_at
 
 
 def rk4_step(f: Callable[[float, np.ndarray], np.ndarray], t: float, x: np.ndarray, dt: float) -> np.ndarray:
@@ -36,10 +37,16 @@ def rk4_step(f: Callable[[float, np.ndarray], np.ndarray], t: float, x: np.ndarr
 
 @dataclass(frozen=True)
 class Plant:
-    """The simulated vehicle: model, flow and actuator servo. States NED/FRD, SI (layout in model.py)."""
+    """The simulated vehicle: model, flow, water column and actuator servo. States NED/FRD, SI (layout in
+    model.py). Without a water column the vehicle flies in the constant column of its ``rho``."""
 
     params: GliderParams
     flow: Flow
+    water: Water | None = field(default=None)
+
+    def __post_init__(self):
+        if self.water is None:
+            object.__setattr__(self, "water", constant(self.params.vehicle.rho, self.params.vehicle.g))
 
     @cached_property
     def limits(self) -> np.ndarray:
@@ -47,19 +54,27 @@ class Plant:
         return servo_limits(self.params.actuators, self.params.vehicle)
 
     def terms(self, t, x: np.ndarray, setpoint: np.ndarray) -> Terms:
-        """Every model term at (t, x) with the servo driving towards ``setpoint`` [r_px, mu, m_b]: one
-        state (19,), or N states (N,19) with one time (s) or N times and one set-point or N."""
+        """Every model term at (t, x) with the servo driving towards ``setpoint`` [r_px, mu, m_b, delta_r]: one
+        state (20,), or N states (N,20) with one time (s) or N times and one set-point or N."""
         u = servo_input(x, setpoint, self.limits)
-        return evaluate(x, u, self.flow.sample(np.atleast_2d(x)[:, POS], t), self.params)
+        X = np.atleast_2d(x)[:, POS]
+        return evaluate(x, u, self.flow.sample(X, t), self.params, self._water(X, t))
+
+    def _water(self, X: np.ndarray, t) -> np.ndarray:
+        """W (N,3) at points X (N,3): one time t, or N times (a batch of rows of a trajectory)."""
+        if np.ndim(t) == 0 or self.water.t.size == 1:
+            return self.water.sample(X, float(np.ravel(t)[0]))
+        return np.vstack([self.water.sample(X[i:i + 1], ti) for i, ti in enumerate(np.asarray(t, dtype=float))])
 
     def rhs(self, t: float, x: np.ndarray, setpoint: np.ndarray) -> np.ndarray:
         """State derivative, same shape as x (servo and model in one compiled call)."""
         x2 = x.reshape(-1, x.shape[-1])
         fs = self.flow.sample(x2[:, POS], t)
         xdot = np.empty(x2.shape)
-        _servo_and_model(np.ascontiguousarray(x2), np.asarray(setpoint, dtype=float).reshape(-1, 3),
+        _servo_and_model(np.ascontiguousarray(x2), setpoints(setpoint),
                          self.limits, np.ascontiguousarray(fs.V), np.ascontiguousarray(fs.dVdt),
-                         np.ascontiguousarray(fs.G), constants_of(self.params), xdot)
+                         np.ascontiguousarray(fs.G), self.water.sample(x2[:, POS], t), constants_of(self.params),
+                         xdot)
         return xdot.reshape(x.shape)
 
     def project(self, x: np.ndarray) -> np.ndarray:
@@ -72,16 +87,24 @@ class Plant:
 
         In an affine flow (``V = V0(t) + G X``: uniform, tidal, linear, stagnation and their sums) the
         steps run in one compiled call, with the flow at each stage's position and time exactly as the
-        general path samples it; other flows are sampled in Python at every stage. A step whose result
-        is not finite raises NonFiniteState, which carries the last finite state.
+        general path samples it; other flows are sampled in Python at every stage. The water column is
+        sampled at each stage in both. A step whose result is not finite raises NonFiniteState, which
+        carries the last finite state; a state outside the water column's table raises OutsideDomain
+        before the step.
         """
-        sp = np.asarray(setpoint, dtype=float).reshape(-1, 3)
+        sp = setpoints(setpoint)
+        w = self.water
+        if not w.homogeneous:
+            X = x.reshape(-1, x.shape[-1])[:, POS]
+            w.require_inside(X, t)
+            w.require_inside(X, t + n * dt)
         stages = [self.flow.affine(t + 0.5 * j * dt) for j in range(2 * n + 1)]
         if all(a is not None for a in stages):
             x2 = np.ascontiguousarray(x.reshape(-1, x.shape[-1]))
             out = np.empty(x2.shape)
             done = _rk4_affine(x2, sp, self.limits, np.array([a[0] for a in stages]),
                                np.array([a[1] for a in stages]), np.ascontiguousarray(stages[0][2], dtype=float),
+                               w.t, w.xi, w.eta, w.zeta, w.rho, w.p, w.T, w.g, float(t),
                                constants_of(self.params), dt, out)
             if done < n:
                 raise NonFiniteState(t + done * dt, out.reshape(x.shape), done)
@@ -106,28 +129,30 @@ class NonFiniteState(NumericalError):
 
 
 @njit
-def _servo_and_model(x, sp, limits, V_f, dVdt, G, constants, xdot):
-    """xdot (N,19) of the model driven by the servo; one set-point (1,3) for all or one per state (N,3)."""
+def _servo_and_model(x, sp, limits, V_f, dVdt, G, W, constants, xdot):
+    """xdot (N,20) of the model driven by the servo; one set-point (1,4) for all or one per state (N,4)."""
     n = x.shape[0]
     u = np.empty((n, N_INPUT))
     servo(x, sp, limits, u)
     aux = np.empty(N_AUX)
     vc = constants[0]
     for i in range(n):
-        kernel(x[i], u[i], V_f[i], dVdt[i], G[i], vc, xdot[i], aux)
+        kernel(x[i], u[i], V_f[i], dVdt[i], G[i], W[i], vc, xdot[i], aux)
 
 
 @njit
-def _rk4_affine(x, sp, limits, V0, dV0, G, constants, dt, out):
-    """RK4 steps of states x (N,19) in the flow V = V0 + G X, the same stages, servo, model and
-    projection as Plant.step's general path. V0, dV0 (2n+1,3) are the rows at t, t + dt/2, ...,
-    t + n dt, for n steps. Writes the state after the last finite step to out; returns how many."""
+def _rk4_affine(x, sp, limits, V0, dV0, G, w_t, w_xi, w_eta, w_zeta, w_rho, w_p, w_T, g, t0, constants, dt, out):
+    """RK4 steps of states x (N,20) in the flow V = V0 + G X and the water table (w_*, water.py), the same
+    stages, servo, model and projection as Plant.step's general path. V0, dV0 (2n+1,3) are the rows at
+    t0, t0 + dt/2, ..., t0 + n dt, for n steps. Writes the state after the last finite step to out;
+    returns how many."""
     vc = constants[0]
     k = np.empty((4, x.shape[1]))
     xs = np.empty((1, x.shape[1]))
     u = np.empty((1, N_INPUT))
     aux = np.empty(N_AUX)
     V_f = np.empty(3)
+    W = np.empty(3)
     out[:] = x
     nxt = np.empty(x.shape)
     for step in range((V0.shape[0] - 1) // 2):
@@ -139,7 +164,8 @@ def _rk4_affine(x, sp, limits, V0, dV0, G, constants, dt, out):
                 servo(xs, sp[j:j + 1], limits, u)
                 for a in range(3):                                     # V0 + G X at the stage's position
                     V_f[a] = V0[row, a] + (G[a, 0] * xs[0, 0] + G[a, 1] * xs[0, 1] + G[a, 2] * xs[0, 2])
-                kernel(xs[0], u[0], V_f, dV0[row], G, vc, k[s], aux)
+                water_at(w_t, w_xi, w_eta, w_zeta, w_rho, w_p, w_T, g, t0 + 0.5 * row * dt, xs[0], W)
+                kernel(xs[0], u[0], V_f, dV0[row], G, W, vc, k[s], aux)
             nxt[i] = out[i] + (dt / 6.0) * (k[0] + 2.0 * k[1] + 2.0 * k[2] + k[3])
         hard_stops(nxt, limits)
         if not np.all(np.isfinite(nxt)):
@@ -155,7 +181,7 @@ def simulate(plant: Plant, x0: np.ndarray, duration: float, dt: float, setpoint:
              output_every: int = 1) -> tuple[np.ndarray, np.ndarray]:
     """Fixed-step RK4 from t = 0 over ``duration`` (s); the set-point ``setpoint(t)`` is sampled each step.
 
-    Returns times (M,) and states (M, 19) every ``output_every`` steps, both ends included.
+    Returns times (M,) and states (M, 20) every ``output_every`` steps, both ends included.
     """
     n = int(round(duration / dt))
     if n < 1 or abs(n * dt - duration) > 1e-9 * max(1.0, duration):
@@ -173,7 +199,7 @@ def simulate(plant: Plant, x0: np.ndarray, duration: float, dt: float, setpoint:
 
 def simulate_reference(plant: Plant, x0: np.ndarray, t_eval: np.ndarray, setpoint: np.ndarray,
                        rtol: float = 1e-10, atol: float = 1e-12) -> np.ndarray:
-    """Adaptive reference solution (scipy DOP853) with a constant set-point; states at t_eval (M, 19).
+    """Adaptive reference solution (scipy DOP853) with a constant set-point; states at t_eval (M, 20).
 
     The quaternion is not renormalised inside the solver (its norm is conserved
     by M3 to the solver's tolerance); it is normalised on output.

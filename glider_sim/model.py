@@ -1,7 +1,7 @@
-"""The 8-DOF glider model in an unsteady, nonuniform flow: equations M1-M12 of MODEL.md.
+"""The 8-DOF glider model in an unsteady, nonuniform flow and a water column: equations M1-M16 of MODEL.md.
 
 Inertial frame NED, body frame FRD, origin at the centre of buoyancy, SI units.
-Every function takes one state (19,) or a batch (N,19) and evaluates the same
+Every function takes one state (20,) or a batch (N,20) and evaluates the same
 per-state kernel. The kernel is compiled with numba when it is installed (a
 right-hand side then costs a few microseconds, which is what lets the
 simulator run thousands of times faster than real time and the filter
@@ -11,11 +11,13 @@ plain Python, correct but about a hundred times slower.
 State layout (the one definition; use the names, not numbers):
 
     x = [X (3), q (4, scalar first), v (3), omega (3),
-         r_px, mu, rdot_px, mudot, m_b, E]                  (19)
+         r_px, mu, rdot_px, mudot, m_b, E, delta_r]         (20)
 
 ``E`` is the energy used so far (J), integrated with the motion so that the
-energy budget is as accurate as the trajectory. Input (from the actuator
-servo): ``u = [rddot_px, muddot, mdot_b]``.
+energy budget is as accurate as the trajectory; ``delta_r`` is the rudder angle
+(rad, M16). Input (from the actuator servo): ``u = [rddot_px, muddot, mdot_b,
+deltadot_r]``. The water column at the CB comes in like the flow:
+``W = [rho (kg/m^3), p (Pa, gauge), T (deg C)]`` (section 4b of MODEL.md).
 """
 from __future__ import annotations
 
@@ -29,6 +31,7 @@ from .flow import FlowSample
 from .frames import quat_to_rot
 from .jit import COMPILED, njit
 from .params import GliderParams
+from .water import constant
 
 
 # ---------------------------------------------------------------- state layout
@@ -37,33 +40,36 @@ QUAT = slice(3, 7)
 VEL = slice(7, 10)
 OMEGA = slice(10, 13)
 NU = slice(7, 13)          # [v, omega]
-R_PX, MU, RDOT_PX, MUDOT, M_B, ENERGY = 13, 14, 15, 16, 17, 18
-N_STATE = 19
+R_PX, MU, RDOT_PX, MUDOT, M_B, ENERGY, DELTA_R = 13, 14, 15, 16, 17, 18, 19
+N_STATE = 20
+ACTUATORS = [R_PX, MU, M_B, DELTA_R]   # the actuator positions, in set-point order [r_px, mu, m_b, delta_r]
 # input layout
-RDDOT_PX, MUDDOT, MDOT_B = 0, 1, 2
-N_INPUT = 3
+RDDOT_PX, MUDDOT, MDOT_B, DELTADOT_R = 0, 1, 2, 3
+N_INPUT = 4
 
 
 def state_of(position=(0.0, 0.0, 0.0), q=(1.0, 0.0, 0.0, 0.0), v=(0.0, 0.0, 0.0), omega=(0.0, 0.0, 0.0),
-             actuators=(0.0, 0.0, 0.0), actuator_rates=(0.0, 0.0), energy: float = 0.0) -> np.ndarray:
-    """A state (19,) from its parts: NED position of the CB (m), attitude q (NED <- FRD), body velocity v
-    (m/s) and rate omega (rad/s), actuators [r_px m, mu rad, m_b kg absolute], their rates [rdot_px,
-    mudot], energy used (J)."""
-    x = np.empty(N_STATE)
+             actuators=(0.0, 0.0, 0.0, 0.0), actuator_rates=(0.0, 0.0), energy: float = 0.0) -> np.ndarray:
+    """A state (20,) from its parts: NED position of the CB (m), attitude q (NED <- FRD), body velocity v
+    (m/s) and rate omega (rad/s), actuators [r_px m, mu rad, m_b kg absolute, delta_r rad] (delta_r may be
+    left out: 0), their rates [rdot_px, mudot], energy used (J)."""
+    x = np.zeros(N_STATE)
     x[POS], x[QUAT], x[VEL], x[OMEGA] = position, q, v, omega
-    x[[R_PX, MU, M_B]] = actuators
+    x[ACTUATORS[:len(actuators)]] = actuators
     x[[RDOT_PX, MUDOT]] = actuator_rates
     x[ENERGY] = energy
     return x
 
 
 _MATRIX_FIELDS = ("J_rb", "M_f", "J_f", "C_f")
-_SCALAR_FIELDS = ("mbar", "m_rb", "m_p", "R_p", "hull_diameter", "K_D0", "K_D", "K_L0", "K_L", "K_beta", "K_M0", "K_M",
-                  "K_q", "K_MY", "K_r", "K_MR", "K_p", "d_v", "d_w", "g")
+_SCALAR_FIELDS = ("mbar", "m_rb", "m_p", "m_b0", "R_p", "hull_diameter", "K_D0", "K_D", "K_L0", "K_L", "K_beta",
+                  "K_M0", "K_M", "K_q", "K_MY", "K_r", "K_MR", "K_p", "d_v", "d_w", "g", "rho",
+                  "hull_compressibility", "thermal_expansion", "reference_temperature", "K_FR", "K_MR_delta")
 _ENERGY_FIELDS = ("drive_efficiency", "pump_efficiency", "hotel_power")
 # The vehicle constants the kernel reads, by their MODEL.md names (``vc.m_p``, ``vc.K_D``, ``vc.J_rb``), SI
-VEHICLE_CONSTANTS = np.dtype([(n, "f8") for n in _SCALAR_FIELDS + _ENERGY_FIELDS]
-                             + [("r_rb", "f8", (3,))] + [(n, "f8", (3, 3)) for n in _MATRIX_FIELDS])
+# (``bladder`` is 1.0 for an oil-bladder buoyancy engine, 0.0 for a sea-water pump: M15)
+VEHICLE_CONSTANTS = np.dtype([(n, "f8") for n in _SCALAR_FIELDS + _ENERGY_FIELDS + ("bladder",)]
+                             + [("r_rb", "f8", (3,)), ("r_b", "f8", (3,))] + [(n, "f8", (3, 3)) for n in _MATRIX_FIELDS])
 
 
 @functools.lru_cache(maxsize=64)
@@ -71,8 +77,9 @@ def constants_of(p: GliderParams) -> np.ndarray:
     """The vehicle and energy parameters of ``p`` as one VEHICLE_CONSTANTS record (a (1,) array), the form
     compiled code takes; computed once per parameter set (cached by value, at most 64 sets)."""
     vc = np.zeros(1, dtype=VEHICLE_CONSTANTS)
-    for name in _SCALAR_FIELDS + ("r_rb",) + _MATRIX_FIELDS:
+    for name in _SCALAR_FIELDS + ("r_rb", "r_b") + _MATRIX_FIELDS:
         vc[name] = getattr(p.vehicle, name)
+    vc["bladder"] = p.vehicle.buoyancy_engine == "bladder"
     for name in _ENERGY_FIELDS:
         vc[name] = getattr(p.actuators, name)
     # numba reads the fields as attributes (vc.g); plain Python needs a recarray for that, which
@@ -176,14 +183,20 @@ def _rotation(q):
 
 @njit
 def _masses(x, vc):
-    """Total mass m, first mass moment c_m, inertia J (3x3) about the CB, and r_p (section 2, M1)."""
+    """Total mass m, first mass moment c_m, inertia J (3x3) about the CB, and r_p (section 2, M1, M15).
+
+    The ballast mass m_B sits at r_b: the sea water taken in (m_B = m_b, pump) or the engine's constant
+    oil (m_B = m_b0, bladder: only its displaced volume changes)."""
     r_p = (x[R_PX], -vc.R_p * np.sin(x[MU]), vc.R_p * np.cos(x[MU]))                  # M1
-    m = vc.m_rb + vc.m_p + x[M_B]
-    c_m = _add(_sc(vc.m_rb, _vec(vc.r_rb)), _sc(vc.m_p, r_p))
-    J = np.empty((3, 3))                                   # J_rb - m_p hat(r_p)^2, -hat(r)^2 = |r|^2 I - r r^T
+    r_b = _vec(vc.r_b)
+    m_B = vc.m_b0 if vc.bladder else x[M_B]
+    m = vc.m_rb + vc.m_p + m_B
+    c_m = _vsum(_sc(vc.m_rb, _vec(vc.r_rb)), _sc(vc.m_p, r_p), _sc(m_B, r_b))
+    J = np.empty((3, 3))              # J_rb - m_p hat(r_p)^2 - m_B hat(r_b)^2, -hat(r)^2 = |r|^2 I - r r^T
     for i in range(3):
         for j in range(3):
-            J[i, j] = vc.J_rb[i, j] + vc.m_p * ((_dot(r_p, r_p) if i == j else 0.0) - r_p[i] * r_p[j])
+            J[i, j] = (vc.J_rb[i, j] + vc.m_p * ((_dot(r_p, r_p) if i == j else 0.0) - r_p[i] * r_p[j])
+                       + m_B * ((_dot(r_b, r_b) if i == j else 0.0) - r_b[i] * r_b[j]))
     return m, c_m, J, r_p
 
 
@@ -246,10 +259,11 @@ N_AUX = 34
 
 
 @njit
-def kernel(x, u, V_fi, dVdt_i, G_i, vc, xdot, aux):
-    """Evaluate M1-M12 for one state x (19,) with input u (3,) and the flow at the CB (inertial).
+def kernel(x, u, V_fi, dVdt_i, G_i, W, vc, xdot, aux):
+    """Evaluate M1-M16 for one state x (20,) with input u (4,), the flow at the CB (inertial) and the water
+    there, W = [rho, p, T] (kg/m^3, Pa gauge, deg C).
 
-    Writes xdot (19,) and aux (N_AUX,). ``vc`` is the VEHICLE_CONSTANTS record ``constants_of(p)[0]``.
+    Writes xdot (20,) and aux (N_AUX,). ``vc`` is the VEHICLE_CONSTANTS record ``constants_of(p)[0]``.
     The compiled entry point of the model (the batch, the plant's RK4, the controller's observer).
     """
     g = vc.g
@@ -258,6 +272,7 @@ def kernel(x, u, V_fi, dVdt_i, G_i, vc, xdot, aux):
     v, w = _vec(x[VEL]), _vec(x[OMEGA])
     rdot_px, mudot = x[RDOT_PX], x[MUDOT]
     rddot_px, muddot, mdot_b = u[RDDOT_PX], u[MUDDOT], u[MDOT_B]
+    rho_w, p_w, T_w = W[0], W[1], W[2]
 
     # masses and the moving mass (section 2, M1, M2)
     k = (R[2, 0], R[2, 1], R[2, 2])                            # R^T e3
@@ -265,8 +280,16 @@ def kernel(x, u, V_fi, dVdt_i, G_i, vc, xdot, aux):
     # M13 (ours, beyond MODEL.md, which assumes a submerged hull): at the surface the displaced mass
     # falls linearly as the CB rises above the water, to zero at one hull diameter, so a buoyant
     # glider floats (at a few mm) instead of flying out; below the surface mbar_s = mbar exactly.
-    mbar_s = vc.mbar * min(1.0, max(0.0, 1.0 + x[2] / vc.hull_diameter))
+    # M14: the hull displaces V0 exp(-epsilon p + alpha (T - T0)), V0 = mbar / rho_ref, of water of density
+    # rho_w; M15: a bladder adds the volume -(m_b - m_b0) / rho_ref at r_b (a pump's water is in m and c_m)
+    surface = min(1.0, max(0.0, 1.0 + x[2] / vc.hull_diameter))
+    ratio = rho_w / vc.rho
+    mbar_hull = vc.mbar * ratio * np.exp(-vc.hull_compressibility * p_w
+                                         + vc.thermal_expansion * (T_w - vc.reference_temperature))
+    m_bladder = ratio * (vc.m_b0 - x[M_B]) if vc.bladder else 0.0     # displaced mass of the bladder's volume
+    mbar_s = (mbar_hull + m_bladder) * surface
     mtilde = m - mbar_s
+    c_g = _add(c_m, _sc(-m_bladder * surface, _vec(vc.r_b)))   # where gravity minus buoyancy acts, beyond the CB
     e1xr = (0.0, -r_p[2], r_p[1])                              # e1 x r_p
     rdot_p = _add((rdot_px, 0.0, 0.0), _sc(mudot, e1xr))         # M2
     rddot_p = _vsum((rddot_px, 0.0, 0.0), _sc(muddot, e1xr), _sc(-mudot * mudot, (0.0, r_p[1], r_p[2])))
@@ -291,14 +314,15 @@ def kernel(x, u, V_fi, dVdt_i, G_i, vc, xdot, aux):
     beta = np.arcsin(min(1.0, max(-1.0, v_r[1] / max(V, 1e-12)))) if V > 0 else 0.0   # guarded at V -> 0
     V2 = V * V
     D = (vc.K_D0 + vc.K_D * alpha * alpha) * V2
-    SF = vc.K_beta * beta * V2
+    SF = (vc.K_beta * beta + vc.K_FR * x[DELTA_R]) * V2                     # M11, rudder side force (M16)
     L = (vc.K_L0 + vc.K_L * alpha) * V2
     ca, sa, cb, sb = np.cos(alpha), np.sin(alpha), np.cos(beta), np.sin(beta)
     R_BW = np.array([[ca * cb, -ca * sb, -sa], [sb, cb, 0.0], [sa * cb, -sa * sb, ca]])    # M11
     F_visc = _sub(_mv(R_BW, (-D, SF, -L)), _sc(vc.d_v, v_r))
     T_visc = _sub(_sc(V2, (vc.K_MR * beta + vc.K_p * omega_r[0],
                          vc.K_M0 + vc.K_M * alpha + vc.K_q * omega_r[1],
-                         vc.K_MY * beta + vc.K_r * omega_r[2])), _sc(vc.d_w, omega_r))         # M12
+                         vc.K_MY * beta + vc.K_r * omega_r[2] + vc.K_MR_delta * x[DELTA_R])),
+                  _sc(vc.d_w, omega_r))                                                    # M12, M16
 
     # right-hand side (M8, M9)
     coriolis_p = _add(_sc(2.0, _cross(w, rdot_p)), rddot_p)
@@ -309,7 +333,7 @@ def kernel(x, u, V_fi, dVdt_i, G_i, vc, xdot, aux):
              F_visc,
              _sc(-m, _cross(w, v)), _sc(-1.0, _cross(w, _cross(w, c_m))),
              _sc(-vc.m_p, coriolis_p))                                                   # M8
-    tau = _vsum(_cross(c_m, _sc(g, k)),
+    tau = _vsum(_cross(c_g, _sc(g, k)),
                _sc(-1.0, _cross(w, H)), _sc(-1.0, _cross(v_r, P)),
                _mv(vc.C_f, vdot_f), _mv(vc.J_f, omegadot_f),
                T_visc,
@@ -339,7 +363,9 @@ def kernel(x, u, V_fi, dVdt_i, G_i, vc, xdot, aux):
     u_px = F_int[0]
     u_mu = e1xr[1] * F_int[1] + e1xr[2] * F_int[2]
     depth = x[2]
-    pump = g * depth * -mdot_b if (mdot_b < 0.0 and depth > 0.0) else 0.0    # pumping out at depth
+    # pumping out at depth: the work p dV/dt against the water's pressure, dV/dt = -mdot_b / rho (the sea water's
+    # own density for a pump, the reference for a bladder's oil)
+    pump = p_w * -mdot_b / (vc.rho if vc.bladder else rho_w) if (mdot_b < 0.0 and depth > 0.0) else 0.0
     pump_power = pump / vc.pump_efficiency
     power = (abs(u_px * rdot_px) + abs(u_mu * mudot)) / vc.drive_efficiency + pump_power + vc.hotel_power
     xdot[R_PX] = rdot_px
@@ -348,6 +374,7 @@ def kernel(x, u, V_fi, dVdt_i, G_i, vc, xdot, aux):
     xdot[MUDOT] = muddot
     xdot[M_B] = mdot_b
     xdot[ENERGY] = power
+    xdot[DELTA_R] = u[DELTADOT_R]
 
     aux[A_V], aux[A_ALPHA], aux[A_BETA] = V, alpha, beta
     aux[A_UPX], aux[A_UMU], aux[A_POWER], aux[A_PUMP] = u_px, u_mu, power, pump_power
@@ -362,16 +389,16 @@ def kernel(x, u, V_fi, dVdt_i, G_i, vc, xdot, aux):
 
 
 @njit
-def _kernel_batch(x, u, V_f, dVdt, G, constants, xdot, aux):
+def _kernel_batch(x, u, V_f, dVdt, G, W, constants, xdot, aux):
     vc = constants[0]
     for n in range(x.shape[0]):
-        kernel(x[n], u[n], V_f[n], dVdt[n], G[n], vc, xdot[n], aux[n])
+        kernel(x[n], u[n], V_f[n], dVdt[n], G[n], W[n], vc, xdot[n], aux[n])
 
 
 class Terms(NamedTuple):
     """The model's terms for a batch of N states (body axes, SI)."""
 
-    xdot: np.ndarray            # (N,19) state derivative
+    xdot: np.ndarray            # (N,20) state derivative
     V: np.ndarray               # (N,) flow-relative speed, m/s
     alpha: np.ndarray           # (N,) angle of attack, rad
     beta: np.ndarray            # (N,) sideslip, rad
@@ -389,29 +416,40 @@ class Terms(NamedTuple):
     rhs: np.ndarray             # (N,6) [f; tau] of M8, M9
 
 
-def _run(x: np.ndarray, u: np.ndarray, flow: FlowSample, p: GliderParams) -> tuple[np.ndarray, np.ndarray]:
+def constant_water(x: np.ndarray, p: GliderParams) -> np.ndarray:
+    """W (N,3) of the constant column of the vehicle's reference density at states x (N,20): rho, rho g zeta,
+    and the constant column's temperature (water.constant)."""
+    return constant(p.vehicle.rho, p.vehicle.g).sample(x[:, POS], 0.0)
+
+
+def _run(x: np.ndarray, u: np.ndarray, flow: FlowSample, p: GliderParams,
+         water: np.ndarray | None) -> tuple[np.ndarray, np.ndarray]:
     x2 = np.ascontiguousarray(x, dtype=float).reshape(-1, N_STATE)
     n = x2.shape[0]
     u2 = np.empty((n, N_INPUT))
     u2[:] = u                                      # one input for all states, or one per state
+    W = constant_water(x2, p) if water is None else np.ascontiguousarray(water, dtype=float).reshape(n, 3)
     xdot = np.empty((n, N_STATE))
     aux = np.empty((n, N_AUX))
     _kernel_batch(x2, u2, np.ascontiguousarray(flow.V, dtype=float), np.ascontiguousarray(flow.dVdt, dtype=float),
-                  np.ascontiguousarray(flow.G, dtype=float), constants_of(p), xdot, aux)
+                  np.ascontiguousarray(flow.G, dtype=float), W, constants_of(p), xdot, aux)
     return xdot, aux
 
 
-def evaluate(x: np.ndarray, u: np.ndarray, flow: FlowSample, p: GliderParams) -> Terms:
-    """All terms of M1-M12 for states x (19,)/(N,19), inputs u (3,)/(N,3), flow samples at the CB (N points)."""
-    xdot, aux = _run(x, u, flow, p)
+def evaluate(x: np.ndarray, u: np.ndarray, flow: FlowSample, p: GliderParams,
+             water: np.ndarray | None = None) -> Terms:
+    """All terms of M1-M16 for states x (20,)/(N,20), inputs u (4,)/(N,4), flow samples at the CB (N points)
+    and the water there, W (N,3) = [rho, p, T] (default: the constant column of the vehicle's ``rho``)."""
+    xdot, aux = _run(x, u, flow, p, water)
     return Terms(xdot, aux[:, A_V], aux[:, A_ALPHA], aux[:, A_BETA], aux[:, A_UPX], aux[:, A_UMU],
                  aux[:, A_POWER], aux[:, A_PUMP], aux[:, A_SPECIFIC_FORCE], aux[:, A_V_R], aux[:, A_OMEGA_R],
                  aux[:, A_V_F], aux[:, A_OMEGA_F], aux[:, A_K], aux[:, A_R_P], aux[:, A_RHS])
 
 
-def derivative(x: np.ndarray, u: np.ndarray, flow: FlowSample, p: GliderParams) -> np.ndarray:
-    """State derivative xdot, same shape as x."""
-    xdot = _run(x, u, flow, p)[0]
+def derivative(x: np.ndarray, u: np.ndarray, flow: FlowSample, p: GliderParams,
+               water: np.ndarray | None = None) -> np.ndarray:
+    """State derivative xdot, same shape as x (water as in ``evaluate``)."""
+    xdot = _run(x, u, flow, p, water)[0]
     return xdot[0] if np.ndim(x) == 1 else xdot
 
 

@@ -38,6 +38,11 @@ _VEHICLE_RANGES = {
     "d_v": (0.0, 1e4, "N s/m", False), "d_w": (0.0, 1e4, "N m s", False),
     "hull_diameter": (0.0, 10.0, "m", True),
     "rho": (500.0, 2000.0, "kg/m^3", False),           # water (fresh 1000, sea 1025), not air
+    "hull_compressibility": (0.0, 1e-8, "1/Pa", False),  # Slocum 5e-10..6.4e-10; sea water itself 4.4e-10
+    "thermal_expansion": (-1e-3, 1e-3, "1/K", False),    # Seaglider basestation 7.05e-5
+    "reference_temperature": (-5.0, 40.0, "deg C", False),
+    "r_b": (-10.0, 10.0, "m", False),
+    "K_FR": (-1e4, 1e4, "N/(m/s)^2/rad", False), "K_MR_delta": (-1e4, 1e4, "N m/(m/s)^2/rad", False),
     "g": (0.0, 100.0, "m/s^2", False),   # 0 for the physics checks (MODEL.md T1); a flying glider: flight_checks
 }
 _ACTUATOR_RANGES = {
@@ -47,7 +52,9 @@ _ACTUATOR_RANGES = {
     "m_b_min": (-1e4, 1e4, "kg", False), "m_b_max": (-1e4, 1e4, "kg", False),
     "mdot_b_max": (0.0, 100.0, "kg/s", True), "pump_time_constant": (0.0, 1e4, "s", True),
     "hotel_power": (0.0, 1e4, "W", False),
+    "rudder_max": (0.0, math.radians(60.0), "rad", False), "rudder_rate_max": (0.0, 100.0, "rad/s", True),
 }
+BUOYANCY_ENGINES = ("pump", "bladder")
 _SENSOR_RANGES = {
     "attitude_noise": (0.0, math.pi, "rad", False), "gyro_noise": (0.0, 10.0, "rad/s", False),
     "accel_noise": (0.0, 100.0, "m/s^2", False), "depth_noise": (0.0, 1000.0, "m", False),
@@ -101,8 +108,15 @@ class Vehicle:
     d_v: float = 0.1                         # linear translational damping, N s/m
     d_w: float = 0.05                        # linear rotational damping, N m s
     hull_diameter: float = 0.22              # m: the displaced volume leaves the water over this height (M13)
-    rho: float = 1025.0                      # water density, kg/m^3
+    rho: float = 1025.0                      # reference water density (the constant column's), kg/m^3
     g: float = 9.81                          # gravity, m/s^2
+    hull_compressibility: float = 0.0        # epsilon, 1/Pa: V = V0 exp(-epsilon p + alpha (T - T0)) (M14)
+    thermal_expansion: float = 0.0           # alpha, 1/K
+    reference_temperature: float = 0.0       # T0, deg C: the temperature at which V = V0 (at p = 0)
+    r_b: np.ndarray = field(default_factory=lambda: np.zeros(3))  # buoyancy engine from the CB, m (M15)
+    buoyancy_engine: str = "pump"            # pump: m_b is sea water taken in; bladder: oil volume (M15)
+    K_FR: float = 0.0                        # rudder side force per rad, N/(m/s)^2 (M16)
+    K_MR_delta: float = 0.0                  # rudder yaw moment per rad, N m/(m/s)^2 (M16)
 
     def __post_init__(self):
         _normalise(self)
@@ -111,6 +125,9 @@ class Vehicle:
         for name in ("R_p", "g", "d_v", "d_w", "K_D0", "K_D"):
             check_positive(name, getattr(self, name), allow_zero=True)
         _check_ranges(self, _VEHICLE_RANGES)
+        if self.buoyancy_engine not in BUOYANCY_ENGINES:
+            raise ConfigError("buoyancy_engine", f"must be one of {', '.join(BUOYANCY_ENGINES)}, "
+                              f"got {self.buoyancy_engine!r}")
         check_spd("J_rb", self.J_rb)
         # Added mass may be singular (a sphere has J_f = 0, a body of revolution no added roll
         # inertia), never indefinite; the total Mtot of M6 stays definite through J_rb and m.
@@ -143,6 +160,8 @@ class Actuators:
     drive_efficiency: float = 0.5
     pump_efficiency: float = 0.3
     hotel_power: float = 1.0                 # W
+    rudder_max: float = 0.0                  # rad: travel +-rudder_max; 0 = no rudder (M16)
+    rudder_rate_max: float = math.radians(10.0)  # rad/s
 
     def __post_init__(self):
         _normalise(self)
@@ -244,9 +263,9 @@ def hull_length(vp: Vehicle) -> float:
 
 
 def _check_within_hull(vp: Vehicle, ap: Actuators) -> None:
-    """Lengths inside the hull: the moving mass's travel (r_px_min, r_px_max) and the hull's centre of mass
-    (r_rb, x) within half the hull length, r_rb's y and z and the moving mass's offset R_p within the hull
-    radius; the dry mass m_rb + m_p not above the displaced mass (else no ballast makes it neutral)."""
+    """Lengths inside the hull: the moving mass's travel (r_px_min, r_px_max), the hull's centre of mass
+    (r_rb, x) and the buoyancy engine (r_b, x) within half the hull length, their y and z and the moving
+    mass's offset R_p within the hull radius; the dry mass m_rb + m_p not above the displaced mass (else no ballast makes it neutral)."""
     half, radius = hull_length(vp) / 2.0, vp.hull_diameter / 2.0
     why = (f"half the hull length {half:.3g} m (mbar / (rho pi hull_diameter^2 / 4) / 2 with mbar = "
            f"{vp.mbar:g} kg, rho = {vp.rho:g} kg/m^3, hull_diameter = {vp.hull_diameter:g} m)")
@@ -254,12 +273,13 @@ def _check_within_hull(vp: Vehicle, ap: Actuators) -> None:
         x = getattr(ap, name)
         if not abs(x) <= half:
             raise ConfigError(name, f"the moving mass's travel must lie within +-{why}, got {x:g} m")
-    if not abs(vp.r_rb[0]) <= half:
-        raise ConfigError("r_rb", f"the hull's centre of mass (x) must lie within +-{why}, got {vp.r_rb[0]:g} m")
-    if not np.hypot(vp.r_rb[1], vp.r_rb[2]) <= radius:
-        raise ConfigError("r_rb", f"the hull's centre of mass must lie within the hull radius "
-                          f"hull_diameter / 2 = {radius:g} m of its axis, got (y, z) = "
-                          f"({vp.r_rb[1]:g}, {vp.r_rb[2]:g}) m")
+    for name, what in (("r_rb", "the hull's centre of mass"), ("r_b", "the buoyancy engine")):
+        r = getattr(vp, name)
+        if not abs(r[0]) <= half:
+            raise ConfigError(name, f"{what} (x) must lie within +-{why}, got {r[0]:g} m")
+        if not np.hypot(r[1], r[2]) <= radius:
+            raise ConfigError(name, f"{what} must lie within the hull radius hull_diameter / 2 = {radius:g} m "
+                              f"of its axis, got (y, z) = ({r[1]:g}, {r[2]:g}) m")
     if not vp.R_p <= radius:
         raise ConfigError("R_p", f"the moving mass must lie within the hull radius hull_diameter / 2 = "
                           f"{radius:g} m of its axis, got {vp.R_p:g} m")
@@ -289,6 +309,9 @@ def _normalise(obj) -> None:
         default = f.default_factory() if f.default is dataclasses.MISSING else f.default
         if isinstance(default, np.ndarray):
             v = as_matrix3(f.name, v) if default.shape == (3, 3) else as_vector(f.name, v, default.size)
+        elif isinstance(default, str):
+            if not isinstance(v, str):
+                raise ConfigError(f.name, f"must be a string, got {v!r}")
         else:
             v = as_float(f.name, v)
         object.__setattr__(obj, f.name, v)

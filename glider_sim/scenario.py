@@ -1,6 +1,6 @@
 """Scenario files: the schema and its validation (``glider_sim.headless`` runs one end to end).
 
-A scenario names the vehicle file, a flow, the initial state, how the
+A scenario names the vehicle file, a flow, a water column, the initial state, how the
 actuators are driven (hold, a schedule of set-points, or a closed-loop
 controller) and the time grid. Unknown keys are refused, and every error
 names the key (``initial.euler_deg: ...``). Vectors NED/FRD, SI; angles in
@@ -20,14 +20,15 @@ import numpy as np
 from .actuators import SETPOINT_NAMES, travel_limits
 from .flow import Flow, load_flow, make_flow
 from .frames import euler_to_quat, quat_to_rot
-from .model import M_B, MU, N_STATE, OMEGA, POS, QUAT, R_PX, VEL
+from .model import ACTUATORS, N_STATE, OMEGA, POS, QUAT, VEL
 from .errors import ConfigError
 from .checks import as_float, as_seed, as_vector, check_range, read_yaml
 from .params import GliderParams, flight_checks, load_params
 from .share import resolve, share_dir
+from .water import Water, make_water
 
 ACTUATOR_MODES = ("hold", "schedule", "controller")
-_KEYS = {"vehicle", "vehicle_overrides", "truth_overrides", "flow", "initial", "actuators", "mission",
+_KEYS = {"vehicle", "vehicle_overrides", "truth_overrides", "flow", "water", "initial", "actuators", "mission",
          "estimator", "duration", "dt", "output_rate", "control_rate", "estimator_rate", "seed",
          "zero_noise", "description"}
 _INITIAL_KEYS = {"position", "euler_deg", "velocity", "velocity_frame", "angular_velocity", "actuators"}
@@ -53,6 +54,7 @@ class Scenario:
     params: GliderParams
     model_params: GliderParams
     flow: Flow
+    water: Water           # the water column (water.py; the constant column of the vehicle's rho by default)
     x0: np.ndarray
     duration: float
     dt: float
@@ -68,8 +70,8 @@ class Scenario:
     flow_spec: Any = None
 
     def setpoint_at(self, t: float) -> np.ndarray:
-        """The scheduled (or held) set-point [r_px, mu, m_b] at time t."""
-        sp = self.x0[[R_PX, MU, M_B]]
+        """The scheduled (or held) set-point [r_px, mu, m_b, delta_r] at time t."""
+        sp = self.x0[ACTUATORS]
         for t_i, sp_i in self.schedule:
             if t_i > t + 1e-9:
                 break
@@ -98,7 +100,7 @@ def _positive(name: str, value: Any) -> float:
 
 def _setpoint(name: str, spec: Any, base: np.ndarray, p: GliderParams,
               field: Callable[[str], str] | None = None) -> np.ndarray:
-    """Set-point [r_px, mu, m_b (absolute)] from a mapping ``name`` of any subset of the names, the rest
+    """Set-point [r_px, mu, m_b (absolute), delta_r] from a mapping ``name`` of any subset of the names, the rest
     from ``base``, checked against the travel limits; ``field(entry)`` names an entry in errors."""
     field = field or (lambda entry: f"{name}.{entry}")
     spec = _mapping(name, spec, set(SETPOINT_NAMES))
@@ -125,9 +127,9 @@ def flow_of(spec: Any, base: Path | None, name: str = "flow") -> Flow:
 
 def initial_state(spec: Mapping[str, Any], params: GliderParams, flow: Flow,
                   key: Callable[[str], str] = lambda k: f"initial.{k}") -> np.ndarray:
-    """The (19,) initial state (NED/FRD, SI) of an ``initial`` mapping: ``position`` (m), ``euler_deg``,
+    """The (20,) initial state (NED/FRD, SI) of an ``initial`` mapping: ``position`` (m), ``euler_deg``,
     ``velocity`` (m/s, ``velocity_frame`` body or relative_to_flow), ``angular_velocity`` (rad/s) and
-    ``actuators`` {r_px m, mu rad, m_b kg absolute}, each optional (zero; m_b0). ``key`` names a field
+    ``actuators`` {r_px m, mu rad, m_b kg absolute, delta_r rad}, each optional (zero; m_b0). ``key`` names a field
     in errors."""
     x0 = np.zeros(N_STATE)
     x0[POS] = as_vector(key("position"), spec.get("position", [0.0, 0.0, 0.0]))
@@ -137,7 +139,7 @@ def initial_state(spec: Mapping[str, Any], params: GliderParams, flow: Flow,
     euler = np.radians(as_vector(key("euler_deg"), spec.get("euler_deg", [0.0, 0.0, 0.0])))
     x0[QUAT] = euler_to_quat(*euler)
     x0[OMEGA] = as_vector(key("angular_velocity"), spec.get("angular_velocity", [0.0, 0.0, 0.0]))
-    x0[[R_PX, MU, M_B]] = _setpoint(key("actuators"), spec.get("actuators"), [0.0, 0.0, params.vehicle.m_b0],
+    x0[ACTUATORS] = _setpoint(key("actuators"), spec.get("actuators"), [0.0, 0.0, params.vehicle.m_b0, 0.0],
                                     params, lambda entry: key(f"actuators.{entry}"))
     velocity = as_vector(key("velocity"), spec.get("velocity", [0.0, 0.0, 0.0]))
     frame = spec.get("velocity_frame", "body")
@@ -162,6 +164,7 @@ def parse_scenario(doc: Any, base: Path | None = None, path: Path | None = None)
 
     flow_spec = doc.get("flow", STILL_WATER)
     flow = flow_of(flow_spec, base)
+    water = make_water(doc.get("water"), base, params.vehicle.g, params.vehicle.rho)
     x0 = initial_state(_mapping("initial", doc.get("initial"), _INITIAL_KEYS), params, flow)
 
     act = _mapping("actuators", doc.get("actuators", {"mode": "hold"}), {"mode", "schedule"})
@@ -173,7 +176,7 @@ def parse_scenario(doc: Any, base: Path | None = None, path: Path | None = None)
         entries = act.get("schedule")
         if not isinstance(entries, list) or not entries:
             raise ConfigError("actuators.schedule", "must be a non-empty list of [t, {r_px: .., mu: .., m_b: ..}]")
-        sp = x0[[R_PX, MU, M_B]]
+        sp = x0[ACTUATORS]
         last_t = -math.inf
         for i, entry in enumerate(entries):
             name = f"actuators.schedule[{i}]"
@@ -206,7 +209,7 @@ def parse_scenario(doc: Any, base: Path | None = None, path: Path | None = None)
         raise ConfigError("mission.control_rate", "set control_rate at the top level of the scenario")
     estimator = doc.get("estimator")
     estimator = None if estimator is None else dict(_mapping("estimator", estimator))
-    return Scenario(path=path, params=params, model_params=model_params, flow=flow, x0=x0,
+    return Scenario(path=path, params=params, model_params=model_params, flow=flow, water=water, x0=x0,
                     duration=duration, dt=dt, output_rate=output_rate, control_rate=control_rate,
                     estimator_rate=estimator_rate, seed=seed, zero_noise=zero_noise, actuator_mode=mode,
                     schedule=tuple(schedule), mission=mission, estimator=estimator, flow_spec=flow_spec)

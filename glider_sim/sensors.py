@@ -14,25 +14,26 @@ import numpy as np
 
 from .frames import euler_to_quat, quat_to_euler
 from .params import Sensors
+from .water import Water
 
 # WGS-84 ellipsoid, for the local radii of curvature at the GPS origin.
 WGS84_A = 6378137.0                        # semi-major axis, m
 WGS84_E2 = 6.69437999014e-3                # first eccentricity squared
 
 
-def depth_from_pressure(p, p_atm: float, rho: float, g: float):
-    """Depth (m) that an absolute pressure ``p`` (Pa) indicates in water of density rho: (p - p_atm) / (rho g)."""
-    return (np.asarray(p, dtype=float) - p_atm) / (rho * g)
+def depth_from_pressure(p, p_atm: float, water: Water, t: float = 0.0):
+    """Depth (m) that an absolute pressure ``p`` (Pa) indicates in the water column at the origin at time t
+    (s): the depth of the hydrostatic gauge pressure p - p_atm (W2; (p - p_atm) / (rho g) in a constant
+    column). The vehicle does not know its horizontal position: the column at the NED origin stands in."""
+    return water.depth(np.asarray(p, dtype=float) - p_atm, t)
 
 
 class SensorSuite:
     """IMU, pressure and GPS models; ``zero_noise=True`` makes every measurement truth + bias."""
 
-    def __init__(self, sensors: Sensors, rho: float, g: float, seed: int | None = None,
-                 zero_noise: bool = False):
+    def __init__(self, sensors: Sensors, water: Water, seed: int | None = None, zero_noise: bool = False):
         self.sensors = sensors
-        self.rho = rho
-        self.g = g
+        self.water = water
         self.zero_noise = zero_noise
         imu_seed, pressure_seed, gps_seed = np.random.SeedSequence(seed).spawn(3)
         self._rng_imu = np.random.default_rng(imu_seed)
@@ -67,16 +68,19 @@ class SensorSuite:
         f_meas = f_true + self._noise(self._rng_imu, s.accel_noise, f_true.shape)
         return q_meas, omega_meas, f_meas
 
-    def pressure(self, depth_true):
-        """Absolute pressure (Pa) at true depth ``zeta`` (m): ``p_atm + rho g (zeta + depth_bias + noise)``."""
+    def pressure(self, X_true: np.ndarray, t: float = 0.0):
+        """Absolute pressure (Pa) at the CB's true NED position(s) X (m, (3,) or (N,3)) at time t (s): ``p_atm``
+        plus the water column's hydrostatic pressure (W2) at depth ``zeta + depth_bias + noise`` (``p_atm +
+        rho g (zeta + depth_bias + noise)`` in a constant column); a float for one position."""
         s = self.sensors
-        depth_true = np.asarray(depth_true, dtype=float)
-        noise = self._noise(self._rng_pressure, s.depth_noise, depth_true.shape)
-        return s.p_atm + self.rho * self.g * (depth_true + s.depth_bias + noise)
+        X = np.array(X_true, dtype=float)
+        X[..., 2] += s.depth_bias + self._noise(self._rng_pressure, s.depth_noise, X.shape[:-1])
+        p = s.p_atm + self.water.sample(X.reshape(-1, 3), t)[:, 1]
+        return float(p[0]) if X.ndim == 1 else p
 
-    def depth_from_pressure(self, p):
+    def depth_from_pressure(self, p, t: float = 0.0):
         """Depth (m) that an absolute pressure (Pa) indicates (bias not known): ``depth_from_pressure``."""
-        return depth_from_pressure(p, self.sensors.p_atm, self.rho, self.g)
+        return depth_from_pressure(p, self.sensors.p_atm, self.water, t)
 
     def gps(self, X_true: np.ndarray) -> tuple[float, float] | None:
         """Horizontal fix ``(north, east)`` (m) of the CB at ``X_true`` (NED), or None at depth >= gps_max_depth."""
@@ -97,8 +101,8 @@ class SensorSuite:
         return tuple(sigma ** 2 * np.eye(3) for sigma in (s.attitude_noise, s.gyro_noise, s.accel_noise))
 
     def pressure_variance(self) -> float:
-        """Configured variance of the pressure reading, Pa^2: ``(rho g depth_noise)^2``."""
-        return (self.rho * self.g * self.sensors.depth_noise) ** 2
+        """Configured variance of the pressure reading, Pa^2: ``(rho g depth_noise)^2``, rho of the column's top."""
+        return (self.water.rho[0, 0, 0, 0] * self.water.g * self.sensors.depth_noise) ** 2
 
     def gps_variance(self) -> float:
         """Configured variance of each horizontal GPS coordinate, m^2."""

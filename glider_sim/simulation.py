@@ -13,9 +13,10 @@ import numpy as np
 from .actuators import clamp_setpoint
 from .flow import Flow
 from .integrate import NonFiniteState, Plant
-from .model import M_B, MU, MUDOT, POS, QUAT, R_PX, RDOT_PX, Terms, OMEGA
+from .model import ACTUATORS, DELTA_R, M_B, MUDOT, POS, QUAT, RDOT_PX, Terms, OMEGA
 from .params import GliderParams
 from .sensors import SensorSuite
+from .water import Water
 
 
 @dataclass(frozen=True)
@@ -28,8 +29,9 @@ class Measurement:
     specific_force: np.ndarray  # (3,) accelerometer, m/s^2
     pressure: float            # Pa, absolute
     depth: float               # m, from the pressure
-    actuators: np.ndarray      # (3,) measured [r_px (m), mu (rad), m_b (kg, absolute)], with read-out bias
-    actuator_rates: np.ndarray  # (3,) [rdot_px, mudot, mdot_b]
+    actuators: np.ndarray      # (4,) measured [r_px (m), mu (rad), m_b (kg, absolute), delta_r (rad)], with
+    #                            read-out bias (actuator_bias: the first three; the rudder reads true)
+    actuator_rates: np.ndarray  # (4,) [rdot_px, mudot, mdot_b, deltadot_r]
     gps: tuple[float, float] | None  # (north, east) m, only at the surface
 
 
@@ -37,11 +39,11 @@ class Simulation:
     """A glider in a flow, stepped at fixed ``dt`` (s) from the state ``x0`` (layout in model.py)."""
 
     def __init__(self, params: GliderParams, flow: Flow, x0: np.ndarray, dt: float,
-                 seed: int = 0, zero_noise: bool = False):
+                 seed: int = 0, zero_noise: bool = False, water: Water | None = None):
         if not dt > 0:
             raise ValueError(f"dt must be > 0 s, got {dt}")
         self.params = params
-        self.plant = Plant(params, flow)
+        self.plant = Plant(params, flow, water)
         self.dt = float(dt)
         self.seed = seed
         self.zero_noise = zero_noise
@@ -52,14 +54,13 @@ class Simulation:
         """Back to the initial state, time 0, the initial actuator positions as set-point, fresh noise."""
         self.t = 0.0
         self.x = self._x0.copy()
-        self.setpoint = self.x[[R_PX, MU, M_B]].copy()
+        self.setpoint = self.x[ACTUATORS].copy()
         self._terms = None
-        self.sensors = SensorSuite(self.params.sensors, self.params.vehicle.rho, self.params.vehicle.g,
-                                   seed=self.seed, zero_noise=self.zero_noise)
+        self.sensors = SensorSuite(self.params.sensors, self.plant.water, seed=self.seed, zero_noise=self.zero_noise)
         self._steps = 0
 
     def set_setpoint(self, setpoint: np.ndarray) -> np.ndarray:
-        """Hold a new set-point [r_px, mu, m_b]; returns it clipped to the travel limits."""
+        """Hold a new set-point [r_px, mu, m_b, delta_r]; returns it clipped to the travel limits."""
         self.setpoint = clamp_setpoint(np.asarray(setpoint, dtype=float), self.params.actuators,
                                        self.params.vehicle)
         self._terms = None
@@ -94,10 +95,10 @@ class Simulation:
         x = self.x
         terms = self.terms()
         q, omega, f = self.sensors.imu(x[QUAT], x[OMEGA], terms.specific_force[0])
-        p = float(self.sensors.pressure(x[2]))
-        xdot_mb = terms.xdot[0, M_B]
+        p = float(self.sensors.pressure(x[POS], self.t))
+        xdot = terms.xdot[0]
         return Measurement(t=self.t, q=q, omega=omega, specific_force=f, pressure=p,
-                           depth=float(self.sensors.depth_from_pressure(p)),
-                           actuators=x[[R_PX, MU, M_B]] + self.params.sensors.actuator_bias,
-                           actuator_rates=np.array([x[RDOT_PX], x[MUDOT], xdot_mb]),
+                           depth=float(self.sensors.depth_from_pressure(p, self.t)),
+                           actuators=x[ACTUATORS] + np.append(self.params.sensors.actuator_bias, 0.0),
+                           actuator_rates=np.array([x[RDOT_PX], x[MUDOT], xdot[M_B], xdot[DELTA_R]]),
                            gps=self.sensors.gps(x[POS]))

@@ -19,7 +19,7 @@ from glider_sim.actuators import travel_limits
 from glider_sim.flow import UniformFlow
 from glider_sim.frames import euler_to_quat, quat_to_euler, quat_to_rot
 from glider_sim.integrate import Plant
-from glider_sim.model import M_B, MU, POS, QUAT, R_PX, VEL
+from glider_sim.model import ACTUATORS, M_B, MU, N_STATE, POS, QUAT, R_PX, VEL
 from glider_sim.errors import ConfigError
 from glider_sim.params import GliderParams
 from glider_sim.headless import run_scenario
@@ -105,7 +105,7 @@ def test_inflections_within_2_m_of_the_commanded_depths(mission):
 def test_set_points_and_actuators_stay_within_travel(mission):
     name, scn, _, result, _ = mission
     lo, hi = travel_limits(scn.params.actuators, scn.params.vehicle)
-    for what, a in (("set-point", result.setpoints), ("actuator", result.states[:, [R_PX, MU, M_B]])):
+    for what, a in (("set-point", result.setpoints), ("actuator", result.states[:, ACTUATORS])):
         outside = np.nonzero(np.any((a < lo - 1e-12) | (a > hi + 1e-12), axis=1))[0]
         assert not len(outside), (f"{name}: {what} [r_px, mu, m_b] outside [{lo}, {hi}] at {len(outside)} samples, "
                                   f"first at t = {result.times[outside[0]]:.0f} s: {a[outside[0]]}")
@@ -164,7 +164,7 @@ def test_integral_action_removes_the_bias_of_a_miscalibrated_vehicle():
 def fly_with_failure(kind: str, t_fail: float = 200.0, duration: float = 700.0):
     """A dive where, from t_fail, the imu or pressure stream stops, or the attitude is NaN."""
     p = GliderParams()
-    x0 = np.zeros(19)
+    x0 = np.zeros(N_STATE)
     x0[POS], x0[QUAT], x0[VEL] = [0.0, 0.0, 1.0], euler_to_quat(0.0, math.radians(-20.0), 0.0), [0.3, 0.0, 0.0]
     x0[[R_PX, MU, M_B]] = [0.0103, 0.0, 1.25]
     sim = Simulation(p, UniformFlow([0.0, 0.0, 0.0]), x0, dt=0.2, seed=5)

@@ -105,7 +105,7 @@ def test_controller_node_flies_a_dive_with_set_points_within_travel(flight):
     assert "DIVE" in states, f"mission_state in the first {dive['t']:.1f} s: {sorted(set(states))}, no DIVE"
     for t, msg in dive["commands"]:
         assert tuple(msg.name) == rc.JOINT_NAMES, f"t = {t:.1f} s: actuator_cmd joints {tuple(msg.name)}"
-        position = np.array(msg.position) + [0.0, 0.0, m_b0]   # ballast relative to neutral
+        position = rc.from_joint_positions(np.array(msg.position), m_b0)   # ballast relative to neutral
         assert np.all(np.isfinite(position)) and np.all(position >= lo - 1e-12) and np.all(position <= hi + 1e-12), \
             f"t = {t:.1f} s: set-point [r_px, mu, m_b] = {position} outside [{lo}, {hi}]"
 

@@ -27,7 +27,7 @@ from glider_control.controller import scenario_controller
 from glider_sim.flow import LinearFlow, StagnationFlow
 from glider_sim.frames import euler_to_quat
 from glider_sim.integrate import Plant
-from glider_sim.model import M_B, MU, OMEGA, POS, QUAT, R_PX
+from glider_sim.model import M_B, MU, N_STATE, OMEGA, POS, QUAT, R_PX
 from glider_sim.errors import ConfigError
 from glider_sim.params import GliderParams
 from glider_sim.headless import run_scenario
@@ -290,7 +290,7 @@ def test_fast_setting_matches_the_default_rate(sheared, sheared_calibrated):
 
 def glide_state(p: GliderParams, depth: float) -> np.ndarray:
     """Roughly the 25 deg dive of MODEL.md section 8 (flow-relative)."""
-    x = np.zeros(19)
+    x = np.zeros(N_STATE)
     x[QUAT] = euler_to_quat(0.0, -21.5 * DEG, 0.0)
     x[7:10] = [0.372 * math.cos(3.5 * DEG), 0.0, 0.372 * math.sin(3.5 * DEG)]
     x[2], x[R_PX], x[M_B] = depth, 0.0103, p.vehicle.m_b0 + 0.25
@@ -327,7 +327,7 @@ def test_process_model_reproduces_the_simulator(flow_model, flow, every):
         measurements.append(sim.measure())
         if len(measurements) == every + 1:
             track = ActuatorTrack(measurements)
-            x = propagate(x[None], track, measurements[0].t, measurements[-1].t, 1, layout, p)[0]
+            x = propagate(x[None], track, measurements[0].t, measurements[-1].t, 1, layout, p, sim.plant.water)[0]
             measurements = measurements[-1:]
     # the approximations: the actuator motion between two 10 Hz read-outs is a cubic (the servo
     # switches inside a step), and with 0.5 s steps RK4 meets those switches less often. Open loop over
@@ -360,9 +360,9 @@ def test_actuator_track_is_exact_for_a_constant_acceleration():
     track = ActuatorTrack([sample(0.1 * k) for k in range(6)])
     for t in (0.0, 0.07, 0.25, 0.5):
         position, rate, u = track.at(t)
-        np.testing.assert_allclose(position, sample(t).actuators, atol=1e-15)
-        np.testing.assert_allclose(rate, sample(t).actuator_rates, atol=1e-14)
-        np.testing.assert_allclose(u, [*a, mdot], atol=1e-12)
+        np.testing.assert_allclose(position, [*sample(t).actuators, 0.0], atol=1e-15)   # no rudder read-out: 0
+        np.testing.assert_allclose(rate, [*sample(t).actuator_rates, 0.0], atol=1e-14)
+        np.testing.assert_allclose(u, [*a, mdot, 0.0], atol=1e-12)
 
 
 # ---------------------------------------------------------------- robustness and configuration
@@ -624,7 +624,7 @@ def test_with_a_period_the_steps_stay_on_the_grid_and_every_dropped_measurement_
         elif k == 119:
             stream += [dataclasses.replace(dive[120], q=np.full(4, np.nan)), dive[118],   # non-finite, old
                        dataclasses.replace(dive[120], t=dive[120].t + 60.0),           # a stray stamp
-                       dataclasses.replace(dive[120], actuators=dive[120].actuators + np.array([0.05, 0, 0]))]
+                       dataclasses.replace(dive[120], actuators=dive[120].actuators + np.array([0.05, 0, 0, 0]))]
         elif 149 <= k < 154:
             stream[-1] = dataclasses.replace(m, depth=0.5)                # at the surface: paused
     for m in stream:

@@ -39,7 +39,7 @@ def test_linear_model_predicts_the_nonlinear_response_to_small_perturbations(gam
     x = states_of(trim, dx0[None])[0]
     plant, dt, T = Plant(P, UniformFlow([0.0, 0.0, 0.0])), 0.05, 20.0
     for k in range(int(round(T / dt))):
-        x = plant.step(k * dt, x, trim.setpoint + dsp, dt)
+        x = plant.step(k * dt, x, trim.setpoint[:3] + dsp, dt)
     n = len(dx0)
     M = expm(np.block([[A, B], [np.zeros((3, n + 3))]]) * T)           # linear response, input held
     predicted = M[:n, :n] @ dx0 + M[:n, n:] @ dsp

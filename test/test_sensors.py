@@ -7,8 +7,14 @@ import pytest
 from glider_sim.frames import euler_to_quat, quat_to_euler
 from glider_sim.params import Sensors, Vehicle
 from glider_sim.sensors import SensorSuite, geodetic_from_local, local_from_geodetic
+from glider_sim.water import constant
 
 VEHICLE = Vehicle()
+
+
+def at_depth(depth):
+    """NED points (N,3) below the origin at depths (N,)."""
+    return np.column_stack([np.zeros_like(depth), np.zeros_like(depth), depth])
 DEG = math.pi / 180.0
 N = 10000                      # samples for the statistics; sample std has relative SE 1/sqrt(2N) = 0.7 %
 BIASED = Sensors(attitude_bias=[0.3 * DEG, -0.5 * DEG, 1.0 * DEG], gyro_bias=[1e-3, -2e-3, 5e-4], depth_bias=0.2)
@@ -19,7 +25,7 @@ F_TRUE = np.array([0.5, -0.1, -9.7])
 
 
 def suite(sensors=Sensors(), seed=7, zero_noise=False):
-    return SensorSuite(sensors, VEHICLE.rho, VEHICLE.g, seed=seed, zero_noise=zero_noise)
+    return SensorSuite(sensors, constant(VEHICLE.rho, VEHICLE.g), seed=seed, zero_noise=zero_noise)
 
 
 def wrap(a):
@@ -36,7 +42,7 @@ def check_stats(samples, mean, sigma):
 
 def sample_all(s):
     imu = s.imu(Q_TRUE, OMEGA_TRUE, F_TRUE)
-    return [*imu, s.pressure(30.0), s.gps([10.0, -4.0, 0.1])]
+    return [*imu, s.pressure([0.0, 0.0, 30.0]), s.gps([10.0, -4.0, 0.1])]
 
 
 def test_same_seed_same_noise_different_seed_different():
@@ -52,7 +58,7 @@ def test_sampling_one_sensor_does_not_change_the_others_noise():
     a, b = suite(seed=5), suite(seed=5)
     for _ in range(3):
         b.gps([0.0, 0.0, 0.0])
-        b.pressure(5.0)
+        b.pressure([0.0, 0.0, 5.0])
         for xa, xb in zip(a.imu(Q_TRUE, OMEGA_TRUE, F_TRUE), b.imu(Q_TRUE, OMEGA_TRUE, F_TRUE)):
             np.testing.assert_array_equal(xa, xb)
 
@@ -75,7 +81,7 @@ def test_single_imu_sample_shapes():
 def test_pressure_noise_and_bias_statistics():
     s = suite(BIASED)
     depth = np.full(N, 40.0)
-    p = s.pressure(depth)
+    p = s.pressure(at_depth(depth))
     rho_g = VEHICLE.rho * VEHICLE.g
     check_stats((p - BIASED.p_atm - rho_g * depth)[:, None], [rho_g * BIASED.depth_bias], rho_g * BIASED.depth_noise)
     check_stats((s.depth_from_pressure(p) - depth)[:, None], [BIASED.depth_bias], BIASED.depth_noise)
@@ -100,7 +106,7 @@ def test_gps_only_near_the_surface():
 def test_pressure_depth_round_trip_and_value():
     s = suite(zero_noise=True)
     depth = np.array([0.0, 0.5, 10.0, 200.0])
-    p = s.pressure(depth)
+    p = s.pressure(at_depth(depth))
     np.testing.assert_allclose(p[2], 101325.0 + 1025.0 * 9.81 * 10.0, rtol=0, atol=1e-9)
     np.testing.assert_allclose(s.depth_from_pressure(p), depth, rtol=0, atol=1e-12)
 
@@ -112,14 +118,14 @@ def test_zero_noise_is_truth_plus_bias():
     np.testing.assert_array_equal(omega, OMEGA_TRUE)
     np.testing.assert_array_equal(f, F_TRUE)
     assert exact.gps([3.0, 4.0, 0.0]) == (3.0, 4.0)
-    assert exact.pressure(12.0) == 101325.0 + VEHICLE.rho * VEHICLE.g * 12.0
+    assert exact.pressure([0.0, 0.0, 12.0]) == 101325.0 + VEHICLE.rho * VEHICLE.g * 12.0
 
     biased = suite(BIASED, zero_noise=True)
     q, omega, f = biased.imu(Q_TRUE, OMEGA_TRUE, F_TRUE)
     np.testing.assert_allclose(quat_to_euler(q), quat_to_euler(Q_TRUE) + BIASED.attitude_bias, atol=1e-15)
     np.testing.assert_array_equal(omega, OMEGA_TRUE + BIASED.gyro_bias)
     np.testing.assert_array_equal(f, F_TRUE)
-    np.testing.assert_allclose(biased.depth_from_pressure(biased.pressure(12.0)), 12.0 + BIASED.depth_bias, atol=1e-12)
+    np.testing.assert_allclose(biased.depth_from_pressure(biased.pressure([0.0, 0.0, 12.0])), 12.0 + BIASED.depth_bias, atol=1e-12)
 
 
 def test_measured_quaternion_stays_in_the_true_hemisphere():

@@ -396,10 +396,10 @@ def test_setpoints_from_joint_states():
     current = np.array([0.01, 0.1, 1.2])
     m_b0 = 1.0
     sp, problems = rc.setpoint_from_joint_state(JointState(name=["ballast_mass"], position=[-0.2]), current, m_b0)
-    assert np.allclose(sp, [0.01, 0.1, 0.8]) and problems == []
+    assert np.allclose(sp, [0.01, 0.1, 0.8, 0.0]) and problems == []
     sp, problems = rc.setpoint_from_joint_state(
         JointState(name=["rudder", "moving_mass_position"], position=[1.0, -0.02]), current, m_b0)
-    assert np.allclose(sp, [-0.02, 0.1, 1.2]) and "rudder" in problems[0]
+    assert np.allclose(sp, [-0.02, 0.1, 1.2, 0.0]) and "rudder" in problems[0]
     for names, positions in MALFORMED[:3] + MALFORMED[4:8]:
         sp, problems = rc.setpoint_from_joint_state(JointState(name=names, position=positions), current, m_b0)
         assert sp is None and "refused" in problems[-1], (names, positions)

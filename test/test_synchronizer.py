@@ -9,6 +9,7 @@ from glider_estimation.synchronizer import MeasurementSynchronizer
 from glider_sim.ros.convert import seconds
 from glider_sim.errors import ConfigError
 from glider_sim.sensors import depth_from_pressure
+from glider_sim.water import constant
 
 P_ATM, RHO, G = 101325.0, 1025.0, 9.81
 RATE = 2.0                          # Hz: tolerance 0.25 s, one measurement per 0.5 s at most
@@ -30,7 +31,7 @@ def actuators(r_px):
 
 @pytest.fixture
 def sync():
-    return MeasurementSynchronizer(RATE, P_ATM, RHO, G)
+    return MeasurementSynchronizer(RATE, P_ATM, constant(RHO, G))
 
 
 def test_an_imu_sample_makes_one_measurement_once_pressure_and_actuators_have_caught_up(sync):
@@ -38,7 +39,7 @@ def test_an_imu_sample_makes_one_measurement_once_pressure_and_actuators_have_ca
     assert sync.add("pressure", 10.0, pressure(42.0)) is None          # no actuator read-out yet
     m = sync.add("actuator_states", 10.0, actuators(0.01))
     assert m.t == 10.0 and m.omega[0] == 10.0 and m.gps is None
-    assert m.pressure == pressure(42.0) and m.depth == float(depth_from_pressure(pressure(42.0), P_ATM, RHO, G))
+    assert m.pressure == pressure(42.0) and m.depth == float(depth_from_pressure(pressure(42.0), P_ATM, constant(RHO, G)))
     assert m.depth == pytest.approx(42.0)
     np.testing.assert_array_equal(m.actuators, actuators(0.01)[0])
     np.testing.assert_array_equal(m.actuator_rates, actuators(0.01)[1])
@@ -95,16 +96,16 @@ def test_stale_inputs_and_a_bad_rate(sync):
     sync.add("actuator_states", 2.5, actuators(0.0))
     assert sync.stale(4.0, 2.0) == ["imu"]                              # gps is never required
     with pytest.raises(ConfigError, match="estimator_rate"):
-        MeasurementSynchronizer(0.0, P_ATM, RHO, G)
+        MeasurementSynchronizer(0.0, P_ATM, constant(RHO, G))
     with pytest.raises(ConfigError, match="stamp window"):
-        MeasurementSynchronizer(1.0, P_ATM, RHO, G, window=0.0)
+        MeasurementSynchronizer(1.0, P_ATM, constant(RHO, G), window=0.0)
 
 
 def test_no_in_order_sample_is_skipped_through_rounding():
     """A 10 Hz stream between 256 and 512 s, stamps exactly as builtin_interfaces/Time carries them
     (sec + nanosec, turned into seconds as the node does): every imu sample makes a measurement, with
     the pressure and actuator read-out of the same stamp (exactly 1 / rate apart, exactly tau old)."""
-    sync = MeasurementSynchronizer(10.0, P_ATM, RHO, G)
+    sync = MeasurementSynchronizer(10.0, P_ATM, constant(RHO, G))
     made, n = [], 0
     for k in range(2560, 5120):
         t = seconds(Time(sec=k // 10, nanosec=(k % 10) * 100_000_000))
@@ -115,7 +116,7 @@ def test_no_in_order_sample_is_skipped_through_rounding():
         if m is not None:
             made.append(m.t)
     assert len(made) == n == 2560
-    half = MeasurementSynchronizer(20.0, P_ATM, RHO, G)            # tau = 0.025 s: a pressure exactly tau old
+    half = MeasurementSynchronizer(20.0, P_ATM, constant(RHO, G))            # tau = 0.025 s: a pressure exactly tau old
     t0, t1 = seconds(Time(sec=300, nanosec=75_000_000)), seconds(Time(sec=300, nanosec=100_000_000))
     half.add("pressure", t0, pressure(5.0))
     half.add("actuator_states", t1, actuators(0.0))
@@ -125,7 +126,7 @@ def test_no_in_order_sample_is_skipped_through_rounding():
 def test_samples_stamped_outside_the_window_around_the_clock_are_refused_and_counted():
     """With the clock, a sample more than the window (5 s) from it is refused: 50 imu samples stamped
     1e6 s ahead do not hold back the ones that follow."""
-    sync = MeasurementSynchronizer(10.0, P_ATM, RHO, G, window=5.0)
+    sync = MeasurementSynchronizer(10.0, P_ATM, constant(RHO, G), window=5.0)
     made = []
     for k in range(100):
         now = 100.0 + 0.1 * k
@@ -144,7 +145,7 @@ def test_samples_stamped_outside_the_window_around_the_clock_are_refused_and_cou
 
 
 def test_without_a_clock_a_clock_that_went_back_restarts_the_rate_limit():
-    sync = MeasurementSynchronizer(10.0, P_ATM, RHO, G, window=5.0)
+    sync = MeasurementSynchronizer(10.0, P_ATM, constant(RHO, G), window=5.0)
     for t in (1e6, 1e6 + 0.1, 10.0, 10.1):
         sync.add("pressure", t, pressure(5.0))
         sync.add("actuator_states", t, actuators(0.0))
@@ -155,7 +156,7 @@ def test_every_imu_sample_not_used_is_counted_once_and_the_grid_is_kept():
     """10 Hz sensors into a 10 Hz synchroniser, with an imu sample whose pressure and actuator read-out
     never came (unpaired), a duplicate and an early extra sample (skipped: their slot was used) and one
     stamped far from the clock (refused): every other sample makes a measurement, on the 0.1 s grid."""
-    sync = MeasurementSynchronizer(10.0, P_ATM, RHO, G, window=5.0)
+    sync = MeasurementSynchronizer(10.0, P_ATM, constant(RHO, G), window=5.0)
     made = []
     for k in range(60):
         t = 0.1 * k

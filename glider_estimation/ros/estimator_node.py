@@ -53,6 +53,7 @@ from glider_sim.simulation import Measurement
 from glider_estimation.config import EstimatorConfig
 from glider_estimation.estimator import FlowEstimator
 from glider_estimation.synchronizer import INPUTS, MeasurementSynchronizer
+from glider_sim.water import constant
 
 VEHICLE_FIELDS = tuple(GliderParams().flat())
 CONFIG_FIELDS = tuple(f.name for f in dataclasses.fields(EstimatorConfig))
@@ -86,7 +87,7 @@ class EstimatorNode(Node):
         v = self.params.vehicle
         config = EstimatorConfig.from_dict({n: values[n] for n in CONFIG_FIELDS})
         self.sync = MeasurementSynchronizer(as_float("estimator_rate", values["estimator_rate"]),
-                                            self.params.sensors.p_atm, v.rho, v.g, window=config.max_gap)
+                                            self.params.sensors.p_atm, constant(v.rho, v.g), window=config.max_gap)
         self.core = FlowEstimator(self.params, config, period=1.0 / self.sync.rate)
         self._steps = 0                    # filter steps published
         self.rejected = dict.fromkeys(INPUTS, 0)

@@ -32,7 +32,8 @@ from glider_sim.apps.checked import load_checked
 from glider_sim.apps.particle import run_particle
 from glider_sim.headless import csv_rows, run_scenario, write_csv
 from glider_sim.scenario import Scenario, default_scenario_path, load_scenario, resolve_scenario, with_duration
-from glider_sim.share import resolve
+from glider_sim.share import resolve, share_dir
+from glider_sim.water import make_water
 
 MODELS = ("full", "dynamic_particle", "kinematic_particle")
 RUNS = 3                 # whole-scenario runs of ``bench``; it reports the fastest and lists them all
@@ -59,9 +60,24 @@ def cmd_run(args) -> int:
     return 0
 
 
+PROFILE = {"type": "profile", "file": "config/water/stratified.csv"}   # the water column ``bench`` also times
+
+
+def _realtime_factors(scn: Scenario) -> list[float]:
+    """Simulated s per wall s of RUNS whole runs of a scenario, after a warm-up."""
+    run_full(dataclasses.replace(scn, duration=10 * scn.dt))   # warm up the whole loop
+    walls = []
+    for _ in range(RUNS):
+        t0 = time.perf_counter()
+        run_full(scn)
+        walls.append(time.perf_counter() - t0)
+    return [scn.duration / w for w in walls]
+
+
 def bench(scenario_path: Path) -> dict:
     """Benchmark numbers: RHS cost (single state, and per state in a batch of 41) and the real-time
-    factor (simulated s per wall s) of a whole scenario run, the fastest of RUNS (each listed)."""
+    factor (simulated s per wall s) of a whole scenario run, the fastest of RUNS (each listed); the
+    same run in the stratified column ``PROFILE`` (W1-W3) and its cost relative to the scenario's."""
     import timeit
 
     from glider_sim.model import N_INPUT, derivative
@@ -78,17 +94,17 @@ def bench(scenario_path: Path) -> dict:
     single = min(timeit.repeat(lambda: derivative(x, u1, fs1, scn.params), number=n, repeat=3)) / n
     nb = 2000
     batch = min(timeit.repeat(lambda: derivative(X41, u41, fs41, scn.params), number=nb, repeat=3)) / nb
-    run_full(dataclasses.replace(scn, duration=10 * scn.dt))   # warm up the whole loop
-    walls = []
-    for _ in range(RUNS):
-        t0 = time.perf_counter()
-        run_full(scn)
-        walls.append(time.perf_counter() - t0)
-    wall = min(walls)                    # the least disturbed run, as timeit takes the least
+    factors = _realtime_factors(scn)
+    water = make_water(PROFILE, share_dir(), scn.params.vehicle.g, scn.params.vehicle.rho)
+    profile_factors = _realtime_factors(dataclasses.replace(scn, water=water))
+    best, best_profile = max(factors), max(profile_factors)   # the least disturbed run, as timeit takes
     return {"rhs_us_single": single * 1e6, "rhs_us_batch41_per_state": batch * 1e6 / 41,
-            "realtime_factor_default": scn.duration / wall, "scenario": str(scenario_path),
-            "dt": scn.dt, "duration": scn.duration, "wall_s": wall,
-            "realtime_factor_runs": [round(scn.duration / w, 1) for w in walls]}
+            "realtime_factor_default": best, "scenario": str(scenario_path),
+            "dt": scn.dt, "duration": scn.duration, "wall_s": scn.duration / best,
+            "realtime_factor_runs": [round(f, 1) for f in factors],
+            "realtime_factor_profile": best_profile, "profile": PROFILE["file"],
+            "realtime_factor_profile_runs": [round(f, 1) for f in profile_factors],
+            "profile_cost_percent": 100.0 * (best / best_profile - 1.0)}
 
 
 def cmd_bench(args) -> int:

@@ -26,7 +26,7 @@ from pathlib import Path
 import numpy as np
 
 from glider_sim.frames import euler_to_quat, quat_to_euler, quat_to_rot
-from glider_sim.model import M_B, MU, QUAT, R_PX, VEL
+from glider_sim.model import ACTUATORS, QUAT, VEL
 from glider_control.trim import setpoint_trim
 from glider_sim.apps.particle import run_particle
 from glider_sim.headless import CSV_COLUMNS, csv_rows, run_scenario, write_csv
@@ -49,7 +49,7 @@ def pair_name(a: str, b: str) -> str:
 def start_at_trim(scn: Scenario) -> Scenario:
     """The scenario with the full model started on the steady glide of its initial set-point:
     same position, yaw and angular velocity; pitch and flow-relative velocity of the trim."""
-    glide = setpoint_trim(scn.params, scn.x0[[R_PX, MU, M_B]])
+    glide = setpoint_trim(scn.params, scn.x0[ACTUATORS])
     x0 = scn.x0.copy()
     x0[QUAT] = euler_to_quat(0.0, glide.theta, quat_to_euler(scn.x0[QUAT])[2])
     v_r = glide.V * np.array([np.cos(glide.alpha), 0.0, np.sin(glide.alpha)])

@@ -73,9 +73,9 @@ def run(scenario: str | Path | Scenario, out_csv: str | Path | None = None,
     scn = scenario if isinstance(scenario, Scenario) else load_scenario(scenario)
     if config is None:
         config = EstimatorConfig.from_file(default_config_path(), scn.estimator or {})
-    estimator = FlowEstimator(scn.model_params, config)
+    estimator = FlowEstimator(scn.model_params, config, water=scn.water)
     result = run_scenario(scn, controller=scenario_controller(scn), estimator=estimator)
-    plant = Plant(scn.params, scn.flow)
+    plant = Plant(scn.params, scn.flow, scn.water)
     fm, nuisance = estimator.flow_model, config.nuisance
     nuisance_true = nuisance_truth(scn.params, scn.model_params)
     columns = ["t", "depth", "depth_est", "running"]
@@ -125,7 +125,7 @@ def benchmark(scn: Scenario, config: EstimatorConfig, duration: float = 120.0) -
     for name, cfg in (("configured", config),
                       ("every 5 measurements", dataclasses.replace(config, measurements_per_update=5,
                                                                    max_step=5 * config.max_step))):
-        estimator = FlowEstimator(scn.model_params, cfg)
+        estimator = FlowEstimator(scn.model_params, cfg, water=scn.water)
         start = time.perf_counter()
         for m in stream:
             estimator.update(m)

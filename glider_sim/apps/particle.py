@@ -96,8 +96,8 @@ def _row(t: float, X: np.ndarray, Xdot: np.ndarray, v_r: np.ndarray, glide: Trim
     theta = glide.alpha - np.arcsin(np.clip(w1[2], -1.0, 1.0))      # theta = alpha - gamma
     q = euler_to_quat(0.0, theta, psi)
     v_body = quat_to_rot(q).T @ Xdot
-    return np.concatenate(([t], X, q, v_body, np.zeros(3), setpoint[:2], [0.0, 0.0], setpoint[2:],
-                           [0.0, theta, psi], [V, glide.alpha, 0.0, 0.0]))
+    return np.concatenate(([t], X, q, v_body, np.zeros(3), setpoint[:2], [0.0, 0.0], setpoint[2:3],
+                           [0.0, theta, psi], [V, glide.alpha, 0.0, 0.0, 0.0]))
 
 
 def run_particle(scn: Scenario, model: str) -> tuple[np.ndarray, np.ndarray]:

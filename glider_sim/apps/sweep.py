@@ -34,7 +34,7 @@ import numpy as np
 
 from glider_sim.apps.checked import check_scenario
 from glider_sim.apps.compare import METRICS, PAIRS, compare, pair_name, start_at_trim
-from glider_sim.model import M_B, MU, R_PX
+from glider_sim.model import ACTUATORS
 from glider_sim.errors import ConfigError
 from glider_sim.checks import as_float, read_yaml
 from glider_control.trim import setpoint_trim
@@ -120,7 +120,7 @@ def sweep_row(job: tuple[dict, str, bool]) -> list[float]:
     scn = parse_scenario(doc, Path(base))
     if at_trim:
         scn = start_at_trim(scn)
-    glide = setpoint_trim(scn.params, scn.x0[[R_PX, MU, M_B]])
+    glide = setpoint_trim(scn.params, scn.x0[ACTUATORS])
     cmp = compare(scn)
     pairs = cmp.summary()["pairs"]
     return [glide.V, glide.gamma, cmp.distance()[-1]] + [pairs[pair_name(a, b)][m] for a, b in PAIRS

@@ -6,8 +6,9 @@ published convention (``enu``: ``map``/``base_link``, ENU/FLU; ``ned``:
 ``map_ned``/``base_link_frd``, unchanged). Quaternions are scalar-first in the
 model and ``(x, y, z, w)`` in geometry_msgs. Stamps are simulation time.
 Actuator names and the ballast convention (kg relative to the neutral ``m_b0``)
-are those of INTERFACES.md; the model's set-point ``[r_px, mu, m_b]`` holds
-``m_b`` absolute.
+are those of INTERFACES.md; the model's set-point ``[r_px, mu, m_b, delta_r]`` holds
+``m_b`` absolute. The rudder (``rudder_angle``) is optional on input: a command or a
+state without it leaves it where it is (a state: at 0).
 """
 from __future__ import annotations
 
@@ -25,22 +26,27 @@ from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 
 from glider_sim.frames import (FrameConvention, body_vector_to_ros, frame_ids,
                                gradient_to_ros, half_vorticity, quat_to_ros, quat_to_rot, world_vector_to_ros)
+from glider_sim.actuators import setpoints
 from glider_sim.model import OMEGA, POS, QUAT, VEL
 
-JOINT_NAMES = ("moving_mass_position", "moving_mass_roll", "ballast_mass")   # m, rad, kg (relative)
+JOINT_NAMES = ("moving_mass_position", "moving_mass_roll", "ballast_mass", "rudder_angle")  # m, rad, kg (rel.), rad
+REQUIRED_JOINTS = JOINT_NAMES[:3]        # what an actuator_states message must hold (a rudder is optional)
 DIAGNOSTIC_LEVELS = {"OK": DiagnosticStatus.OK, "WARN": DiagnosticStatus.WARN, "ERROR": DiagnosticStatus.ERROR}
 
 
 # ---------------------------------------------------------------- the ballast convention
 
 def to_joint_positions(setpoint: np.ndarray, m_b0: float) -> np.ndarray:
-    """Joint positions [r_px m, mu rad, ballast kg relative to m_b0] of the model's [r_px, mu, m_b absolute]."""
-    return np.array([setpoint[0], setpoint[1], setpoint[2] - m_b0], dtype=float)
+    """Joint positions [r_px m, mu rad, ballast kg relative to m_b0, rudder rad] of the model's [r_px, mu,
+    m_b absolute(, delta_r)] (a set-point without the rudder: 0)."""
+    sp = setpoints(setpoint)[0]
+    return np.array([sp[0], sp[1], sp[2] - m_b0, sp[3]], dtype=float)
 
 
 def from_joint_positions(positions: np.ndarray, m_b0: float) -> np.ndarray:
-    """The model's [r_px, mu, m_b absolute] of joint positions (ballast relative to m_b0)."""
-    return np.array([positions[0], positions[1], positions[2] + m_b0], dtype=float)
+    """The model's [r_px, mu, m_b absolute, delta_r] of joint positions (ballast relative to m_b0)."""
+    joint = setpoints(positions)[0]
+    return np.array([joint[0], joint[1], joint[2] + m_b0, joint[3]], dtype=float)
 
 
 # ---------------------------------------------------------------- time
@@ -102,13 +108,13 @@ def pressure_msg(t: float, p: float, variance: float, convention: FrameConventio
 
 def actuator_state_msg(t: float, position: np.ndarray, velocity: np.ndarray, effort: np.ndarray,
                        m_b0: float, convention: FrameConvention) -> JointState:
-    """JointState of the model's [r_px, mu, m_b (absolute)] and rates; ballast reported relative to m_b0.
-    Effort: lead-screw force (N), roll torque (N m), pump power (W)."""
+    """JointState of the model's [r_px, mu, m_b (absolute), delta_r] and rates; ballast reported relative to
+    m_b0. Effort: lead-screw force (N), roll torque (N m), pump power (W), rudder (0: not modelled)."""
     msg = _header(JointState(), t, frame_ids(convention)[1])
     msg.name = list(JOINT_NAMES)
     msg.position = to_joint_positions(position, m_b0).tolist()
     msg.velocity = [float(v) for v in velocity]
-    msg.effort = [float(e) for e in effort]
+    msg.effort = [float(e) for e in effort] + [0.0] * (len(JOINT_NAMES) - len(effort))
     return msg
 
 
@@ -219,7 +225,7 @@ def simulator_diagnostics(t: float, state: str, problems: Sequence[str], achieve
 
 def setpoint_from_joint_state(msg: JointState, current: np.ndarray, m_b0: float
                               ) -> tuple[np.ndarray | None, list[str]]:
-    """Model set-point [r_px, mu, m_b (absolute)] from an ``actuator_cmd``, and the problems found.
+    """Model set-point [r_px, mu, m_b (absolute), delta_r] from an ``actuator_cmd``, and the problems found.
 
     Names not given keep their ``current`` value; unknown names are ignored. The whole command is
     refused (None) when ``name`` and ``position`` differ in length, a name repeats, or a known
@@ -229,7 +235,7 @@ def setpoint_from_joint_state(msg: JointState, current: np.ndarray, m_b0: float
         return None, [f"{len(msg.name)} names but {len(msg.position)} positions: command refused"]
     if len(set(msg.name)) != len(msg.name):
         return None, [f"repeated joint names {list(msg.name)}: command refused"]
-    joint, given = to_joint_positions(current, m_b0), np.zeros(3, dtype=bool)
+    joint, given = to_joint_positions(current, m_b0), np.zeros(len(JOINT_NAMES), dtype=bool)
     problems = []
     for name, value in zip(msg.name, msg.position):
         if name not in JOINT_NAMES:
@@ -239,20 +245,21 @@ def setpoint_from_joint_state(msg: JointState, current: np.ndarray, m_b0: float
         else:
             i = JOINT_NAMES.index(name)
             joint[i], given[i] = value, True
-    return np.where(given, from_joint_positions(joint, m_b0), current), problems
+    return np.where(given, from_joint_positions(joint, m_b0), setpoints(current)[0]), problems
 
 
 def actuators_from_joint_state(msg: JointState, m_b0: float) -> tuple[np.ndarray, np.ndarray] | None:
-    """The model's [r_px, mu, m_b absolute] and their rates from an ``actuator_states`` message, or None
-    if malformed: every joint of JOINT_NAMES by name (others ignored), names unique, one position per
-    name, velocities one per name or none (then zero), all finite."""
+    """The model's [r_px, mu, m_b absolute, delta_r] and their rates from an ``actuator_states`` message, or
+    None if malformed: every joint of REQUIRED_JOINTS by name (the rudder optional, 0 without; others
+    ignored), names unique, one position per name, velocities one per name or none (then zero), all finite."""
     names = list(msg.name)
-    if not (all(n in names for n in JOINT_NAMES) and len(set(names)) == len(names)
+    if not (all(n in names for n in REQUIRED_JOINTS) and len(set(names)) == len(names)
             and len(msg.position) == len(names) and len(msg.velocity) in (0, len(names))):
         return None
-    index = [names.index(n) for n in JOINT_NAMES]
+    index = [names.index(n) for n in JOINT_NAMES if n in names]
     positions = np.array([msg.position[i] for i in index], dtype=float)
-    rates = np.array([msg.velocity[i] for i in index], dtype=float) if len(msg.velocity) else np.zeros(3)
+    rates = np.array([msg.velocity[i] for i in index], dtype=float) if len(msg.velocity) else np.zeros(len(index))
+    positions, rates = setpoints(positions)[0], setpoints(rates)[0]
     if not (np.isfinite(positions).all() and np.isfinite(rates).all()):
         return None
     return from_joint_positions(positions, m_b0), rates
@@ -280,7 +287,7 @@ def publishable(x: np.ndarray, m=None, terms=None, fs=None) -> bool:
 
 
 def joint_state_cmd(t: float, setpoint: np.ndarray, m_b0: float) -> JointState:
-    """An ``actuator_cmd`` for the model set-point [r_px, mu, m_b (absolute)]."""
+    """An ``actuator_cmd`` for the model set-point [r_px, mu, m_b (absolute), delta_r]."""
     msg = JointState()
     msg.header.stamp = stamp(t)
     msg.name = list(JOINT_NAMES)

@@ -89,7 +89,7 @@ def parameter_defaults(scn: Scenario | None) -> dict[str, object]:
         physics_rate=1.0 / scn.dt, seed=scn.seed, zero_noise=scn.zero_noise,
         initial_position=x0[POS].tolist(), initial_euler_deg=np.degrees(quat_to_euler(x0[QUAT])).tolist(),
         initial_velocity=x0[VEL].tolist(), initial_angular_velocity=x0[OMEGA].tolist(),
-        initial_actuators=to_joint_positions(x0[[R_PX, MU, M_B]], scn.params.vehicle.m_b0).tolist())
+        initial_actuators=to_joint_positions(x0[[R_PX, MU, M_B]], scn.params.vehicle.m_b0)[:3].tolist())
     return {**scn.params.flat(), **defaults}
 
 

@@ -1,0 +1,309 @@
+"""The water column (MODEL.md section 4b): in-situ density, hydrostatic pressure and temperature.
+
+A ``Water`` holds a table on axes ``t`` (s), ``xi``, ``eta`` (m, north and east) and ``zeta`` (m,
+depth, down) of the in-situ density rho (kg/m^3) and temperature T (deg C, in situ), and the gauge
+pressure p (Pa, above the atmosphere) that is the hydrostatic integral of rho down each column (W2).
+The model samples it at the centre of buoyancy: rho and T are linear in depth between nodes, p is the
+exact integral of that linear rho (quadratic in depth), and the three are linear in t, xi and eta
+(an axis of one node is constant along it). Above the first node (and above the surface) rho and T
+keep the first node's values and p goes on linearly; a glider below the deepest node, or outside
+the table in time or horizontally, is outside the domain (``require_inside``: OutsideDomain).
+
+Three sources: ``constant`` (rho everywhere, p = rho g zeta exactly as before this module: the
+default, the vehicle's ``rho``), a ``profile`` of temperature and practical salinity against depth
+(TEOS-10 with ``gsw``: W1), optionally with a time axis, and a NetCDF ocean-model file.
+"""
+from __future__ import annotations
+
+import functools
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Mapping
+
+import numpy as np
+
+from .checks import as_float, check_range, read_text
+from .errors import ConfigError, OutsideDomain
+from .jit import njit
+
+RHO_RANGE = (900.0, 1100.0)          # kg/m^3, in-situ density of natural waters (fresh 1000, deep sea 1050)
+TEMPERATURE_RANGE = (-2.5, 40.0)     # deg C, in situ (sea water freezes near -1.9)
+SALINITY_RANGE = (0.0, 42.0)         # practical salinity (the Red Sea reaches 41)
+MAX_DEPTH = 11000.0                  # m
+DEFAULT_TEMPERATURE = 10.0           # deg C, of a constant column (read only by a hull with thermal expansion)
+
+
+@dataclass(frozen=True)
+class Water:
+    """A water column table (see the module docstring); ``rho, p, T`` are (nt, nxi, neta, nzeta)."""
+
+    t: np.ndarray
+    xi: np.ndarray
+    eta: np.ndarray
+    zeta: np.ndarray
+    rho: np.ndarray
+    p: np.ndarray
+    T: np.ndarray
+    g: float
+    name: str = "water"
+
+    @property
+    def homogeneous(self) -> bool:
+        """A constant column: one density and temperature, p = rho g zeta."""
+        return self.zeta.size == 1
+
+    def sample(self, X: np.ndarray, t: float) -> np.ndarray:
+        """[rho (kg/m^3), p (Pa, gauge), T (deg C)] at NED points X (N,3) at time t (s): (N,3)."""
+        X = np.ascontiguousarray(np.atleast_2d(X), dtype=float)
+        out = np.empty((X.shape[0], 3))
+        _water_batch(self.t, self.xi, self.eta, self.zeta, self.rho, self.p, self.T, self.g, float(t), X, out)
+        return out
+
+    def pressure(self, zeta, t: float = 0.0, north: float = 0.0, east: float = 0.0):
+        """Gauge pressure (Pa) at depth(s) zeta (m) of the column at (north, east) (m) and time t (s)."""
+        zeta = np.asarray(zeta, dtype=float)
+        X = np.zeros((zeta.size, 3))
+        X[:, 0], X[:, 1], X[:, 2] = north, east, zeta.reshape(-1)
+        return self.sample(X, t)[:, 1].reshape(zeta.shape)
+
+    def depth(self, p_gauge, t: float = 0.0, north: float = 0.0, east: float = 0.0):
+        """Depth (m) at which the column at (north, east), time t, has the gauge pressure ``p_gauge`` (Pa):
+        the inverse of ``pressure`` (exact: the root of the quadratic within the node interval)."""
+        p_gauge = np.asarray(p_gauge, dtype=float)
+        if self.homogeneous:
+            return p_gauge / (self.rho[0, 0, 0, 0] * self.g)
+        nodes = self.sample(np.column_stack([np.full(self.zeta.size, north), np.full(self.zeta.size, east),
+                                             self.zeta]), t)
+        rho_k, p_k = nodes[:, 0], nodes[:, 1]
+        k = np.clip(np.searchsorted(p_k, p_gauge, side="right") - 1, 0, self.zeta.size - 2)
+        z_k, drho = self.zeta[k], (rho_k[k + 1] - rho_k[k]) / (self.zeta[k + 1] - self.zeta[k])
+        # p - p_k = g (s rho_k + drho s^2 / 2), s = zeta - z_k; beyond the ends rho is constant (drho = 0)
+        above, below = p_gauge < p_k[0], p_gauge > p_k[-1]
+        drho = np.where(above | below, 0.0, drho)
+        rho0 = np.where(below, rho_k[-1], rho_k[k])
+        z0 = np.where(below, self.zeta[-1], z_k)
+        dp = (p_gauge - np.where(below, p_k[-1], p_k[k])) / self.g
+        disc = np.sqrt(np.maximum(rho0 * rho0 + 2.0 * drho * dp, 0.0))
+        return z0 + 2.0 * dp / (rho0 + disc)       # the stable form of (-rho0 + disc) / drho
+
+    def require_inside(self, X: np.ndarray, t: float) -> None:
+        """Raise OutsideDomain (one line: where, and the table's extent) if a point X (N,3) or the time t is
+        outside the table: below its deepest node, or outside its time or horizontal axes."""
+        X = np.atleast_2d(X)
+        if not self.homogeneous and X[:, 2].max() > self.zeta[-1]:
+            raise OutsideDomain(f"{self.name}: the glider at depth {X[:, 2].max():.1f} m is below the deepest "
+                                f"level {self.zeta[-1]:g} m of the water column; the simulation is stopped")
+        for axis, value, what in ((self.t, np.array([t]), "time (s)"), (self.xi, X[:, 0], "north (m)"),
+                                  (self.eta, X[:, 1], "east (m)")):
+            if axis.size > 1 and (value.min() < axis[0] or value.max() > axis[-1]):
+                raise OutsideDomain(f"{self.name}: {what} {value.min() if value.min() < axis[0] else value.max():g}"
+                                    f" is outside the water column's [{axis[0]:g}, {axis[-1]:g}]; the simulation "
+                                    f"is stopped")
+
+
+@njit
+def _cell(axis, q):
+    """Index i and weight s (0..1, clamped) of the linear interpolant at q along an axis; (0, 0) for one node."""
+    n = axis.shape[0]
+    if n == 1:
+        return 0, 0.0
+    i = min(max(np.searchsorted(axis, q, side="right") - 1, 0), n - 2)
+    s = (min(max(q, axis[0]), axis[-1]) - axis[i]) / (axis[i + 1] - axis[i])
+    return i, s
+
+
+@njit
+def water_at(t_ax, xi_ax, eta_ax, zeta_ax, rho, p, T, g, t, X, out):
+    """out = [rho, p, T] at the NED point X (3,) and time t from a Water table (W1-W3; compiled)."""
+    z = X[2]
+    if zeta_ax.shape[0] == 1:                              # homogeneous: p = rho g zeta (W2)
+        out[0] = rho[0, 0, 0, 0]
+        out[1] = out[0] * g * z
+        out[2] = T[0, 0, 0, 0]
+        return
+    it, st = _cell(t_ax, t)
+    ix, sx = _cell(xi_ax, X[0])
+    ie, se = _cell(eta_ax, X[1])
+    nz = zeta_ax.shape[0]
+    if z <= zeta_ax[0]:
+        k, k1 = 0, 0
+    elif z >= zeta_ax[nz - 1]:
+        k, k1 = nz - 1, nz - 1
+    else:
+        k = np.searchsorted(zeta_ax, z, side="right") - 1
+        k1 = k + 1
+    r0 = r1 = p0 = T0 = T1 = 0.0
+    for c in range(8):                                     # the corners in (t, xi, eta) of the two levels
+        ot, ox, oe = c & 1, (c >> 1) & 1, (c >> 2) & 1
+        w = (st if ot else 1.0 - st) * (sx if ox else 1.0 - sx) * (se if oe else 1.0 - se)
+        if w == 0.0:
+            continue
+        a, b, d = min(it + ot, t_ax.shape[0] - 1), min(ix + ox, xi_ax.shape[0] - 1), min(ie + oe, eta_ax.shape[0] - 1)
+        r0 += w * rho[a, b, d, k]
+        r1 += w * rho[a, b, d, k1]
+        p0 += w * p[a, b, d, k]
+        T0 += w * T[a, b, d, k]
+        T1 += w * T[a, b, d, k1]
+    if k == k1:                                            # beyond an end: rho, T constant, p linear
+        out[0], out[1], out[2] = r0, p0 + g * (z - zeta_ax[k]) * r0, T0
+        return
+    s = (z - zeta_ax[k]) / (zeta_ax[k1] - zeta_ax[k])
+    out[0] = r0 + s * (r1 - r0)
+    out[1] = p0 + g * (z - zeta_ax[k]) * 0.5 * (r0 + out[0])   # the exact integral of the linear rho (W2)
+    out[2] = T0 + s * (T1 - T0)
+
+
+@njit
+def _water_batch(t_ax, xi_ax, eta_ax, zeta_ax, rho, p, T, g, t, X, out):
+    for i in range(X.shape[0]):
+        water_at(t_ax, xi_ax, eta_ax, zeta_ax, rho, p, T, g, t, X[i], out[i])
+
+
+def hydrostatic(zeta: np.ndarray, rho: np.ndarray, g: float) -> np.ndarray:
+    """Gauge pressure (Pa) at the nodes zeta (m, from 0) of the piecewise-linear rho (..., nzeta): W2."""
+    layer = 0.5 * g * (rho[..., 1:] + rho[..., :-1]) * np.diff(zeta)
+    return np.concatenate([np.zeros(rho.shape[:-1] + (1,)), np.cumsum(layer, axis=-1)], axis=-1)
+
+
+@functools.lru_cache(maxsize=16)
+def constant(rho: float, g: float, temperature: float = DEFAULT_TEMPERATURE, name: str = "water") -> Water:
+    """A homogeneous column of density rho (kg/m^3) and temperature (deg C): p = rho g zeta (cached)."""
+    one = np.zeros(1)
+    cell = np.full((1, 1, 1, 1), 1.0)
+    return Water(one, one, one, one, rho * cell, 0.0 * cell, temperature * cell, g, name)
+
+
+def teos10_density(zeta: np.ndarray, temperature: np.ndarray, salinity: np.ndarray, latitude, longitude,
+                   g: float) -> tuple[np.ndarray, np.ndarray]:
+    """In-situ density rho (kg/m^3) and gauge pressure p (Pa) at depths zeta (m, from 0, (..., nzeta)) of
+    in-situ temperature (deg C) and practical salinity, by TEOS-10 (gsw) at the pressure that the column
+    itself makes (W1, W2: p and rho solved together; 4 fixed-point passes converge to < 1e-6 Pa)."""
+    import gsw
+    lat = np.broadcast_to(np.asarray(latitude, dtype=float)[..., None], temperature.shape)
+    lon = np.broadcast_to(np.asarray(longitude, dtype=float)[..., None], temperature.shape)
+    p = np.broadcast_to(1025.0 * g * zeta, temperature.shape)         # first guess: a 1025 kg/m^3 column
+    for _ in range(4):
+        p_dbar = p / 1e4
+        SA = gsw.SA_from_SP(salinity, p_dbar, lon, lat)
+        rho = gsw.rho(SA, gsw.CT_from_t(SA, temperature, p_dbar), p_dbar)
+        p = hydrostatic(zeta, rho, g)
+    return rho, p
+
+
+def profile(depth, temperature, salinity, latitude, longitude, g: float, time=None, name: str = "water") -> Water:
+    """A column of in-situ temperature (deg C) and practical salinity against depth (m, increasing, >= 0) at
+    (latitude, longitude) (deg), steady or on a time axis (s; then temperature and salinity are (nt, nz))."""
+    depth = _axis(f"{name}.depth", depth, 0.0, MAX_DEPTH)
+    t = np.zeros(1) if time is None else _axis(f"{name}.time", time, -1e10, 1e10)
+    shape = (t.size, depth.size)
+    T = _field(f"{name}.temperature", temperature, shape, TEMPERATURE_RANGE, "deg C", time is not None)
+    S = _field(f"{name}.salinity", salinity, shape, SALINITY_RANGE, "(practical salinity)", time is not None)
+    lat = as_float(f"{name}.latitude", latitude)
+    check_range(f"{name}.latitude", lat, -90.0, 90.0, "deg")
+    lon = as_float(f"{name}.longitude", longitude)
+    check_range(f"{name}.longitude", lon, -180.0, 360.0, "deg")
+    if depth[0] > 0.0:                        # the first sample holds up to the surface
+        depth = np.concatenate([[0.0], depth])
+        T, S = np.concatenate([T[:, :1], T], axis=1), np.concatenate([S[:, :1], S], axis=1)
+    rho, p = teos10_density(depth, T, S, lat, lon, g)
+    return gridded(t, np.zeros(1), np.zeros(1), depth, rho[:, None, None, :], T[:, None, None, :], g, name)
+
+
+def gridded(t, xi, eta, zeta, rho, T, g: float, name: str = "water") -> Water:
+    """A water table from density (kg/m^3) and temperature (deg C) on axes t, xi, eta, zeta (zeta from 0 m):
+    the pressure is their hydrostatic integral down each column (W2)."""
+    check_range(f"{name} (in-situ density)", rho, *RHO_RANGE, "kg/m^3")
+    p = hydrostatic(zeta, rho, g)
+    arrays = [np.ascontiguousarray(a, dtype=float) for a in (t, xi, eta, zeta, rho, p, T)]
+    return Water(*arrays, g=float(g), name=name)
+
+
+def _axis(name: str, a: Any, lo: float, hi: float) -> np.ndarray:
+    try:
+        a = np.asarray(a, dtype=float)
+    except (TypeError, ValueError):
+        raise ConfigError(name, f"must be a list of numbers, got {a!r}") from None
+    if a.ndim != 1 or a.size < 2 or not np.all(np.isfinite(a)):
+        raise ConfigError(name, f"must be a list of at least 2 finite numbers, got {a.tolist()}")
+    if not np.all(np.diff(a) > 0):
+        raise ConfigError(name, "must be strictly increasing")
+    check_range(name, a, lo, hi, "")
+    return a
+
+
+def _field(name: str, a: Any, shape: tuple[int, int], bounds, unit: str, timed: bool) -> np.ndarray:
+    try:
+        a = np.asarray(a, dtype=float)
+    except (TypeError, ValueError):
+        raise ConfigError(name, f"must be a list of numbers, got {a!r}") from None
+    want = shape if timed else shape[1:]
+    if a.shape != want:
+        raise ConfigError(name, f"must have shape {want} (one value per depth{' per time' if timed else ''}), "
+                          f"got {a.shape}")
+    if not np.all(np.isfinite(a)):
+        raise ConfigError(name, "contains NaN or infinite values")
+    check_range(name, a, *bounds, unit)
+    return a.reshape(shape)
+
+
+_PROFILE_KEYS = ("depth", "temperature", "salinity", "latitude", "longitude", "time")
+
+
+def make_water(spec: Any, base: Path | None, g: float, rho: float, name: str = "water") -> Water:
+    """The water of a scenario's ``water`` value: None (the vehicle's constant ``rho``), or
+    ``{type: constant, rho, temperature}``, ``{type: profile, depth, temperature, salinity, latitude,
+    longitude[, time]}`` or ``{type: profile, file: CSV, latitude, longitude}``, ``{type: netcdf, ...}``."""
+    if spec is None:
+        return constant(rho, g, name=name)
+    if not isinstance(spec, Mapping) or "type" not in spec:
+        raise ConfigError(name, f"must be a mapping with a 'type' (constant, profile, netcdf), got {spec!r}")
+    kind = spec["type"]
+    keys = {"constant": ("rho", "temperature"), "profile": _PROFILE_KEYS + ("file",),
+            "netcdf": ("file", "origin", "time_origin", "variables")}
+    if kind not in keys:
+        raise ConfigError(f"{name}.type", f"unknown water type {kind!r} (known: constant, profile, netcdf)")
+    for k in spec:
+        if k != "type" and k not in keys[kind]:
+            raise ConfigError(f"{name}.{k}", f"unknown key for a {kind} water column "
+                              f"(allowed: {', '.join(keys[kind])})")
+    if kind == "constant":
+        r = as_float(f"{name}.rho", spec.get("rho", rho))
+        check_range(f"{name}.rho", r, *RHO_RANGE, "kg/m^3")
+        temp = as_float(f"{name}.temperature", spec.get("temperature", DEFAULT_TEMPERATURE))
+        check_range(f"{name}.temperature", temp, *TEMPERATURE_RANGE, "deg C")
+        return constant(r, g, temp, name)
+    if kind == "profile":
+        values = dict(spec)
+        values.pop("type")
+        if "file" in values:
+            values.update(_read_profile_csv(values.pop("file"), base, f"{name}.file"))
+        for k in ("depth", "temperature", "salinity", "latitude", "longitude"):
+            if k not in values:
+                raise ConfigError(f"{name}.{k}", "required for a profile water column (or a file: CSV with it)")
+        return profile(values["depth"], values["temperature"], values["salinity"], values["latitude"],
+                       values["longitude"], g, values.get("time"), name)
+    from .oceandata import read_water          # xarray is imported only for a NetCDF column
+    return read_water(spec, base, g, name)
+
+
+def _read_profile_csv(file: Any, base: Path | None, name: str) -> dict[str, Any]:
+    """Columns depth, temperature, salinity (and optionally latitude, longitude) of a CSV with a header line
+    (lines starting with # are comments)."""
+    from .share import resolve
+    path = resolve(file, name, "water profile", base)
+    lines = [line for line in read_text(path, "water profile", name).splitlines()
+             if line.strip() and not line.lstrip().startswith("#")]
+    try:
+        data = np.genfromtxt(lines, delimiter=",", names=True, dtype=float, encoding="utf-8", invalid_raise=True)
+    except ValueError as e:
+        raise ConfigError(name, f"cannot read CSV {str(path)!r}: {str(e).splitlines()[0]}") from None
+    columns = data.dtype.names or ()
+    missing = [c for c in ("depth", "temperature", "salinity") if c not in columns]
+    if missing:
+        raise ConfigError(name, f"{str(path)!r}: column(s) {', '.join(missing)} missing (has: {', '.join(columns)})")
+    out = {c: np.atleast_1d(data[c]) for c in ("depth", "temperature", "salinity")}
+    for c in ("latitude", "longitude"):
+        if c in columns:
+            out[c] = float(np.atleast_1d(data[c])[0])
+    return out
+

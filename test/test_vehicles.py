@@ -1,0 +1,73 @@
+"""The shipped vehicle files (config/vehicles/) and the rudder (MODEL.md M15, M16)."""
+import math
+
+import numpy as np
+import pytest
+
+from glider_control.feedback import linearise
+from glider_control.trim import glide_trim
+from glider_sim.flow import UniformFlow
+from glider_sim.frames import quat_to_euler
+from glider_sim.integrate import Plant, simulate
+from glider_sim.model import DELTA_R, QUAT
+from glider_sim.params import GliderParams, load_params
+from glider_sim.share import share_dir
+
+VEHICLES = {"slocum_g2_200m": "pump", "slocum_1000m": "bladder"}
+STILL = UniformFlow([0.0, 0.0, 0.0])
+
+
+def vehicle(name):
+    return load_params(share_dir() / "config" / "vehicles" / f"{name}.yaml")
+
+
+@pytest.mark.parametrize("name", VEHICLES)
+@pytest.mark.parametrize("gamma_deg", [25.0, -25.0])
+def test_each_vehicle_file_trims_at_25_deg_and_is_stable(name, gamma_deg):
+    """A steady 25 deg dive and climb at 0.3 m/s within the file's travel, open-loop stable (T5), with the
+    battery nearly where it is on both legs: the pitch flips with the buoyancy engine's moment (M15), as on
+    a real Slocum (REAL_FLIGHTS.md: battery position 0.10 in diving, 0.21 in climbing)."""
+    p = vehicle(name)
+    assert p.vehicle.buoyancy_engine == VEHICLES[name] and p.vehicle.r_b[0] > 0.5 and p.actuators.rudder_max > 0
+    trim = glide_trim(p, 0.3, math.radians(gamma_deg))
+    assert math.degrees(trim.gamma) == pytest.approx(gamma_deg, abs=1e-6)
+    assert abs(trim.r_px) < 0.01, f"battery at {trim.r_px * 1e3:.1f} mm: the engine should make the pitch"
+    A, _ = linearise(p, trim)
+    eig = np.linalg.eigvals(A)
+    assert eig[np.abs(eig) > 1e-6].real.max() < 0.0
+
+
+def test_the_engine_in_the_nose_pitches_the_default_vehicle_only_when_it_is_there():
+    """M15: the same ballast change at r_b = 0 and at r_b = [0.6, 0, 0]: only the second changes the trim's
+    battery position by the moment it makes, (m_b - m_b0) r_b,x / m_p."""
+    base = GliderParams()
+    nose = base.replace({"r_b": [0.6, 0.0, 0.0], "r_rb": [-base.vehicle.m_b0 * 0.6 / base.vehicle.m_rb, 0.0, 0.004]})
+    t0, t1 = glide_trim(base, 0.35, math.radians(25.0)), glide_trim(nose, 0.35, math.radians(25.0))
+    assert t1.m_b == pytest.approx(t0.m_b, abs=1e-9) and t1.theta == pytest.approx(t0.theta, abs=1e-9)
+    expected = -(t0.m_b - base.vehicle.m_b0) * 0.6 / base.vehicle.m_p
+    assert t1.r_px - t0.r_px == pytest.approx(expected, rel=1e-6)
+
+
+@pytest.mark.parametrize("delta_deg", [10.0, -10.0])
+def test_the_rudder_turns_the_nose_the_documented_way(delta_deg):
+    """M16: from a steady 25 deg dive, a positive rudder angle yaws the nose to starboard (heading grows),
+    a negative one to port; wings stay nearly level (the roll is the side force's, small)."""
+    p = vehicle("slocum_1000m")
+    trim = glide_trim(p, 0.3, math.radians(25.0))
+    x0 = trim.state()
+    sp = trim.setpoint.copy()
+    sp[3] = math.radians(delta_deg)
+    _, xs = simulate(Plant(p, STILL), x0, 120.0, 0.1, lambda t: sp, output_every=1200)
+    assert xs[-1, DELTA_R] == pytest.approx(sp[3], abs=1e-9)          # the servo reached it
+    heading = quat_to_euler(xs[-1, QUAT])[2]
+    assert math.copysign(1.0, heading) == math.copysign(1.0, delta_deg) and abs(heading) > math.radians(20.0)
+
+
+def test_a_vehicle_without_a_rudder_keeps_it_centred():
+    """rudder_max = 0 (the default vehicle): a rudder command is clipped to 0 and nothing turns."""
+    p = GliderParams()
+    trim = glide_trim(p, 0.35, math.radians(25.0))
+    sp = trim.setpoint.copy()
+    sp[3] = 0.3
+    _, xs = simulate(Plant(p, STILL), trim.state(), 60.0, 0.1, lambda t: sp, output_every=600)
+    assert np.all(xs[:, DELTA_R] == 0.0) and abs(quat_to_euler(xs[-1, QUAT])[2]) < 1e-9

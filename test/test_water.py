@@ -1,0 +1,185 @@
+"""The water column, the compressible hull and the buoyancy engine's place: checks E1-E3 of MODEL.md
+section 9b, and the pressure sensor in a column (E4, the NetCDF half, is in test_netcdf*.py)."""
+import gsw
+import numpy as np
+import pytest
+from scipy.integrate import quad
+from scipy.optimize import brentq
+
+from glider_sim.errors import ConfigError, OutsideDomain
+from glider_sim.flow import UniformFlow
+from glider_sim.frames import euler_to_quat, quat_to_euler
+from glider_sim.integrate import Plant, simulate, simulate_reference
+from glider_sim.model import ACTUATORS, OMEGA, QUAT, VEL, mechanical_energy, state_of
+from glider_sim.params import GliderParams
+from glider_sim.sensors import SensorSuite, depth_from_pressure
+from glider_sim.water import constant, make_water, profile
+
+G = 9.81
+STILL = UniformFlow([0.0, 0.0, 0.0])
+LAT, LON = 45.0, -10.0
+# A stratified column every 5 m to 400 m: a 20 deg C mixed layer over a thermocline to 5 deg C at 400 m
+DEPTHS = np.arange(0.0, 401.0, 5.0)
+TEMPERATURE = 5.0 + 15.0 / (1.0 + np.exp((DEPTHS - 120.0) / 30.0))
+SALINITY = 35.0 - 0.3 * DEPTHS / 400.0
+INVISCID = {k: 0.0 for k in ("K_D0", "K_D", "K_L0", "K_L", "K_beta", "K_M0", "K_M", "K_q", "K_MY", "K_r",
+                             "K_MR", "K_p", "d_v", "d_w")}
+
+
+@pytest.fixture(scope="module")
+def column():
+    return profile(DEPTHS, TEMPERATURE, SALINITY, LAT, LON, G)
+
+
+def teos10_at(z):
+    """In-situ density (kg/m^3), gauge pressure (Pa) and temperature at depth z from gsw directly, the
+    pressure by a fine trapezoid of gsw's own density: independent of water.py."""
+    zs = np.linspace(0.0, z, 2001)
+    p = 1025.0 * G * zs
+    for _ in range(4):
+        SA = gsw.SA_from_SP(np.interp(zs, DEPTHS, SALINITY), p / 1e4, LON, LAT)
+        rho = gsw.rho(SA, gsw.CT_from_t(SA, np.interp(zs, DEPTHS, TEMPERATURE), p / 1e4), p / 1e4)
+        p = np.concatenate([[0.0], np.cumsum(0.5 * G * (rho[1:] + rho[:-1]) * np.diff(zs))])
+    return rho[-1], p[-1], float(np.interp(z, DEPTHS, TEMPERATURE))
+
+
+def test_profile_pressure_is_the_hydrostatic_integral_of_its_density(column):
+    """W2: p(z) = g int_0^z rho dz of the column's own rho, to 1 Pa; rho and p agree with TEOS-10 computed
+    independently (gsw at 2001 levels) to the interpolation error of a 5 m profile."""
+    for z in (3.0, 57.5, 120.0, 333.3, 400.0):
+        p_int = G * quad(lambda s: column.sample(np.array([[0.0, 0.0, s]]), 0.0)[0, 0],
+                         0.0, z, limit=200, points=DEPTHS[DEPTHS < z])[0]
+        rho, p, T = column.sample(np.array([[0.0, 0.0, z]]), 0.0)[0]
+        assert abs(p - p_int) < 1.0, f"p({z}) = {p:.2f} Pa, the integral of rho {p_int:.2f} Pa"
+        rho_ref, p_ref, T_ref = teos10_at(z)
+        assert abs(rho - rho_ref) < 2e-3 and abs(p - p_ref) < 20.0 and T == pytest.approx(T_ref)
+    assert column.rho[0, 0, 0, -1] - column.rho[0, 0, 0, 0] > 3.0       # really stratified (kg/m^3)
+
+
+def test_depth_from_pressure_inverts_the_column(column):
+    z = np.array([-0.1, 0.0, 2.5, 99.0, 250.0, 400.0])
+    assert np.abs(column.depth(column.pressure(z)) - z).max() < 1e-9
+    p_atm = 101325.0
+    assert depth_from_pressure(p_atm + column.pressure(250.0), p_atm, column) == pytest.approx(250.0, abs=1e-9)
+
+
+def test_the_pressure_sensor_reads_the_column():
+    """Zero noise: the sensor reads p_atm + the column's pressure at the CB; a constant column gives
+    today's p_atm + rho g zeta exactly."""
+    exact = GliderParams().sensors
+    flat = SensorSuite(exact, constant(1025.0, G), zero_noise=True)
+    assert flat.pressure([3.0, 4.0, 12.0]) == 101325.0 + 1025.0 * G * 12.0
+    col = profile(DEPTHS, TEMPERATURE, SALINITY, LAT, LON, G)
+    sensor = SensorSuite(exact, col, zero_noise=True)
+    assert sensor.pressure([0.0, 0.0, 300.0]) == pytest.approx(101325.0 + col.pressure(300.0), abs=1e-6)
+    # denser water below: the mean density over 300 m is ~1027.2 kg/m^3, 2.2 above the constant column
+    assert sensor.pressure([0.0, 0.0, 300.0]) - flat.pressure([0.0, 0.0, 300.0]) > 5e3
+
+
+def neutral_params(compressibility: float, column, z_n: float):
+    """The default vehicle with hull compressibility, ballasted neutral at depth z_n in ``column``
+    (by TEOS-10 computed independently), and the ballast it needs."""
+    p = GliderParams().replace({"hull_compressibility": compressibility})
+    vp = p.vehicle
+    rho, p_n, T = teos10_at(z_n)
+    m = vp.mbar / vp.rho * rho * np.exp(-compressibility * p_n)         # M14 with thermal_expansion = 0
+    return p, m - vp.m_rb - vp.m_p
+
+
+@pytest.mark.parametrize("compressibility", [6e-10, 0.0])
+def test_E1_neutral_depth(column, compressibility):
+    """E1: released at rest at 160 m, ballasted for 130 m, the glider settles where rho(z) V(p(z)) = m
+    (the root by gsw, independently), to 0.5 m."""
+    p, m_b = neutral_params(compressibility, column, 130.0)
+    vp = p.vehicle
+    m = vp.m_rb + vp.m_p + m_b
+
+    def excess(z):
+        rho, p_z, _ = teos10_at(z)
+        return vp.mbar / vp.rho * rho * np.exp(-compressibility * p_z) - m
+
+    z_root = brentq(excess, 20.0, 390.0, xtol=1e-4)
+    x0 = state_of(position=(0.0, 0.0, 160.0), actuators=(0.0, 0.0, m_b))
+    plant = Plant(p.replace({"m_b_min": -0.5, "m_b_max": 0.5}), STILL, column)
+    _, xs = simulate(plant, x0, 12000.0, 0.5, lambda t: x0[ACTUATORS], output_every=2000)
+    assert abs(xs[-1, 2] - z_root) < 0.5, f"settled at {xs[-1, 2]:.2f} m, neutral depth {z_root:.2f} m"
+    assert np.linalg.norm(xs[-1, VEL]) < 2e-3
+    assert abs(z_root - 130.0) < 0.5                               # the ballast was right
+
+
+def test_E2_energy_with_stratification_and_compressibility(column):
+    """E2: no damping, still water, moving mass fixed: 1/2 nu^T Mtot nu + g (|c| - c.k) + U(zeta), with the
+    buoyancy potential U(zeta) = -g int_z0^zeta (m - mbar(s)) ds, mbar(s) = rho(s) V(p(s)) (M14), is conserved."""
+    p, m_b = neutral_params(6e-10, column, 130.0)
+    p = p.replace({**INVISCID, "m_b_min": -0.5, "m_b_max": 0.5})
+    vp = p.vehicle
+    m = vp.m_rb + vp.m_p + m_b
+    x0 = state_of(position=(0.0, 0.0, 110.0), q=euler_to_quat(0.1, -0.3, 0.2), v=(0.2, 0.02, 0.05),
+                  omega=(0.02, -0.01, 0.03), actuators=(0.01, 0.3, m_b))
+    plant = Plant(p, STILL, column)
+    t = np.linspace(0.0, 300.0, 7)
+    xs = simulate_reference(plant, x0, t, x0[ACTUATORS], rtol=1e-11, atol=1e-12)
+
+    def mbar(s):
+        rho, p_s, _ = column.sample(np.array([[0.0, 0.0, s]]), 0.0)[0]
+        return vp.mbar / vp.rho * rho * np.exp(-vp.hull_compressibility * p_s)
+
+    def U(z):
+        return -G * quad(lambda s: m - mbar(s), 110.0, z, points=DEPTHS[(DEPTHS > min(110, z)) & (DEPTHS < max(110, z))],
+                         limit=200)[0]
+
+    E = np.array([mechanical_energy(x, p) + U(x[2]) for x in xs])
+    depth_swing = np.ptp(xs[:, 2])
+    buoyancy_work = max(abs(U(x[2])) for x in xs)
+    assert depth_swing > 5.0 and buoyancy_work > 0.05 * E[0], "the buoyancy potential is not exercised"
+    assert np.max(np.abs(E - E[0])) / E[0] < 1e-7, f"energy drift {np.max(np.abs(E - E[0])) / E[0]:.3g}"
+
+
+@pytest.mark.parametrize("engine", ["pump", "bladder"])
+def test_E3_buoyancy_engine_moment(engine):
+    """E3: neutral, at rest, with the engine at r_b = [0.5, 0, 0] and 0.1 kg more ballast than m_b0: the glider
+    settles at the pitch where the first moment c + (m_b - m_b0) r_b (M15) is along gravity,
+    theta = atan2(-c_x, c_z), the same for a pump's water and a bladder's volume."""
+    base = GliderParams()
+    vp = base.vehicle
+    m_b = vp.m_b0 + 0.1
+    p = base.replace({"r_b": [0.5, 0.0, 0.0], "buoyancy_engine": engine, "mbar": vp.m_rb + vp.m_p + m_b,
+                      "m_b_max": 0.2, "d_w": 2.0, "d_v": 20.0})     # damped, to settle in 600 s
+    c = vp.m_rb * vp.r_rb + vp.m_p * np.array([0.0, 0.0, vp.R_p]) + m_b * np.array([0.5, 0.0, 0.0])
+    theta = np.arctan2(-c[0], c[2])
+    x0 = state_of(position=(0.0, 0.0, 50.0), actuators=(0.0, 0.0, m_b))
+    _, xs = simulate(Plant(p, STILL), x0, 600.0, 0.1, lambda t: x0[ACTUATORS], output_every=6000)
+    pitch = quat_to_euler(xs[-1, QUAT])[1]
+    assert abs(pitch - theta) < 1e-4, f"pitch {np.degrees(pitch):.3f} deg, moment balance {np.degrees(theta):.3f}"
+    assert abs(theta) > np.radians(30.0)                 # the engine's moment dominates
+    # at rest (the swing into the pitch moved it a few cm: the hull's reaction to the turning mass)
+    assert np.abs(xs[-1, VEL]).max() < 1e-6 and np.abs(xs[-1, OMEGA]).max() < 1e-6 and abs(xs[-1, 2] - 50.0) < 0.5
+
+
+def test_outside_the_column_stops_with_one_line(column):
+    x0 = state_of(position=(0.0, 0.0, 399.9), actuators=(0.0, 0.0, 1.25))
+    plant = Plant(GliderParams(), STILL, column)
+    with pytest.raises(OutsideDomain, match=r"below the deepest level 400 m"):
+        simulate(plant, x0, 600.0, 0.5, lambda t: x0[ACTUATORS])
+
+
+@pytest.mark.parametrize("spec, key", [
+    ({"type": "profile", "depth": [0, 50, 40], "temperature": [10, 9, 8], "salinity": [35, 35, 35],
+      "latitude": 0, "longitude": 0}, "water.depth"),
+    ({"type": "profile", "depth": [0, 50, 100], "temperature": [10, 9, 8], "salinity": [35, float("nan"), 35],
+      "latitude": 0, "longitude": 0}, "water.salinity"),
+    ({"type": "profile", "depth": [0, 50, 100], "temperature": [10, 9, 8], "salinity": [35, -1, 35],
+      "latitude": 0, "longitude": 0}, "water.salinity"),
+    ({"type": "profile", "depth": [0, 50, 100], "temperature": [10, 9], "salinity": [35, 35, 35],
+      "latitude": 0, "longitude": 0}, "water.temperature"),
+    ({"type": "profile", "depth": [0, 50, 100], "temperature": [10, 9, 8], "salinity": [35, 35, 35],
+      "latitude": 95, "longitude": 0}, "water.latitude"),
+    ({"type": "profile", "depth": [0, 50], "temperature": [10, 9]}, "water.salinity"),
+    ({"type": "constant", "rho": 1.2}, "water.rho"),
+    ({"type": "lake"}, "water.type"),
+    ({"type": "constant", "depth": [0, 1]}, "water.depth"),
+])
+def test_bad_water_is_refused_naming_the_key(spec, key):
+    with pytest.raises(ConfigError) as e:
+        make_water(spec, None, G, 1025.0)
+    assert e.value.field == key and "\n" not in str(e.value)
