@@ -61,6 +61,11 @@
     hotel_power: 1.0        # W
     rudder_max: 0.0         # rad: rudder travel +-rudder_max (0: no rudder)
     rudder_rate_max: 0.17453292519943295  # rad/s (10 deg/s)
+    # --- a flight log's battery position b to r_px (MODEL.md M17; glider-sim replay and identify only):
+    # r_px = battery_scale b + battery_offset + battery_pressure_trim p (p gauge, Pa); the identity here
+    battery_scale: 1.0          # dimensionless
+    battery_offset: 0.0         # m
+    battery_pressure_trim: 0.0  # m/Pa (REAL_FLIGHTS.md: about -0.083 mm per bar = -8.3e-10 m/Pa on ammonite)
     # --- sensors (MODEL.md section 6b): 1-sigma white noise, biases, rates
     attitude_noise: 0.003490658503988659   # rad (0.2 deg) per axis
     gyro_noise: 0.00017453292519943296     # rad/s (0.01 deg/s)

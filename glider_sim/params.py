@@ -53,6 +53,9 @@ _ACTUATOR_RANGES = {
     "mdot_b_max": (0.0, 100.0, "kg/s", True), "pump_time_constant": (0.0, 1e4, "s", True),
     "hotel_power": (0.0, 1e4, "W", False),
     "rudder_max": (0.0, math.radians(60.0), "rad", False), "rudder_rate_max": (0.0, 100.0, "rad/s", True),
+    # a log's battery position to r_px (M17): a scale near 1, offsets within the hull, a trim of micrometres per bar
+    "battery_scale": (-10.0, 10.0, "", False), "battery_offset": (-1.0, 1.0, "m", False),
+    "battery_pressure_trim": (-1e-7, 1e-7, "m/Pa", False),
 }
 BUOYANCY_ENGINES = ("pump", "bladder")
 _SENSOR_RANGES = {
@@ -162,6 +165,11 @@ class Actuators:
     hotel_power: float = 1.0                 # W
     rudder_max: float = 0.0                  # rad: travel +-rudder_max; 0 = no rudder (M16)
     rudder_rate_max: float = math.radians(10.0)  # rad/s
+    # how a flight log's battery position b (m) maps to r_px (M17, glider-sim replay / identify):
+    # r_px = battery_scale b + battery_offset + battery_pressure_trim p; the identity by default
+    battery_scale: float = 1.0               # dimensionless
+    battery_offset: float = 0.0              # m
+    battery_pressure_trim: float = 0.0       # m/Pa (gauge pressure p)
 
     def __post_init__(self):
         _normalise(self)
