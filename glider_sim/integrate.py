@@ -94,10 +94,7 @@ class Plant:
         """
         sp = setpoints(setpoint)
         w = self.water
-        if not w.homogeneous:
-            X = x.reshape(-1, x.shape[-1])[:, POS]
-            w.require_inside(X, t)
-            w.require_inside(X, t + n * dt)
+        w.require_inside(x.reshape(-1, x.shape[-1])[:, POS], t, t + n * dt)
         stages = [self.flow.affine(t + 0.5 * j * dt) for j in range(2 * n + 1)]
         if all(a is not None for a in stages):
             x2 = np.ascontiguousarray(x.reshape(-1, x.shape[-1]))

@@ -86,19 +86,22 @@ class Water:
         disc = np.sqrt(np.maximum(rho0 * rho0 + 2.0 * drho * dp, 0.0))
         return z0 + 2.0 * dp / (rho0 + disc)       # the stable form of (-rho0 + disc) / drho
 
-    def require_inside(self, X: np.ndarray, t: float) -> None:
-        """Raise OutsideDomain (one line: where, and the table's extent) if a point X (N,3) or the time t is
-        outside the table: below its deepest node, or outside its time or horizontal axes."""
+    def require_inside(self, X: np.ndarray, t0: float, t1: float) -> None:
+        """Raise OutsideDomain (one line: where, and the table's extent) if a point X (N,3) or a time in
+        [t0, t1] (s) is outside the table: below its deepest level, or outside its time or horizontal axes.
+        Cheap (a few scalar comparisons per point): the plant calls it before every step."""
+        if self.homogeneous:
+            return
         X = np.atleast_2d(X)
-        if not self.homogeneous and X[:, 2].max() > self.zeta[-1]:
-            raise OutsideDomain(f"{self.name}: the glider at depth {X[:, 2].max():.1f} m is below the deepest "
+        lo, hi = (X[0], X[0]) if len(X) == 1 else (X.min(axis=0), X.max(axis=0))
+        if hi[2] > self.zeta[-1]:
+            raise OutsideDomain(f"{self.name}: the glider at depth {hi[2]:.1f} m is below the deepest "
                                 f"level {self.zeta[-1]:g} m of the water column; the simulation is stopped")
-        for axis, value, what in ((self.t, np.array([t]), "time (s)"), (self.xi, X[:, 0], "north (m)"),
-                                  (self.eta, X[:, 1], "east (m)")):
-            if axis.size > 1 and (value.min() < axis[0] or value.max() > axis[-1]):
-                raise OutsideDomain(f"{self.name}: {what} {value.min() if value.min() < axis[0] else value.max():g}"
-                                    f" is outside the water column's [{axis[0]:g}, {axis[-1]:g}]; the simulation "
-                                    f"is stopped")
+        for axis, low, high, what in ((self.t, t0, t1, "time (s)"), (self.xi, lo[0], hi[0], "north (m)"),
+                                      (self.eta, lo[1], hi[1], "east (m)")):
+            if axis.size > 1 and (low < axis[0] or high > axis[-1]):
+                raise OutsideDomain(f"{self.name}: {what} {low if low < axis[0] else high:g} is outside the "
+                                    f"water column's [{axis[0]:g}, {axis[-1]:g}]; the simulation is stopped")
 
 
 @njit
@@ -174,20 +177,27 @@ def constant(rho: float, g: float, temperature: float = DEFAULT_TEMPERATURE, nam
 
 
 def teos10_density(zeta: np.ndarray, temperature: np.ndarray, salinity: np.ndarray, latitude, longitude,
-                   g: float) -> tuple[np.ndarray, np.ndarray]:
-    """In-situ density rho (kg/m^3) and gauge pressure p (Pa) at depths zeta (m, from 0, (..., nzeta)) of
-    in-situ temperature (deg C) and practical salinity, by TEOS-10 (gsw) at the pressure that the column
-    itself makes (W1, W2: p and rho solved together; 4 fixed-point passes converge to < 1e-6 Pa)."""
+                   g: float, temperature_kind: str = "in-situ", salinity_kind: str = "practical"
+                   ) -> tuple[np.ndarray, np.ndarray]:
+    """In-situ density rho (kg/m^3) and in-situ temperature (deg C) at depths zeta (m, from 0, the last axis
+    of the (..., nzeta) fields) of temperature (``in-situ``, ``potential`` or ``conservative``, deg C) and
+    salinity (``practical``, or ``absolute`` in g/kg) at latitude, longitude (deg, the fields' leading
+    shape), by TEOS-10 (gsw) at the pressure that the column itself makes (W1, W2: p and rho solved
+    together; 4 fixed-point passes converge to < 1e-6 Pa)."""
     import gsw
     lat = np.broadcast_to(np.asarray(latitude, dtype=float)[..., None], temperature.shape)
     lon = np.broadcast_to(np.asarray(longitude, dtype=float)[..., None], temperature.shape)
     p = np.broadcast_to(1025.0 * g * zeta, temperature.shape)         # first guess: a 1025 kg/m^3 column
     for _ in range(4):
         p_dbar = p / 1e4
-        SA = gsw.SA_from_SP(salinity, p_dbar, lon, lat)
-        rho = gsw.rho(SA, gsw.CT_from_t(SA, temperature, p_dbar), p_dbar)
+        SA = salinity if salinity_kind == "absolute" else gsw.SA_from_SP(salinity, p_dbar, lon, lat)
+        CT = {"in-situ": lambda: gsw.CT_from_t(SA, temperature, p_dbar),
+              "potential": lambda: gsw.CT_from_pt(SA, temperature),
+              "conservative": lambda: temperature}[temperature_kind]()
+        rho = gsw.rho(SA, CT, p_dbar)
         p = hydrostatic(zeta, rho, g)
-    return rho, p
+    in_situ = temperature if temperature_kind == "in-situ" else gsw.t_from_CT(SA, CT, p / 1e4)
+    return rho, in_situ
 
 
 def profile(depth, temperature, salinity, latitude, longitude, g: float, time=None, name: str = "water") -> Water:
@@ -205,8 +215,33 @@ def profile(depth, temperature, salinity, latitude, longitude, g: float, time=No
     if depth[0] > 0.0:                        # the first sample holds up to the surface
         depth = np.concatenate([[0.0], depth])
         T, S = np.concatenate([T[:, :1], T], axis=1), np.concatenate([S[:, :1], S], axis=1)
-    rho, p = teos10_density(depth, T, S, lat, lon, g)
+    rho, _ = teos10_density(depth, T, S, lat, lon, g)
     return gridded(t, np.zeros(1), np.zeros(1), depth, rho[:, None, None, :], T[:, None, None, :], g, name)
+
+
+def netcdf(spec: Mapping[str, Any], base: Path | None, g: float, name: str = "water") -> Water:
+    """The water column of an ocean model's CF NetCDF temperature and salinity (``oceandata.read_water``: the
+    file's axes, variables and units) by TEOS-10 down each column (W1, W2). The table ends at the deepest
+    level where every node has a value (below it the sea floor: outside the domain); the first level holds
+    up to the surface."""
+    from .oceandata import read_water          # xarray is imported only for a NetCDF column
+    grid = read_water(spec, base, name)
+    T, S = (np.asarray(grid.fields[k], dtype=float) for k in ("temperature", "salinity"))
+    if grid.t is None:
+        T, S = T[None], S[None]
+    complete = np.all(np.isfinite(T) & np.isfinite(S), axis=(0, 1, 2))
+    levels = int(np.argmin(complete)) if not complete.all() else complete.size
+    if levels < 2:
+        raise ConfigError(f"{name}.file", f"{grid.source}: fewer than two levels have a temperature and a "
+                          "salinity at every node (land, or the sea floor): no water column to integrate")
+    zeta, T, S = grid.zeta[:levels], T[..., :levels], S[..., :levels]
+    if zeta[0] > 0.0:                          # the first level holds up to the surface
+        zeta = np.concatenate([[0.0], zeta])
+        T, S = np.concatenate([T[..., :1], T], axis=-1), np.concatenate([S[..., :1], S], axis=-1)
+    rho, in_situ = teos10_density(zeta, T, S, grid.latitude[None], grid.longitude[None], g,
+                                  grid.kinds["temperature"], grid.kinds["salinity"])
+    t = np.zeros(1) if grid.t is None else grid.t
+    return gridded(t, grid.xi, grid.eta, zeta, rho, in_situ, g, name)
 
 
 def gridded(t, xi, eta, zeta, rho, T, g: float, name: str = "water") -> Water:
@@ -282,8 +317,7 @@ def make_water(spec: Any, base: Path | None, g: float, rho: float, name: str = "
                 raise ConfigError(f"{name}.{k}", "required for a profile water column (or a file: CSV with it)")
         return profile(values["depth"], values["temperature"], values["salinity"], values["latitude"],
                        values["longitude"], g, values.get("time"), name)
-    from .oceandata import read_water          # xarray is imported only for a NetCDF column
-    return read_water(spec, base, g, name)
+    return netcdf(spec, base, g, name)
 
 
 def _read_profile_csv(file: Any, base: Path | None, name: str) -> dict[str, Any]:

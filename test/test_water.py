@@ -183,3 +183,48 @@ def test_bad_water_is_refused_naming_the_key(spec, key):
     with pytest.raises(ConfigError) as e:
         make_water(spec, None, G, 1025.0)
     assert e.value.field == key and "\n" not in str(e.value)
+
+
+def test_E4_netcdf_column_pressure_is_the_hydrostatic_integral(tmp_path):
+    """E4 (the water half): a NetCDF column of potential temperature and practical salinity that varies in
+    depth and north-south gives in-situ density by TEOS-10 (gsw, computed here on the file's own values) and
+    a pressure equal to the hydrostatic integral of that density to 1 Pa, at a point between the nodes."""
+    from glider_sim.oceandata import write_netcdf
+    xi, eta, zeta = np.array([-2000.0, 2000.0]), np.array([-2000.0, 2000.0]), np.arange(5.0, 306.0, 20.0)
+    shape = (xi.size, eta.size, zeta.size)
+    theta = 18.0 - 12.0 * np.tanh(zeta / 150.0) + 0.5 * (xi[:, None, None] / 2000.0) + np.zeros(shape)
+    SP = 35.2 - 0.4 * zeta / 300.0 + np.zeros(shape)
+    path = tmp_path / "column.nc"
+    write_netcdf(path, xi, eta, zeta, origin=(LAT, LON), temperature=theta, salinity=SP)
+    water = make_water({"type": "netcdf", "file": str(path), "origin": [LAT, LON]}, None, G, 1025.0)
+    X = np.array([500.0, -700.0, 173.0])
+    rho, p, _ = water.sample(X[None], 0.0)[0]
+
+    def rho_at(z):
+        return water.sample(np.array([[X[0], X[1], z]]), 0.0)[0, 0]
+
+    p_int = G * quad(rho_at, 0.0, X[2], points=zeta[zeta < X[2]], limit=200)[0]
+    assert abs(p - p_int) < 1.0, f"p = {p:.2f} Pa, the integral of rho {p_int:.2f} Pa"
+    # the density at a node against gsw on the file's values at that node's pressure
+    k, i = 8, 1
+    node = water.sample(np.array([[xi[i], eta[0], zeta[k]]]), 0.0)[0]
+    lat = LAT + np.degrees(xi[i] / 6367489.0)            # near enough: rho moves 4e-6 kg/m^3 per km of latitude
+    SA = gsw.SA_from_SP(SP[i, 0, k], node[1] / 1e4, LON, lat)
+    rho_ref = gsw.rho(SA, gsw.CT_from_pt(SA, theta[i, 0, k]), node[1] / 1e4)
+    assert node[0] == pytest.approx(rho_ref, abs=1e-3)
+    assert water.zeta[0] == 0.0 and water.zeta[-1] == zeta[-1]
+
+
+def test_a_netcdf_column_ends_at_the_sea_floor(tmp_path):
+    """Missing values below 185 m (the sea floor of one node): the column ends at the deepest complete
+    level, and a glider below it is outside the domain (one line)."""
+    from glider_sim.oceandata import write_netcdf
+    xi, eta, zeta = np.array([0.0, 1000.0]), np.array([0.0, 1000.0]), np.arange(5.0, 306.0, 20.0)
+    theta, SP = np.full((2, 2, zeta.size), 10.0), np.full((2, 2, zeta.size), 35.0)
+    theta[1, 1, zeta > 185.0] = np.nan
+    path = tmp_path / "floor.nc"
+    write_netcdf(path, xi, eta, zeta, origin=(LAT, LON), temperature=theta, salinity=SP)
+    water = make_water({"type": "netcdf", "file": str(path), "origin": [LAT, LON]}, None, G, 1025.0)
+    assert water.zeta[-1] == 185.0
+    with pytest.raises(OutsideDomain, match="below the deepest level 185 m"):
+        water.require_inside(np.array([[500.0, 500.0, 190.0]]), 0.0, 0.0)

@@ -30,7 +30,7 @@ from glider_sim.errors import ConfigError, NumericalError
 from glider_sim.apps import compare, estimate, flightbench, sweep
 from glider_sim.apps.checked import load_checked
 from glider_sim.apps.particle import run_particle
-from glider_sim.headless import csv_rows, run_scenario, write_csv
+from glider_sim.headless import CSV_COLUMNS, csv_rows, run_scenario, write_csv
 from glider_sim.scenario import Scenario, default_scenario_path, load_scenario, resolve_scenario, with_duration
 from glider_sim.share import resolve, share_dir
 from glider_sim.water import make_water
@@ -56,7 +56,7 @@ def cmd_run(args) -> int:
     last = table[-1]
     print(f"{args.model}: {scn.duration:g} s simulated, {len(table)} rows -> {args.out}; "
           f"final position N {last[1]:.1f} m, E {last[2]:.1f} m, depth {last[3]:.1f} m, "
-          f"energy {last[-1]:.0f} J")
+          f"energy {last[CSV_COLUMNS.index('energy')]:.0f} J")
     return 0
 
 
