@@ -431,7 +431,9 @@ def _build(spec: Any, base_dir: Path | None, name: str) -> Flow:
         raise ConfigError(f"{name}.type", f"required (known types: {known})")
     kind = spec["type"]
     if not isinstance(kind, str) or kind not in _TYPES:
-        raise ConfigError(f"{name}.type", f"unknown flow type {kind!r} (known types: {known})")
+        retired = (" (.npz grids are retired: write the arrays as NetCDF with glider_sim.oceandata.write_netcdf)"
+                   if kind == "grid" else "")
+        raise ConfigError(f"{name}.type", f"unknown flow type {kind!r} (known types: {known}){retired}")
     cls, required, optional = _TYPES[kind]
     params = {k: v for k, v in spec.items() if k != "type"}
     for k in params:

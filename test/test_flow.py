@@ -276,7 +276,7 @@ U0 = {"type": "uniform", "V": [0.0, 0.0, 0.0]}
     ([1, 2], "flow", "mapping"),
     ({"V": [0, 0, 0]}, "flow.type", "uniform, tidal, linear, stagnation, vortex, sum, netcdf"),
     ({"type": "whirlpool"}, "flow.type", "uniform, tidal, linear, stagnation, vortex, sum, netcdf"),
-    ({"type": "grid", "file": "eddy_grid.npz"}, "flow.type", "unknown flow type 'grid'"),
+    ({"type": "grid", "file": "eddy_grid.npz"}, "flow.type", "retired: write the arrays as NetCDF"),
     ({"type": ["uniform"]}, "flow.type", "unknown flow type"),
     ({"type": "uniform", "V": [0, 0, 0], "foo": 1}, "flow.foo", "allowed: type, V"),
     ({"type": "uniform"}, "flow.V", "required"),
