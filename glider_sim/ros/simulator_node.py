@@ -83,8 +83,8 @@ def clock_refusal(others: list[str]) -> ConfigError:
     """Why a second clock is refused, and how to run a second vehicle (docs/ros.md)."""
     return ConfigError("publish_clock", f"true, but {', '.join(others)} already publishes /clock on this graph "
                        f"(ROS_DOMAIN_ID {os.environ.get('ROS_DOMAIN_ID', '0') or '0'}); for a second vehicle "
-                       "either run it with -p publish_clock:=false (its other nodes on use_sim_time follow "
-                       "the first clock) or give it its own ROS_DOMAIN_ID")
+                       "fly both in one fleet (fleet.launch.py), run it with -p publish_clock:=false (it then "
+                       "follows the first clock) or give it its own ROS_DOMAIN_ID")
 
 
 class Simulator(Node):
@@ -173,7 +173,7 @@ class Simulator(Node):
     def _start(self, t_origin: float) -> None:
         """A fresh simulation from the configured initial state; ROS time = t_origin + sim.t."""
         c = self.config
-        self.sim = Simulation(c.params, c.flow, c.x0, c.dt, seed=c.seed, zero_noise=c.zero_noise)
+        self.sim = Simulation(c.params, c.flow, c.x0, c.dt, seed=c.seed, zero_noise=c.zero_noise, water=c.water)
         self.t_origin = t_origin
         self._published_step = -1
         self._cmd_problems = []              # since the last diagnostics
