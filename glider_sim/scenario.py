@@ -25,7 +25,7 @@ from .errors import ConfigError
 from .checks import as_float, as_seed, as_vector, check_range, read_yaml
 from .params import GliderParams, flight_checks, load_params
 from .share import resolve, share_dir
-from .water import Water, make_water
+from .water import Water, make_water, portable
 
 ACTUATOR_MODES = ("hold", "schedule", "controller")
 _KEYS = {"vehicle", "vehicle_overrides", "truth_overrides", "flow", "water", "initial", "actuators", "mission",
@@ -68,6 +68,7 @@ class Scenario:
     mission: Mapping[str, Any] = field(default_factory=dict)
     estimator: Mapping[str, Any] | None = None
     flow_spec: Any = None
+    water_spec: Any = None     # the ``water`` value with its file absolute (water.portable), None: constant
 
     def setpoint_at(self, t: float) -> np.ndarray:
         """The scheduled (or held) set-point [r_px, mu, m_b, delta_r] at time t."""
@@ -155,7 +156,7 @@ def parse_scenario(doc: Any, base: Path | None = None, path: Path | None = None)
     """Validate a scenario mapping; files are resolved relative to ``base``, then the share dir."""
     doc = _mapping("scenario", doc, _KEYS)
     vehicle = doc.get("vehicle", "config/glider.yaml")
-    vehicle_file = resolve(vehicle, "vehicle", base=base)
+    vehicle_file = resolve(vehicle, "vehicle", "vehicle", base)
     overrides = dict(_mapping("vehicle_overrides", doc.get("vehicle_overrides")))
     truth = dict(_mapping("truth_overrides", doc.get("truth_overrides")))
     model_params = load_params(vehicle_file, overrides, name=f"vehicle ({vehicle})")
@@ -212,7 +213,8 @@ def parse_scenario(doc: Any, base: Path | None = None, path: Path | None = None)
     return Scenario(path=path, params=params, model_params=model_params, flow=flow, water=water, x0=x0,
                     duration=duration, dt=dt, output_rate=output_rate, control_rate=control_rate,
                     estimator_rate=estimator_rate, seed=seed, zero_noise=zero_noise, actuator_mode=mode,
-                    schedule=tuple(schedule), mission=mission, estimator=estimator, flow_spec=flow_spec)
+                    schedule=tuple(schedule), mission=mission, estimator=estimator, flow_spec=flow_spec,
+                    water_spec=portable(doc.get("water"), base))
 
 
 def _rate(name: str, value: Any, bounds: tuple[float, float]) -> float:

@@ -39,7 +39,8 @@ def share_dir() -> Path:
 
 
 # the folder of the share dir a bare name (``default``, ``shear``) stands for, per kind of file
-NAMED_FOLDERS = {"scenario": "config/scenarios", "flow": "config/flows", "sweep": "config/sweeps"}
+NAMED_FOLDERS = {"scenario": "config/scenarios", "flow": "config/flows", "sweep": "config/sweeps",
+                 "vehicle": "config/vehicles"}
 
 
 def candidates(file: str | Path, kind: str | None = None, base: Path | None = None) -> list[Path]:

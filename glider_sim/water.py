@@ -320,6 +320,15 @@ def make_water(spec: Any, base: Path | None, g: float, rho: float, name: str = "
     return netcdf(spec, base, g, name)
 
 
+def portable(spec: Any, base: Path | None, name: str = "water") -> Any:
+    """The ``water`` spec with its ``file`` (if any) resolved to an absolute path, so that it means the same
+    read from any folder (what bringup and the launch hand the nodes); None stays None."""
+    if not isinstance(spec, Mapping) or "file" not in spec:
+        return spec
+    from .share import resolve
+    return {**spec, "file": str(resolve(spec["file"], f"{name}.file", "water file", base).resolve())}
+
+
 def _read_profile_csv(file: Any, base: Path | None, name: str) -> dict[str, Any]:
     """Columns depth, temperature, salinity (and optionally latitude, longitude) of a CSV with a header line
     (lines starting with # are comments)."""

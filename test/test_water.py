@@ -228,3 +228,20 @@ def test_a_netcdf_column_ends_at_the_sea_floor(tmp_path):
     assert water.zeta[-1] == 185.0
     with pytest.raises(OutsideDomain, match="below the deepest level 185 m"):
         water.require_inside(np.array([[500.0, 500.0, 190.0]]), 0.0, 0.0)
+
+
+def test_the_nodes_believe_the_scenarios_water_column(tmp_path, monkeypatch):
+    """bringup and the launch hand the controller and the estimator the scenario's water (files absolute),
+    so that from any folder their pressure-to-depth is the simulator's column (W2)."""
+    from glider_sim.ros.parameters import node_parameters, water_of
+    from glider_sim.scenario import load_scenario
+    from glider_sim.share import share_dir
+    scn = load_scenario(share_dir() / "config" / "scenarios" / "stratified.yaml")
+    monkeypatch.chdir(tmp_path)                                       # not where the files are
+    for node in ("controller", "estimator"):
+        water = water_of(node_parameters(scn)[node]["water"], scn.model_params)
+        z = np.array([0.0, 37.0, 99.0, 600.0])
+        assert np.array_equal(water.pressure(z), scn.water.pressure(z)) and not water.homogeneous
+    assert water_of("", scn.model_params).pressure(100.0) == 1025.0 * G * 100.0     # none: the constant column
+    with pytest.raises(ConfigError, match="^water"):
+        water_of("{type: profile, depth: [0, 1]}", scn.model_params)

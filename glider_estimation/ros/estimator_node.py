@@ -46,6 +46,7 @@ from glider_sim.frames import body_vector_from_ros, check_convention, quat_from_
 from glider_sim.checks import as_float
 from glider_sim.params import GliderParams
 from glider_sim.ros import convert as rc
+from glider_sim.ros.parameters import WATER_DESCRIPTION, water_of
 from glider_sim.ros.spin import RELIABLE, spin
 from glider_sim.sensors import local_from_geodetic
 from glider_sim.simulation import Measurement
@@ -53,11 +54,11 @@ from glider_sim.simulation import Measurement
 from glider_estimation.config import EstimatorConfig
 from glider_estimation.estimator import FlowEstimator
 from glider_estimation.synchronizer import INPUTS, MeasurementSynchronizer
-from glider_sim.water import constant
 
 VEHICLE_FIELDS = tuple(GliderParams().flat())
 CONFIG_FIELDS = tuple(f.name for f in dataclasses.fields(EstimatorConfig))
-NODE_DEFAULTS = {"estimator_rate": 10.0, "frame_convention": "enu", "gps_origin_lat": 0.0, "gps_origin_lon": 0.0}
+NODE_DEFAULTS = {"estimator_rate": 10.0, "frame_convention": "enu", "gps_origin_lat": 0.0, "gps_origin_lon": 0.0,
+                 "water": ""}
 STALE_AFTER = 2.0              # s without a required input: the report says ERROR
 MEASUREMENT_NAMES = ("roll", "pitch", "yaw", "p", "q", "r", "depth")     # models.measure, for innovation_rms
 
@@ -77,18 +78,19 @@ class EstimatorNode(Node):
         for name, default in defaults.items():
             self.declare_parameter(name, default, ParameterDescriptor(
                 description="estimator setting (config/estimator.yaml)" if name in CONFIG_FIELDS else
-                "nominal vehicle parameter (config/glider.yaml)" if name in VEHICLE_FIELDS else name,
+                "nominal vehicle parameter (config/glider.yaml)" if name in VEHICLE_FIELDS else
+                WATER_DESCRIPTION if name == "water" else name,
                 dynamic_typing=not isinstance(default, (bool, str, int))))
         values = {name: self.get_parameter(name).value for name in defaults}
         self.convention = check_convention(values["frame_convention"])
         self.origin = (as_float("gps_origin_lat", values["gps_origin_lat"]),
                        as_float("gps_origin_lon", values["gps_origin_lon"]))
         self.params = GliderParams().replace({n: values[n] for n in VEHICLE_FIELDS})
-        v = self.params.vehicle
         config = EstimatorConfig.from_dict({n: values[n] for n in CONFIG_FIELDS})
+        water = water_of(values["water"], self.params)
         self.sync = MeasurementSynchronizer(as_float("estimator_rate", values["estimator_rate"]),
-                                            self.params.sensors.p_atm, constant(v.rho, v.g), window=config.max_gap)
-        self.core = FlowEstimator(self.params, config, period=1.0 / self.sync.rate)
+                                            self.params.sensors.p_atm, water, window=config.max_gap)
+        self.core = FlowEstimator(self.params, config, period=1.0 / self.sync.rate, water=water)
         self._steps = 0                    # filter steps published
         self.rejected = dict.fromkeys(INPUTS, 0)
         self._resets = 0

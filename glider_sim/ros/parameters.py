@@ -6,6 +6,7 @@ its parameters hold the ballast relative to ``m_b0``, as every topic does (INTER
 """
 from __future__ import annotations
 
+import json
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Mapping
@@ -22,7 +23,10 @@ from glider_sim.checks import as_float, as_seed, as_vector, check_positive, chec
 from glider_sim.params import GliderParams, neutral_checks
 from glider_sim.ros.convert import from_joint_positions, to_joint_positions
 from glider_sim.scenario import STILL_WATER, Scenario, flow_of, initial_state
+from glider_sim.water import Water, make_water
 
+WATER_DESCRIPTION = ("the water column: empty (the scenario's, else a constant column of the vehicle's rho), "
+                     "or an inline YAML/JSON water spec ({type: profile, file: ...}: docs/ros.md)")
 # Node parameters besides the vehicle file's (GliderParams fields): name -> (default, description).
 # Vectors of the initial state are NED/FRD like the scenario files; ballast relative to m_b0.
 NODE_PARAMETERS = {
@@ -36,6 +40,7 @@ NODE_PARAMETERS = {
     "zero_noise": (False, "sensors report truth plus bias"),
     "flow": ("", "empty (the scenario's, else still water), a shipped flow name (shear), "
                  "a flow YAML file, or an inline YAML/JSON mapping"),
+    "water": ("", WATER_DESCRIPTION),
     "initial_position": ([0.0, 0.0, 0.0], "NED, m"),
     "initial_euler_deg": ([0.0, 0.0, 0.0], "roll, pitch, yaw, deg"),
     "initial_velocity": ([0.0, 0.0, 0.0], "FRD, m/s"),
@@ -67,7 +72,8 @@ class SimConfig:
 
     params: GliderParams
     flow: Flow
-    x0: np.ndarray             # (19,) initial state, NED/FRD
+    water: Water
+    x0: np.ndarray             # (20,) initial state, NED/FRD
     dt: float                  # s, physics step
     seed: int
     zero_noise: bool
@@ -113,7 +119,8 @@ def sim_config(values: Mapping[str, object], scn: Scenario | None) -> SimConfig:
                                          (BATTERY_VOLTAGE_RANGE, BATTERY_CAPACITY_RANGE), ("V", "Ah")):
         check_range(name, value, *limits, unit=unit)
     flow = _flow(values["flow"], scn)
-    return SimConfig(params=params, flow=flow, x0=_initial_state(values, params, flow),
+    water = water_of(values["water"], params, scn)
+    return SimConfig(params=params, flow=flow, water=water, x0=_initial_state(values, params, flow),
                      dt=1.0 / physics_rate, seed=seed, zero_noise=bool(values["zero_noise"]),
                      real_time_factor=rtf, publish_clock=bool(values["publish_clock"]),
                      convention=check_convention(values["frame_convention"]), every=every,
@@ -141,18 +148,36 @@ def _steps_per_message(name: str, rate: object, physics_rate: float) -> int:
 def _flow(text: object, scn: Scenario | None) -> Flow:
     """The ``flow`` parameter: empty (the scenario's flow, else still water), or what a scenario's ``flow``
     key takes (a shipped name, a flow YAML file), or an inline YAML/JSON spec mapping."""
+    spec = _spec("flow", text)
+    if spec is None:
+        return scn.flow if scn is not None else flow_of(STILL_WATER, None)
+    return flow_of(spec, Path.cwd())
+
+
+def water_of(text: object, params: GliderParams, scn: Scenario | None = None) -> Water:
+    """The ``water`` parameter of every node: empty (the scenario's water, else the constant column of the
+    vehicle's ``rho``), or an inline YAML/JSON spec of a scenario's ``water`` key (files relative to the
+    working directory, then the share dir)."""
+    spec = _spec("water", text)
+    if spec is None:
+        return scn.water if scn is not None else make_water(None, None, params.vehicle.g, params.vehicle.rho)
+    return make_water(spec, Path.cwd(), params.vehicle.g, params.vehicle.rho)
+
+
+def _spec(name: str, text: object):
+    """A node's spec parameter (flow, water): None when empty, an inline YAML/JSON mapping parsed, else the
+    text (a file or shipped name)."""
     if not isinstance(text, str):
-        raise ConfigError("flow", f"must be a string, got {text!r}")
+        raise ConfigError(name, f"must be a string, got {text!r}")
     text = text.strip()
     if not text:
-        return scn.flow if scn is not None else flow_of(STILL_WATER, None)
-    spec = text
+        return None
     if ":" in text or "\n" in text:                    # inline mapping
         try:
-            spec = yaml.safe_load(text)
+            return yaml.safe_load(text)
         except yaml.YAMLError as e:
-            raise ConfigError("flow", f"cannot parse the inline flow spec: {e}") from None
-    return flow_of(spec, Path.cwd())
+            raise ConfigError(name, f"cannot parse the inline {name} spec: {e}") from None
+    return text
 
 
 def _initial_state(values: Mapping[str, object], params: GliderParams, flow: Flow) -> np.ndarray:
@@ -169,7 +194,7 @@ def node_parameters(scn: Scenario, flow: str = "") -> dict[str, dict[str, object
     """ROS parameters of the simulator, controller and estimator for a scenario: the simulator reads the
     scenario itself; the other two get the nominal vehicle (``model_params``), the mission or the
     estimator settings, and their rates."""
-    nominal = scn.model_params.flat()
+    nominal = {**scn.model_params.flat(), "water": "" if scn.water_spec is None else json.dumps(scn.water_spec)}
     return {"simulator": {"scenario": str(scn.path), "flow": flow},
             "controller": {**nominal, **scn.mission, "control_rate": scn.control_rate},
             "estimator": {**nominal, **(scn.estimator or {}), "estimator_rate": scn.estimator_rate}}
