@@ -5,7 +5,9 @@
     glider-sim estimate SCENARIO.yaml --out est.csv      (the flow-gradient filter on simulated data)
     glider-sim compare SCENARIO.yaml --out DIR           (full vs particle models)
     glider-sim sweep SWEEP.yaml --out table.csv          (a parameter grid in parallel)
-    glider-sim bench-flight [LOG ...] [--cache-dir DIR] [--json FILE]   (gliderflight on a Slocum log)
+    glider-sim bench-flight [LOG ...] [--cache-dir DIR] [--json FILE]   (gliderflight and the replay on a Slocum log)
+    glider-sim replay LOG... [--cache-dir DIR] [--vehicle V.yaml] --out DIR   (a Slocum flight through the model)
+    glider-sim identify LOG... [--cache-dir DIR] [--vehicle BASE.yaml] [--fit LEGS] --out V.yaml [--report DIR]
 
 Every command checks the whole scenario at start-up (glider_sim.apps.checked: also its mission and
 estimator blocks) and its options. A bad scenario or option gets one line naming the key, and exit code 2
@@ -26,8 +28,8 @@ import numpy as np
 
 from glider_control.controller import scenario_controller
 from glider_sim.checks import check_output
-from glider_sim.errors import ConfigError, NumericalError
-from glider_sim.apps import compare, estimate, flightbench, sweep
+from glider_sim.errors import ConfigError, NumericalError, OutsideDomain
+from glider_sim.apps import compare, estimate, flightbench, identify, replay, sweep
 from glider_sim.apps.checked import load_checked
 from glider_sim.apps.particle import run_particle
 from glider_sim.headless import CSV_COLUMNS, csv_rows, run_scenario, write_csv
@@ -141,6 +143,9 @@ def main(argv=None) -> int:
     except ConfigError as e:
         print(f"glider-sim: error: {e}", file=sys.stderr)
         return 2
+    except OutsideDomain as e:         # a gridded flow or water column left behind: the message says where
+        print(f"glider-sim: error: {e}", file=sys.stderr)
+        return 1
     except NumericalError as e:        # valid input on which the numerics failed (e.g. 1e100 m/s)
         print(f"glider-sim: error: {e} (check the scenario's initial state and vehicle_overrides)",
               file=sys.stderr)
@@ -149,7 +154,8 @@ def main(argv=None) -> int:
 
 # where each command writes: (option attribute, a folder?)
 _OUTPUTS = {"run": ("out", False), "estimate": ("out", False), "compare": ("out", True), "sweep": ("out", False),
-            "bench": ("json", False), "bench-flight": ("json", False)}
+            "bench": ("json", False), "bench-flight": ("json", False), "replay": ("out", True),
+            "identify": ("out", False)}
 
 
 def check_options(args) -> None:
@@ -180,9 +186,17 @@ def _add_external(sub) -> None:
     p = sub.add_parser("sweep", help="run a parameter grid of a scenario in parallel")
     sweep.add_sweep_arguments(p)
     p.set_defaults(func=sweep.sweep_main)
-    p = sub.add_parser("bench-flight", help="gliderflight's flight model on a Slocum log, scored as replay will be")
+    p = sub.add_parser("bench-flight", help="gliderflight's flight model and this project's replay on a Slocum log")
     flightbench.add_arguments(p)
     p.set_defaults(func=flightbench.main)
+    p = sub.add_parser("replay", help="a Slocum flight log through the full model, driven by its actuators",
+                       description=replay.__doc__.split("\n\n")[0])
+    replay.add_arguments(p)
+    p.set_defaults(func=replay.main)
+    p = sub.add_parser("identify", help="fit a vehicle file to a Slocum flight log (w and pitch)",
+                       description=identify.__doc__.split("\n\n")[0])
+    identify.add_arguments(p)
+    p.set_defaults(func=identify.main)
 
 
 if __name__ == "__main__":

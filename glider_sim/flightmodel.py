@@ -1,0 +1,300 @@
+"""A logged flight through the full model: the log's water column, its actuators, the replay (MODEL.md M17).
+
+- ``water_column``: the log's CTD in the model's water table (W1-W3): in-situ density and temperature
+  averaged in depth bins of ``BIN`` m, the depth of each CTD sample the inverse of W2 on its own
+  pressure, the deepest bin held below the deepest sample to ``DEEPER`` x the deepest depth (a model
+  that sinks faster than the log stays inside the table).
+- ``actuators``: the log's battery position b (m), buoyancy drive V (m^3, > 0 buoyant) and rudder
+  (rad) as the model's set-points (M17): ``r_px = battery_scale b + battery_offset +
+  battery_pressure_trim p``, ``m_b = m_b0 - rho_ref V``, ``delta_r`` = the fin angle, ``mu = 0``.
+- ``replay``: the full model (integrate.Plant, RK4 at most ``DT`` s a step) from the log's first
+  submerged sample to the end of its last dive or climb. The actuators are prescribed, not servoed:
+  at each log sample the model's actuator states are set to the mapped log positions (rates zero) and
+  held until the next sample, as the flight computer holds them over its cycle. Attitude and heading
+  start from the log's, the velocity from the log's measured w; position north/east from 0.
+- ``replay_outputs``: the model's w (m/s, positive up, -d(zeta)/dt), pitch, heading (rad) and depth in
+  the log's convention (TEOS-10 depth of the model's pressure at the log's latitude) on the log's times.
+- ``select``: the samples a ``--fit`` picks (a slice of the dive and climb legs in time order, or
+  ``deep`` / ``shallow``: below / above half the maximum depth) and the others.
+- ``identify``: least squares (scipy) of w and pitch on the fitted samples for the parameters
+  ``FITTABLE``, each with its standard error, and the sensitivity of the fit to the parameters w and
+  pitch do not determine (``PROBES``: lift, and with it the lift/drag split).
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import gsw
+import numpy as np
+from scipy.optimize import least_squares
+
+from . import flightscore
+from .errors import ConfigError, NumericalError
+from .flow import UniformFlow
+from .frames import euler_to_quat, quat_to_euler, quat_to_rot
+from .integrate import Plant
+from .model import ACTUATORS, MUDOT, POS, QUAT, RDOT_PX, VEL, state_of
+from .params import GliderParams
+from .slocum import FlightRecord
+from .water import Water, gridded
+
+BIN = 5.0                 # m, depth bins of the log's water column
+DEEPER = 1.5              # the water table reaches this many times the log's deepest CTD depth
+DT = 0.5                  # s, the longest RK4 step of a replay (the roll mode, |lambda| ~2 1/s, needs it)
+STILL = UniformFlow([0.0, 0.0, 0.0])   # the replay is through the water: currents move it, not its w or pitch
+
+
+# ------------------------------------------------------------------ the log's water and actuators
+
+def water_column(record: FlightRecord, g: float) -> Water:
+    """The water table of the log's CTD (module docstring): in-situ density (kg/m^3) and temperature
+    (deg C) on depths 0, BIN, 2 BIN, ... m, steady and horizontally uniform."""
+    ctd = record.ctd
+    order = np.argsort(ctd.pressure)
+    p, rho, T = np.maximum(ctd.pressure[order], 0.0), ctd.density[order], ctd.temperature[order]
+    # W2 inverted along the samples: dzeta = dp / (rho g), from the surface at the first sample's density
+    inv = 1.0 / (rho * g)
+    zeta = np.r_[0.0, np.cumsum(0.5 * (inv[1:] + inv[:-1]) * np.diff(p))] + p[0] * inv[0]
+    edges = np.arange(0.0, zeta[-1] + BIN, BIN)
+    which = np.digitize(zeta, edges) - 1
+    filled = np.unique(which)
+    centres = np.array([zeta[which == k].mean() for k in filled])
+    rho_bins = np.array([rho[which == k].mean() for k in filled])
+    T_bins = np.array([T[which == k].mean() for k in filled])
+    nodes = np.arange(0.0, DEEPER * zeta[-1] + BIN, BIN)
+    shape = (1, 1, 1, nodes.size)
+    return gridded(np.zeros(1), np.zeros(1), np.zeros(1), nodes, np.interp(nodes, centres, rho_bins).reshape(shape),
+                   np.interp(nodes, centres, T_bins).reshape(shape), g, name="the log's water column")
+
+
+def actuators(record: FlightRecord, params: GliderParams) -> np.ndarray:
+    """Set-points (N,4) [r_px m, mu rad, m_b kg absolute, delta_r rad] of the log's actuators (M17)."""
+    ap, vp = params.actuators, params.vehicle
+    sp = np.zeros((record.t.size, 4))
+    sp[:, 0] = ap.battery_scale * record.battery_position + ap.battery_offset \
+        + ap.battery_pressure_trim * record.pressure
+    sp[:, 2] = vp.m_b0 - vp.rho * record.buoyancy_drive
+    sp[:, 3] = record.rudder
+    return sp
+
+
+def submerged_span(record: FlightRecord) -> tuple[int, int]:
+    """Sample indices (first, last + 1) from the first dive or climb to the end of the last one."""
+    legs = [leg for leg in record.legs if leg.kind in flightscore.LEG_KINDS]
+    return legs[0].start, legs[-1].stop
+
+
+# ------------------------------------------------------------------ the replay
+
+@dataclass(frozen=True)
+class Replay:
+    """The model along a log: states (N,20) on the log's times (NaN outside the replayed span, and after
+    a numerical failure at ``failed`` s, None if none)."""
+    record: FlightRecord
+    params: GliderParams
+    water: Water
+    states: np.ndarray
+    failed: float | None
+
+
+def initial_state(record: FlightRecord, params: GliderParams, water: Water, k: int, sp: np.ndarray) -> np.ndarray:
+    """The model's state at log sample k (module docstring): the log's depth (in the table's column),
+    attitude and measured w, the mapped actuators."""
+    q = euler_to_quat(record.roll[k], record.pitch[k], record.heading[k])
+    w60 = flightscore.measured_w(record)[1][k]
+    v_ned = np.array([0.0, 0.0, -(w60 if np.isfinite(w60) else 0.0)])
+    zeta = float(water.depth(record.pressure[k]))
+    return state_of(position=(0.0, 0.0, zeta), q=q, v=quat_to_rot(q).T @ v_ned, actuators=sp[k])
+
+
+def replay(record: FlightRecord, params: GliderParams, water: Water | None = None) -> Replay:
+    """The full model driven by the log's actuators in the log's water column (module docstring)."""
+    water = water_column(record, params.vehicle.g) if water is None else water
+    plant = Plant(params, STILL, water)
+    sp = actuators(record, params)
+    k0, k1 = submerged_span(record)
+    states = np.full((record.t.size, 20), np.nan)
+    x = plant.project(initial_state(record, params, water, k0, sp))
+    states[k0] = x
+    failed = None
+    for k in range(k0, k1 - 1):
+        span = record.t[k + 1] - record.t[k]
+        n = max(1, math.ceil(span / DT - 1e-9))
+        x = x.copy()
+        x[ACTUATORS] = sp[k]                       # prescribed: the log's positions, held over the cycle
+        x[[RDOT_PX, MUDOT]] = 0.0
+        try:
+            x = plant.step(record.t[k], x, sp[k], span / n, n)
+        except NumericalError:
+            failed = float(record.t[k])
+            break
+        states[k + 1] = x
+    return Replay(record, params, water, states, failed)
+
+
+def replay_outputs(rep: Replay) -> dict[str, np.ndarray]:
+    """The model's w (m/s, up), pitch, roll, heading (rad), depth (m, the log's convention: TEOS-10 depth of
+    the model's pressure at the log's mean GPS latitude) and zeta (m, the model's own) on the log's times."""
+    x = rep.states
+    ok = np.isfinite(x[:, 0])
+    out = {name: np.full(x.shape[0], np.nan) for name in ("w", "pitch", "roll", "heading", "depth", "zeta")}
+    if not ok.any():
+        return out
+    R = quat_to_rot(x[ok, QUAT])
+    out["w"][ok] = -np.einsum("nj,nj->n", R[:, 2, :], x[ok, VEL])
+    euler = quat_to_euler(x[ok, QUAT])
+    out["roll"][ok], out["pitch"][ok], out["heading"][ok] = euler[:, 0], euler[:, 1], euler[:, 2]
+    out["zeta"][ok] = x[ok, POS][:, 2]
+    p = rep.water.pressure(out["zeta"][ok])
+    out["depth"][ok] = -gsw.z_from_p(np.maximum(p, 0.0) / 1e4, float(np.mean(rep.record.gps_lat)))
+    return out
+
+
+def summary(rep: Replay, mask: np.ndarray | None = None) -> dict:
+    """The replay's score (flightscore.score: w against the log's 60 s running mean, pitch, depth), over the
+    scored samples (and ``mask``, if given); with the time of a numerical failure if there was one."""
+    out = replay_outputs(rep)
+    result = flightscore.score(rep.record, out["w"], out["pitch"], out["depth"], mask=mask)
+    result["failed_at_s"] = rep.failed
+    return result
+
+
+# ------------------------------------------------------------------ which samples a fit uses
+
+def select(record: FlightRecord, spec: str) -> tuple[np.ndarray, np.ndarray, str]:
+    """(fit, evaluate) sample masks of a ``--fit`` value and a description: a Python slice ``a:b[:c]`` (or an
+    index) over the dive and climb legs in time order, or ``deep`` / ``shallow`` (the samples below / above
+    half the maximum depth); ``evaluate`` is every other sample. ConfigError naming --fit otherwise."""
+    legs = [leg for leg in record.legs if leg.kind in flightscore.LEG_KINDS]
+    text = str(spec).strip()
+    if text in ("deep", "shallow"):
+        half = 0.5 * float(record.depth.max())
+        fit = record.depth > half if text == "deep" else record.depth <= half
+        return fit, ~fit, f"{text}: {'below' if text == 'deep' else 'above'} {half:.1f} m (half the maximum depth)"
+    try:
+        parts = [int(s) if s.strip() else None for s in text.split(":")]
+        if len(parts) > 3 or (len(parts) == 1 and parts[0] is None):
+            raise ValueError
+    except ValueError:
+        raise ConfigError("--fit", f"must be a slice such as 0:6 over the {len(legs)} dive and climb legs, or "
+                                   f"deep or shallow, got {spec!r}") from None
+    if len(parts) == 1:
+        i = parts[0]
+        if not -len(legs) <= i < len(legs):
+            raise ConfigError("--fit", f"leg {i} is not among the {len(legs)} dive and climb legs")
+        chosen = [legs[i]]
+    else:
+        if len(parts) == 3 and parts[2] == 0:
+            raise ConfigError("--fit", f"the slice step must not be 0, got {spec!r}")
+        chosen = legs[slice(*parts)]
+    if not chosen:
+        raise ConfigError("--fit", f"{spec!r} selects none of the {len(legs)} dive and climb legs")
+    fit = np.zeros(record.t.shape, dtype=bool)
+    for leg in chosen:
+        fit[leg.start:leg.stop] = True
+    names = ", ".join(f"{leg.kind} {legs.index(leg)}" for leg in chosen)
+    return fit, ~fit, f"legs {text} of {len(legs)} ({names})"
+
+
+# ------------------------------------------------------------------ identification
+
+# name: (typical step of the search, the parameters file's key or "r_b_x" for the engine's arm r_b[0])
+FITTABLE = {"K_D0": 0.5, "mbar": 0.05, "hull_compressibility": 1e-10, "r_b_x": 0.05, "battery_scale": 0.2,
+            "battery_offset": 1e-3, "K_M": 20.0, "battery_pressure_trim": 1e-10}
+PROBES = {"K_L": 20.0, "K_D": 5.0}      # lift and the alpha^2 drag: not fitted; how well would the data fix them?
+SIGMA_W = 0.01                          # m/s: a w residual of 1 cm/s weighs as ...
+SIGMA_PITCH = math.radians(1.0)         # ... a pitch residual of 1 deg
+MAX_NFEV = 60                           # residual evaluations (replays) of the search: ~25 s on the shipped log
+FAILED = 100.0                          # residual of a sample after a numerical failure (100 cm/s: far off)
+
+
+def get_parameter(params: GliderParams, name: str) -> float:
+    """The value of a fitted parameter (FITTABLE, PROBES) in a parameter set."""
+    return float(params.vehicle.r_b[0]) if name == "r_b_x" else float(params.flat()[name])
+
+
+def with_parameters(params: GliderParams, values: dict[str, float]) -> GliderParams:
+    """A copy with fitted parameters set (``r_b_x`` the engine's arm along b1)."""
+    overrides = {k: v for k, v in values.items() if k != "r_b_x"}
+    if "r_b_x" in values:
+        overrides["r_b"] = [values["r_b_x"], *params.vehicle.r_b[1:]]
+    return params.replace(overrides)
+
+
+def residuals(record: FlightRecord, params: GliderParams, water: Water, keep: np.ndarray) -> np.ndarray:
+    """Weighted residuals [w / SIGMA_W, pitch / SIGMA_PITCH] of a replay over the samples ``keep`` (w against
+    the log's 60 s running mean); FAILED where the replay stopped."""
+    out = replay_outputs(replay(record, params, water))
+    dw = (out["w"] - flightscore.measured_w(record)[1])[keep] / SIGMA_W
+    dpitch = np.angle(np.exp(1j * (out["pitch"] - record.pitch)))[keep] / SIGMA_PITCH
+    r = np.r_[dw, dpitch]
+    return np.where(np.isfinite(r), r, FAILED)
+
+
+@dataclass(frozen=True)
+class Identified:
+    """The result of ``identify``: the parameter set, each fitted parameter's value and standard error, the
+    scaled Jacobian's singular values, and the probes' standard errors had they been fitted too."""
+    params: GliderParams
+    values: dict[str, float]
+    std: dict[str, float]
+    singular_values: list[float]
+    probes: dict[str, dict[str, float]]
+    cost: float
+    nfev: int
+    samples: int
+
+
+def _std(J: np.ndarray, r: np.ndarray, scales: np.ndarray, n_eff: float) -> np.ndarray:
+    """Standard errors of the parameters (in their units) from the Jacobian J (in scaled units) and the
+    residuals r: s^2 (J^T J)^-1 with s^2 = sum r^2 / (n_eff - p), pseudo-inverted (an undetermined
+    direction gives a huge std, not an error)."""
+    s2 = float(r @ r) / max(n_eff - J.shape[1], 1.0) * (r.size / n_eff)
+    cov = np.linalg.pinv(J.T @ J, rcond=1e-15) * s2
+    return np.sqrt(np.maximum(np.diag(cov), 0.0)) * scales
+
+
+def identify(record: FlightRecord, base: GliderParams, names: list[str], fit: np.ndarray,
+             max_nfev: int = MAX_NFEV) -> Identified:
+    """Least squares of the replay's w and pitch on the samples ``fit`` (and flightscore's mask) for the
+    parameters ``names`` (FITTABLE), from ``base``. The residuals are correlated over the 60 s running mean:
+    the standard errors count one independent sample per window (n_eff = n dt / WINDOW)."""
+    unknown = [n for n in names if n not in FITTABLE]
+    if unknown:
+        raise ConfigError("--parameters", f"cannot fit {', '.join(unknown)} (fittable: {', '.join(FITTABLE)})")
+    keep = fit & flightscore.sample_mask(record)
+    if keep.sum() < 2 * len(names):
+        raise ConfigError("--fit", f"{int(keep.sum())} scored samples to fit {len(names)} parameters on")
+    water = water_column(record, base.vehicle.g)
+    x0 = np.array([get_parameter(base, n) for n in names])
+    scales = np.array([FITTABLE[n] for n in names])
+
+    def params_at(z):
+        return with_parameters(base, dict(zip(names, x0 + z * scales)))
+
+    def fun(z):
+        try:
+            return residuals(record, params_at(z), water, keep)
+        except ConfigError:            # a step outside a parameter's range: far off, not an error
+            return np.full(2 * int(keep.sum()), FAILED)
+
+    # Levenberg-Marquardt: trust-region reflective stalls on this problem (xtol after ~20 replays, w RMS 4-7 cm/s)
+    sol = least_squares(fun, np.zeros(len(names)), method="lm", diff_step=1e-3, x_scale=1.0, max_nfev=max_nfev)
+    params = params_at(sol.x)
+    dt = float(np.median(np.diff(record.t)))
+    n_eff = sol.fun.size * dt / flightscore.WINDOW
+    std = _std(sol.jac, sol.fun, scales, n_eff)
+    # the probes: the same Jacobian with their columns added, by one forward difference each
+    probe_cols = []
+    for name, step in PROBES.items():
+        shifted = with_parameters(params, {name: get_parameter(params, name) + step})
+        probe_cols.append((residuals(record, shifted, water, keep) - sol.fun) / 1.0)
+    J_all = np.column_stack([sol.jac] + probe_cols)
+    std_all = _std(J_all, sol.fun, np.r_[scales, list(PROBES.values())], n_eff)
+    probes = {name: {"value": get_parameter(params, name), "std_if_fitted": float(s)}
+              for name, s in zip(PROBES, std_all[len(names):])}
+    sv = np.linalg.svd(J_all, compute_uv=False)
+    return Identified(params, {n: float(v) for n, v in zip(names, x0 + sol.x * scales)},
+                      {n: float(s) for n, s in zip(names, std)}, [float(s) for s in sv], probes,
+                      float(sol.cost), int(sol.nfev), int(keep.sum()))
