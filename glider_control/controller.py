@@ -291,7 +291,10 @@ class Controller:
         xi = self.integrals[state]
         if not self.saturated[:3].any():                          # anti-windup: conditional integration
             xi += dt * np.array([dx[1], self.observer.depth_rate - leg.level.V * math.sin(leg.level.gamma)])
-        return self._hold(np.append(ref[_SETPOINT] - leg.K @ np.concatenate((dx, xi)), rudder))
+        sp = ref[_SETPOINT] - leg.K @ np.concatenate((dx, xi))
+        if self.rudder:                # wings level: the rudder steers, the moving mass does not roll
+            sp[1] = ref[_SETPOINT][1]
+        return self._hold(np.append(sp, rudder))
 
     def _hold(self, sp: np.ndarray) -> np.ndarray:
         clipped = clamp_setpoint(sp, self.params.actuators, self.params.vehicle)

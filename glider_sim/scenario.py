@@ -21,7 +21,7 @@ from .actuators import SETPOINT_NAMES, travel_limits
 from .flow import Flow, load_flow, make_flow
 from .frames import euler_to_quat, quat_to_rot
 from .model import ACTUATORS, N_STATE, OMEGA, POS, QUAT, VEL
-from .errors import ConfigError
+from .errors import ConfigError, OutsideDomain
 from .checks import as_float, as_seed, as_vector, check_range, read_yaml
 from .params import GliderParams, flight_checks, load_params
 from .share import resolve, share_dir
@@ -166,7 +166,12 @@ def parse_scenario(doc: Any, base: Path | None = None, path: Path | None = None)
     flow_spec = doc.get("flow", STILL_WATER)
     flow = flow_of(flow_spec, base)
     water = make_water(doc.get("water"), base, params.vehicle.g, params.vehicle.rho)
-    x0 = initial_state(_mapping("initial", doc.get("initial"), _INITIAL_KEYS), params, flow)
+    try:                                  # a glider that starts outside a file's domain: bad input, not numerics
+        x0 = initial_state(_mapping("initial", doc.get("initial"), _INITIAL_KEYS), params, flow)
+        flow.sample(x0[None, POS], 0.0)
+        water.require_inside(x0[None, POS], 0.0, 0.0)
+    except OutsideDomain as e:
+        raise ConfigError("initial.position", str(e).split("; the simulation is stopped")[0]) from None
 
     act = _mapping("actuators", doc.get("actuators", {"mode": "hold"}), {"mode", "schedule"})
     mode = act.get("mode", "hold")

@@ -71,3 +71,27 @@ def test_a_vehicle_without_a_rudder_keeps_it_centred():
     sp[3] = 0.3
     _, xs = simulate(Plant(p, STILL), trim.state(), 60.0, 0.1, lambda t: sp, output_every=600)
     assert np.all(xs[:, DELTA_R] == 0.0) and abs(quat_to_euler(xs[-1, QUAT])[2]) < 1e-9
+
+
+def test_the_controller_steers_a_slocum_with_its_rudder_wings_level():
+    """A closed-loop 150 m yo on the Slocum 1000 m file, commanded to head east from a start heading north:
+    it turns with the rudder (the moving mass never rolls), holds 90 deg within 1 deg on both legs after
+    the turn, and flies the mission to the surface."""
+    from glider_control.controller import scenario_controller
+    from glider_sim.headless import run_scenario
+    from glider_sim.model import MU
+    from glider_sim.scenario import parse_scenario
+    doc = {"vehicle": "slocum_1000m", "actuators": {"mode": "controller"},
+           "initial": {"position": [0, 0, 1.0], "euler_deg": [0, -20, 0], "velocity": [0.3, 0, 0],
+                       "velocity_frame": "relative_to_flow", "actuators": {"m_b": 0.6}},
+           "mission": {"glide_angle_deg": 25, "speed": 0.3, "heading_deg": 90, "dive_depth": 150,
+                       "climb_depth": 5, "cycles": 1},
+           "duration": 2400, "dt": 0.1, "output_rate": 1.0, "seed": 0}
+    scn = parse_scenario(doc, share_dir())
+    result = run_scenario(scn, controller=scenario_controller(scn))
+    x, t = result.states, result.times
+    heading = np.degrees(quat_to_euler(x[:, QUAT])[:, 2])
+    after_turn = (t > 300.0) & (x[:, 2] > 10.0)
+    assert np.abs(heading[after_turn] - 90.0).max() < 1.0
+    assert np.abs(x[:, MU]).max() < 1e-9 and np.degrees(np.abs(x[:, DELTA_R]).max()) > 5.0
+    assert x[:, 2].max() > 145.0 and x[-1, 2] < 1.0

@@ -245,3 +245,12 @@ def test_the_nodes_believe_the_scenarios_water_column(tmp_path, monkeypatch):
     assert water_of("", scn.model_params).pressure(100.0) == 1025.0 * G * 100.0     # none: the constant column
     with pytest.raises(ConfigError, match="^water"):
         water_of("{type: profile, depth: [0, 1]}", scn.model_params)
+
+
+def test_a_glider_that_starts_outside_the_column_is_bad_input():
+    from glider_sim.scenario import parse_scenario
+    from glider_sim.share import share_dir
+    with pytest.raises(ConfigError, match=r"^initial.position: water: the glider at depth 1500.0 m is below the "
+                                          r"deepest level 1000 m of the water column$"):
+        parse_scenario({"water": {"type": "profile", "file": "config/water/stratified.csv"},
+                        "initial": {"position": [0, 0, 1500]}}, share_dir())

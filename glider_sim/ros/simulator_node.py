@@ -281,7 +281,11 @@ class Simulator(Node):
             except NumericalError as e:
                 self._stop(str(e))
                 return
-        sample = self._sample(due)
+        try:
+            sample = self._sample(due)
+        except NumericalError as e:             # a step can end just outside a gridded field's domain
+            self._stop(str(e))
+            return
         if sample is None:
             self._stop(f"non-finite sensor, model or flow value at t = {t:.3f} s")
             return
