@@ -194,3 +194,53 @@ def test_a_vehicle_alone_in_the_fleets_flow_flies_the_same_trajectory(fleet_run,
         assert len(a) == len(b), f"/glider2/{topic}: {len(a)} messages in the fleet, {len(b)} alone"
         first = next((i for i, (x, y) in enumerate(zip(a, b)) if x != y), None)
         assert first is None, f"/glider2/{topic}: message {first} differs between the fleet and the lone run"
+
+
+# ------------------------------------------------------------------ the fleet simulator on its own
+
+
+def test_fleet_simulator_publishes_every_vehicle_on_one_clock(tmp_path):
+    """``fleet_simulator`` as the launch file starts it: one process, the only /clock publisher, each
+    vehicle's sensors under its namespace stamped on that clock, one step apart."""
+    import rclpy
+    from rclpy.executors import SingleThreadedExecutor
+    from rclpy.qos import QoSProfile, ReliabilityPolicy
+    from rosgraph_msgs.msg import Clock
+    from sensor_msgs.msg import Imu
+
+    from glider_sim.ros.spin import RELIABLE
+    from ros_helpers import ros_args, spin_until, stamp_seconds, start, stop
+
+    path = tmp_path / "fleet.yaml"
+    path.write_text(yaml.safe_dump(fleet_doc()))
+    context = rclpy.Context()
+    rclpy.init(context=context)
+    executor = SingleThreadedExecutor(context=context)
+    node = rclpy.create_node("fleet_probe", namespace="/fleet_probe", context=context)
+    imu = {ns: [] for ns in VEHICLES}
+    for ns in VEHICLES:
+        node.create_subscription(Imu, f"{ns}/imu", imu[ns].append, RELIABLE)
+    clocks = []
+    node.create_subscription(Clock, "/clock", clocks.append, QoSProfile(depth=10, reliability=ReliabilityPolicy.BEST_EFFORT))
+    executor.add_node(node)
+    log = tmp_path / "fleet_simulator.log"
+    process = start("glider_sim.ros.fleet_simulator", *ros_args("/", scenario=str(path), real_time_factor=10.0), log=log)
+    try:
+        spin_until(executor, lambda: all(len(m) >= 20 for m in imu.values()), 90.0, "imu of every vehicle")
+        assert process.poll() is None, log.read_text()
+        publishers = {f"{i.node_namespace.rstrip('/')}/{i.node_name}" for i in node.get_publishers_info_by_topic("/clock")}
+        assert publishers == {"/fleet_simulator"}, f"/clock publishers: {publishers}"
+        for ns, msgs in imu.items():
+            stamps = np.array([stamp_seconds(m) for m in msgs])
+            assert np.allclose(np.diff(stamps), DT), f"{ns}: imu stamps not one step apart: {np.diff(stamps)}"
+        firsts = {round(stamp_seconds(msgs[0]) / DT) for msgs in imu.values()}
+        lasts = [stamp_seconds(msgs[-1]) for msgs in imu.values()]
+        latest = max(c.clock.sec + c.clock.nanosec * 1e-9 for c in clocks)
+        assert max(lasts) <= latest + 1e-6, f"a vehicle stamps ahead of the fleet's clock: {lasts}, {latest}"
+        assert len(firsts) <= len(VEHICLES) and all(k >= 1 for k in firsts)
+    finally:
+        code = stop(process)
+        executor.remove_node(node)
+        node.destroy_node()
+        rclpy.shutdown(context=context)
+    assert code == 0, log.read_text()

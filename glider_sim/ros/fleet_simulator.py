@@ -46,6 +46,9 @@ class FleetSimulator(Node):
             description="simulated s per wall s; 0 = as fast as possible", dynamic_typing=True)).value
         self.publish_clock_enabled = self.declare_parameter("publish_clock", True, ParameterDescriptor(
             description="publish /clock (the vehicles' nodes then run with use_sim_time)", read_only=True)).value
+        wait_for = self.declare_parameter("wait_for", [""], ParameterDescriptor(
+            description="each vehicle's followers (names in its namespace), waited for at real_time_factor 0",
+            read_only=True)).value
         if fleet is None:
             if not path:
                 raise ConfigError("scenario", "a fleet file is required (a scenario file with vehicles:), e.g. fleet")
@@ -60,11 +63,14 @@ class FleetSimulator(Node):
             if others:
                 self.destroy_node()
                 raise clock_refusal(others)
+        # the process's ROS arguments are this node's: a global -r __ns:= would put every vehicle in one
+        # namespace; what a vehicle needs from them (wait_for) it gets here
         extra = dict(vehicle_kwargs or {})
         overrides = [Parameter("real_time_factor", value=0.0), Parameter("publish_clock", value=False),
-                     *extra.pop("parameter_overrides", [])]
+                     Parameter("wait_for", value=list(wait_for)), *extra.pop("parameter_overrides", [])]
         self.vehicles = [Simulator(paced=False, scenario=v.scenario, own_clock=False, namespace=v.namespace,
-                                   parameter_overrides=overrides, **extra) for v in fleet.vehicles]
+                                   parameter_overrides=overrides, use_global_arguments=False, **extra)
+                         for v in fleet.vehicles]
         self.steps = 0
         self._clock_pub = self.create_publisher(ClockMsg, "/clock", CLOCK_QOS) if self.publish_clock_enabled else None
         self._timer = None
