@@ -231,13 +231,7 @@ def test_launch_shuts_down_when_any_node_exits(monkeypatch, record):
     its exit code (issue 13: flow:=nosuch stops the simulator with code 2, the launch must end too)."""
     values = {"scenario": "default", "flow": "", "real_time_factor": "0", "namespace": "/glider",
               "publish_clock": "true", "record": record, "bag": "bag"}
-    kinds = _fake_launch(monkeypatch, values)
-    spec = importlib.util.spec_from_file_location('glider_launch_fake', REPO / 'launch' / 'glider.launch.py')
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    description = module.generate_launch_description()
-    opaque = [a for a in description.args[0] if isinstance(a, kinds["OpaqueFunction"])]
-    actions = opaque[0].kwargs["function"](None)
+    kinds, _, actions = _run_launch_file(monkeypatch, "glider.launch.py", values)
     nodes = [a for a in actions if isinstance(a, kinds["Node"])]
     handlers = [a.args[0] for a in actions if isinstance(a, kinds["RegisterEventHandler"])]
     executables = [n.kwargs["executable"] for n in nodes]
@@ -251,19 +245,26 @@ def test_launch_shuts_down_when_any_node_exits(monkeypatch, record):
         assert f"/glider/{executable}" in reason and "exit code 2" in reason
 
 
-def _launched(monkeypatch, **changes):
-    """The Node actions the launch file builds with these launch arguments (fake launch)."""
-    values = {"scenario": "default", "flow": "", "real_time_factor": "1.0", "namespace": "/glider2",
-              "publish_clock": "true", "record": "false", "bag": "bag", **changes}
+def _run_launch_file(monkeypatch, name, values):
+    """(the stand-in kinds, the declared arguments and their defaults, the actions its OpaqueFunction
+    returns) of launch/NAME run with these launch argument values (fake launch)."""
     kinds = _fake_launch(monkeypatch, values)
-    spec = importlib.util.spec_from_file_location('glider_launch_fake', REPO / 'launch' / 'glider.launch.py')
+    spec = importlib.util.spec_from_file_location(f'{name}_fake', REPO / 'launch' / name)
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
     description = module.generate_launch_description()
     declared = {a.args[0]: a.kwargs.get("default_value") for a in description.args[0]
                 if isinstance(a, kinds["DeclareLaunchArgument"])}
     opaque = [a for a in description.args[0] if isinstance(a, kinds["OpaqueFunction"])]
-    nodes = [a for a in opaque[0].kwargs["function"](None) if isinstance(a, kinds["Node"])]
+    return kinds, declared, opaque[0].kwargs["function"](None)
+
+
+def _launched(monkeypatch, **changes):
+    """The Node actions the launch file builds with these launch arguments (fake launch)."""
+    values = {"scenario": "default", "flow": "", "real_time_factor": "1.0", "namespace": "/glider2",
+              "publish_clock": "true", "record": "false", "bag": "bag", **changes}
+    kinds, declared, actions = _run_launch_file(monkeypatch, "glider.launch.py", values)
+    nodes = [a for a in actions if isinstance(a, kinds["Node"])]
     return declared, {n.kwargs["executable"]: n.kwargs["parameters"][0] for n in nodes}
 
 
@@ -297,16 +298,8 @@ def test_fleet_launch_starts_one_simulator_and_a_controller_and_estimator_per_ve
     namespace, every node with a handler that shuts the launch down when it exits."""
     values = {"scenario": "fleet", "real_time_factor": "0", "publish_clock": "true", "record": record,
               "bag": "fleet_bag"}
-    kinds = _fake_launch(monkeypatch, values)
-    spec = importlib.util.spec_from_file_location('fleet_launch_fake', REPO / 'launch' / 'fleet.launch.py')
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    description = module.generate_launch_description()
-    declared = {a.args[0]: a.kwargs.get("default_value") for a in description.args[0]
-                if isinstance(a, kinds["DeclareLaunchArgument"])}
+    kinds, declared, actions = _run_launch_file(monkeypatch, "fleet.launch.py", values)
     assert set(declared) == set(values) and declared["scenario"] == "fleet"
-    opaque = [a for a in description.args[0] if isinstance(a, kinds["OpaqueFunction"])]
-    actions = opaque[0].kwargs["function"](None)
     nodes = [a for a in actions if isinstance(a, kinds["Node"])]
     started = [(n.kwargs["namespace"], n.kwargs["executable"]) for n in nodes]
     expected = [("/", "fleet_simulator")] + [(ns, exe) for ns in ("/glider1", "/glider2", "/glider3")
