@@ -17,6 +17,8 @@ delta_r (rad)]``.
 """
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 
 from .jit import COMPILED, njit
@@ -40,18 +42,23 @@ def setpoints(setpoint) -> np.ndarray:
     return np.hstack([sp, np.zeros((sp.shape[0], 1))])
 
 
+@functools.lru_cache(maxsize=64)
 def travel_limits(ap: Actuators, vp: Vehicle) -> tuple[np.ndarray, np.ndarray]:
-    """Lower and upper limits of [r_px, mu, m_b, delta_r] (m, rad, kg absolute, rad)."""
+    """Lower and upper limits of [r_px, mu, m_b, delta_r] (m, rad, kg absolute, rad); read-only arrays,
+    computed once per parameter set (the groups are frozen)."""
     lo = np.array([ap.r_px_min, ap.mu_min, vp.m_b0 + ap.m_b_min, -ap.rudder_max])
     hi = np.array([ap.r_px_max, ap.mu_max, vp.m_b0 + ap.m_b_max, ap.rudder_max])
+    lo.flags.writeable = hi.flags.writeable = False
     return lo, hi
 
 
 def clamp_setpoint(setpoint: np.ndarray, ap: Actuators, vp: Vehicle) -> np.ndarray:
     """Set-points [r_px, mu, m_b, delta_r] ((4,) or (N,4); or without delta_r) clipped to the travel limits."""
     lo, hi = travel_limits(ap, vp)
-    sp = setpoints(setpoint)
-    return np.clip(sp, lo, hi).reshape(np.shape(setpoint)[:-1] + (N_SETPOINT,))
+    sp = np.asarray(setpoint, dtype=float)
+    if sp.shape[-1] != N_SETPOINT:
+        sp = setpoints(sp).reshape(sp.shape[:-1] + (N_SETPOINT,))
+    return np.minimum(np.maximum(sp, lo), hi)
 
 
 # The servo's limits by name: travel [r_px, mu, m_b, delta_r] (m, rad, kg absolute, rad), rate and

@@ -54,7 +54,9 @@ class Water:
 
     def sample(self, X: np.ndarray, t: float) -> np.ndarray:
         """[rho (kg/m^3), p (Pa, gauge), T (deg C)] at NED points X (N,3) at time t (s): (N,3)."""
-        X = np.ascontiguousarray(np.atleast_2d(X), dtype=float)
+        X = np.asarray(X, dtype=float)
+        if X.ndim == 1:
+            X = X.reshape(1, 3)
         out = np.empty((X.shape[0], 3))
         _water_batch(self.t, self.xi, self.eta, self.zeta, self.rho, self.p, self.T, self.g, float(t), X, out)
         return out
