@@ -27,6 +27,10 @@
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
   <exec_depend>python3-numba</exec_depend>
+  <exec_depend>python3-xarray</exec_depend>
+  <exec_depend>python3-netcdf4</exec_depend>
+  <exec_depend>python3-pandas</exec_depend>
+  <!-- from PyPI, pinned in requirements.txt (no rosdep keys): rosbags, gsw (TEOS-10), dbdreader, gliderflight -->
 
   <test_depend>python3-pytest</test_depend>
 
