@@ -332,8 +332,8 @@ def portable(spec: Any, base: Path | None, name: str = "water") -> Any:
 
 
 def _read_profile_csv(file: Any, base: Path | None, name: str) -> dict[str, Any]:
-    """Columns depth, temperature, salinity (and optionally latitude, longitude) of a CSV with a header line
-    (lines starting with # are comments)."""
+    """Columns depth, temperature, salinity (and optionally latitude, longitude, and time: then one profile
+    per time, s) of a CSV with a header line (lines starting with # are comments)."""
     from .share import resolve
     path = resolve(file, name, "water profile", base)
     lines = [line for line in read_text(path, "water profile", name).splitlines()
@@ -350,5 +350,13 @@ def _read_profile_csv(file: Any, base: Path | None, name: str) -> dict[str, Any]
     for c in ("latitude", "longitude"):
         if c in columns:
             out[c] = float(np.atleast_1d(data[c])[0])
+    if "time" in columns:          # one profile per time (s), each at the same depths
+        t_rows = np.atleast_1d(data["time"])
+        times = np.unique(t_rows)
+        depth = out["depth"][t_rows == times[0]]
+        if any(not np.array_equal(out["depth"][t_rows == t], depth) for t in times):
+            raise ConfigError(name, f"{str(path)!r}: every time must list the same depths in the same order")
+        out = {**out, "time": times, "depth": depth,
+               **{c: np.array([out[c][t_rows == t] for t in times]) for c in ("temperature", "salinity")}}
     return out
 

@@ -254,3 +254,20 @@ def test_a_glider_that_starts_outside_the_column_is_bad_input():
                                           r"deepest level 1000 m of the water column$"):
         parse_scenario({"water": {"type": "profile", "file": "config/water/stratified.csv"},
                         "initial": {"position": [0, 0, 1500]}}, share_dir())
+
+
+def test_a_profile_on_a_time_axis_is_linear_in_time_and_bounded_by_it(tmp_path):
+    """A CSV with a time column: two profiles 3600 s apart; half-way the density is the mean of the two
+    (W3) at every depth, and a time outside the axis is outside the domain."""
+    rows = ["depth,temperature,salinity,latitude,longitude,time"]
+    for t, warm in ((0.0, 18.0), (3600.0, 14.0)):
+        rows += [f"{z},{warm - 0.02 * z},35.0,{LAT},{LON},{t}" for z in (0, 100, 200, 300)]
+    path = tmp_path / "tidal_column.csv"
+    path.write_text("\n".join(rows) + "\n")
+    water = make_water({"type": "profile", "file": str(path)}, None, G, 1025.0)
+    X = np.array([[0.0, 0.0, z] for z in (0.0, 50.0, 250.0)])
+    early, late, mid = (water.sample(X, t) for t in (0.0, 3600.0, 1800.0))
+    np.testing.assert_allclose(mid, 0.5 * (early + late), rtol=0, atol=1e-9)
+    assert np.all(late[:, 0] > early[:, 0] + 0.5)                      # cooler: denser
+    with pytest.raises(OutsideDomain, match=r"time \(s\) 3601"):
+        water.require_inside(X, 0.0, 3601.0)
