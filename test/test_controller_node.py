@@ -206,7 +206,7 @@ def test_controller_diagnostics_are_numbers_or_missing():
     status = core.status()
     assert not {"V", "alpha_deg", "gamma_deg"} & set(status), status
     values = {kv.key: kv.value for kv in rc.diagnostics_msg(0.0, "controller", "OK", "x", {
-        **status, "nan": math.nan, "inf": -math.inf, "none": None, "numpy": np.float64(0.25)}).status[0].values}
+        **status, "nan": math.nan, "inf": -math.inf, "none": None, "numpy": np.float64(0.25)}, "/glider").status[0].values}
     assert "nan" not in values and "inf" not in values and "none" not in values, values
     assert values["numpy"] == "0.25"
     for key in set(NUMERIC_KEYS) & set(values):

@@ -120,7 +120,8 @@ def read_bag(bag) -> tuple[dict, dict]:
     with AnyReader([bag], default_typestore=TYPESTORE) as reader:
         for connection, _, data in reader.messages():
             raw.setdefault(connection.topic, []).append(bytes(data))
-            if connection.topic.endswith(("/ground_truth/odom", "/mission_state")) or connection.topic == "/clock":
+            if connection.topic.endswith(("/ground_truth/odom", "/mission_state")) or connection.topic in (
+                    "/clock", "/diagnostics"):
                 msgs.setdefault(connection.topic, []).append(reader.deserialize(data, connection.msgtype))
     return raw, msgs
 
@@ -157,6 +158,9 @@ def test_one_clock_and_every_vehicle_topic(fleet_run):
             assert n == steps + 1, f"{ns}/{topic}: {n} messages, expected {steps + 1}"
         for topic in ("actuator_cmd", "mission_state", "flow_gradient", "estimator/odom"):
             assert raw.get(f"{ns}/{topic}"), f"{ns}/{topic} is not in the bag: its controller or estimator did not run"
+    reporters = {(s.hardware_id, s.name) for m in msgs["/diagnostics"] for s in m.status}
+    expected = {(ns, name) for ns in VEHICLES for name in ("simulator: physics", "controller", "estimator")}
+    assert expected <= reporters, f"/diagnostics without {sorted(expected - reporters)} (hardware_id: the vehicle)"
 
 
 def test_each_vehicle_flies_its_own_mission_to_the_surface(fleet_run):

@@ -110,7 +110,8 @@ class ControllerNode(Node):
         status = self.core.status()
         level = "ERROR" if status["state"] == "ABORT" else "WARN" if status["saturated"] else "OK"
         self._diag_pub.publish(rc.diagnostics_msg(self._now(), "controller", level,
-                                                  f"{status['state']}: {status['reason']}", status))
+                                                  f"{status['state']}: {status['reason']}", status,
+                                                  self.get_namespace()))
 
     # ------------------------------------------------------------ run-time parameters
 

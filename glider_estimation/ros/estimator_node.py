@@ -184,7 +184,7 @@ class EstimatorNode(Node):
         if d.innovation_rms is not None:
             values.update({f"innovation_rms {n}": float(r) for n, r in zip(MEASUREMENT_NAMES, d.innovation_rms)})
         values = {k: v for k, v in values.items() if v is not None}          # not available yet: left out
-        self._diag_pub.publish(rc.diagnostics_msg(now, "estimator", level, message, values))
+        self._diag_pub.publish(rc.diagnostics_msg(now, "estimator", level, message, values, self.get_namespace()))
 
 
 def main(argv=None) -> int:

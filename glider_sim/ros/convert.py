@@ -192,10 +192,12 @@ def gradient_from_msg(msg: Float64MultiArray) -> np.ndarray:
 
 # ---------------------------------------------------------------- diagnostics
 
-def diagnostics_msg(t: float, name: str, level: str, message: str, values: Mapping[str, object]) -> DiagnosticArray:
-    """One DiagnosticStatus; ``level`` is OK, WARN or ERROR; floats to 10 significant digits. A value that is
-    None or a non-finite number (no value yet) is left out: a number is always a number."""
-    status = DiagnosticStatus(level=DIAGNOSTIC_LEVELS[level], name=name, message=message, hardware_id="glider_sim")
+def diagnostics_msg(t: float, name: str, level: str, message: str, values: Mapping[str, object],
+                    vehicle: str) -> DiagnosticArray:
+    """One DiagnosticStatus of ``vehicle`` (the node's namespace, as ``hardware_id``: which glider of a fleet);
+    ``level`` is OK, WARN or ERROR; floats to 10 significant digits. A value that is None or a non-finite
+    number (no value yet) is left out: a number is always a number."""
+    status = DiagnosticStatus(level=DIAGNOSTIC_LEVELS[level], name=name, message=message, hardware_id=vehicle)
     status.values = [KeyValue(key=k, value=f"{float(v):.10g}" if isinstance(v, (float, np.floating)) else str(v))
                      for k, v in values.items()
                      if v is not None and not (isinstance(v, (float, np.floating)) and not math.isfinite(v))]
@@ -205,7 +207,7 @@ def diagnostics_msg(t: float, name: str, level: str, message: str, values: Mappi
 
 
 def simulator_diagnostics(t: float, state: str, problems: Sequence[str], achieved_rtf: float,
-                          config, sim) -> DiagnosticArray:
+                          config, sim, vehicle: str) -> DiagnosticArray:
     """The simulator's status: ERROR when stopped, WARN after actuator_cmd problems, else OK. Keys
     ending in ``(wall clock)`` are wall-clock measurements (the only values that differ between two
     runs of the same scenario)."""
@@ -218,7 +220,7 @@ def simulator_diagnostics(t: float, state: str, problems: Sequence[str], achieve
         "real_time_factor achieved (wall clock)": achieved_rtf,
         "setpoint moving_mass_position (m)": sp[0], "setpoint moving_mass_roll (rad)": sp[1],
         "setpoint ballast_mass (kg)": sp[2], "actuator_cmd problems": len(problems),
-        "gps_origin_lat (deg)": config.gps_origin[0], "gps_origin_lon (deg)": config.gps_origin[1]})
+        "gps_origin_lat (deg)": config.gps_origin[0], "gps_origin_lon (deg)": config.gps_origin[1]}, vehicle)
 
 
 # ---------------------------------------------------------------- actuator_cmd

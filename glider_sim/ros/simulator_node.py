@@ -326,7 +326,8 @@ class Simulator(Node):
         self._diag_wall = (wall, t)
         problems, self._cmd_problems = self._cmd_problems, []
         state = f"stopped: {self.failure}" if self.failure else "paused" if self.paused else "running"
-        self._diag_pub.publish(rc.simulator_diagnostics(t, state, problems, achieved, self.config, self.sim))
+        self._diag_pub.publish(rc.simulator_diagnostics(t, state, problems, achieved, self.config, self.sim,
+                                                                self.get_namespace()))
 
     # ------------------------------------------------------------ inputs
 
