@@ -8,8 +8,9 @@ vehicle's scenario; this node, ``/fleet_simulator``, steps them all on one time 
 one ``/clock``. Every physics step: each running vehicle takes its RK4 step (its own held set-point),
 /clock goes out at the new time t, then each vehicle publishes what is due at t, stamped t. A vehicle
 that is paused, stopped or reset stays on the fleet's clock (its stamps are always the fleet's time).
-The vehicles step one by one: a step costs ~30 us of physics against ~0.5 ms of messages per vehicle,
-so batching the RK4 calls would save under 5 % (docs/ros.md, "Fleets"). ``bringup`` steps the same
+The vehicles step one by one: three RK4 steps cost ~96 us one by one, ~70 us batched, against
+milliseconds of messages and callbacks per fleet step, so batching would save under 0.5 % (docs/ros.md,
+"Fleets"). ``bringup`` steps the same
 object in lock-step (``paced=False``). Started on its own with ``publish_clock`` true, it refuses to
 start when another node publishes /clock, as the simulator does.
 """
