@@ -11,14 +11,19 @@
   submerged sample to the end of its last dive or climb. The actuators are prescribed, not servoed:
   at each log sample the model's actuator states are set to the mapped log positions (rates zero) and
   held until the next sample, as the flight computer holds them over its cycle. Attitude and heading
-  start from the log's, the velocity from the log's measured w; position north/east from 0.
-- ``replay_outputs``: the model's w (m/s, positive up, -d(zeta)/dt), pitch, heading (rad) and depth in
-  the log's convention (TEOS-10 depth of the model's pressure at the log's latitude) on the log's times.
+  start from the log's, the velocity along the hull axis at the log's measured w; north/east from 0.
+- ``replay_outputs``: the model's w (m/s, positive up: -d(zeta)/dt through the same 60 s running mean as
+  the log's, like with like), pitch, heading (rad) and depth in the log's convention (TEOS-10 depth of the
+  model's pressure at the log's latitude) on the log's times.
 - ``select``: the samples a ``--fit`` picks (a slice of the dive and climb legs in time order, or
   ``deep`` / ``shallow``: below / above half the maximum depth) and the others.
-- ``identify``: least squares (scipy) of w and pitch on the fitted samples for the parameters
-  ``FITTABLE``, each with its standard error, and the sensitivity of the fit to the parameters w and
-  pitch do not determine (``PROBES``: lift, and with it the lift/drag split).
+- ``identify``: least squares (scipy, Levenberg-Marquardt) of the replay's w and pitch on the fitted
+  samples, with a weak depth term (SIGMA_DEPTH), for the parameters ``FITTABLE``, each with its standard
+  error, and the sensitivity of the fit to the parameters w and pitch do not determine (``PROBES``: lift,
+  and with it the lift/drag split). The depth term is a guard rail: an open-loop replay has cliffs (a
+  vehicle a little too light surfaces early and its w is 0 from then on, a little too heavy and it pitches
+  steeply down out of its water column), and from the Slocum 1000 m file without it the search stalled at
+  w RMS 3-10 cm/s in one start and converged in another; with it, it converges from both.
 """
 from __future__ import annotations
 
@@ -32,7 +37,7 @@ from scipy.optimize import least_squares
 from . import flightscore
 from .errors import ConfigError, NumericalError
 from .flow import UniformFlow
-from .frames import euler_to_quat, quat_to_euler, quat_to_rot
+from .frames import euler_to_quat, quat_to_euler, quat_to_rot, wrap
 from .integrate import Plant
 from .model import ACTUATORS, MUDOT, POS, QUAT, RDOT_PX, VEL, state_of
 from .params import GliderParams
@@ -42,6 +47,7 @@ from .water import Water, gridded
 BIN = 5.0                 # m, depth bins of the log's water column
 DEEPER = 1.5              # the water table reaches this many times the log's deepest CTD depth
 DT = 0.5                  # s, the longest RK4 step of a replay (the roll mode, |lambda| ~2 1/s, needs it)
+MIN_PITCH = math.radians(5.0)   # rad; a replay starting nearer level starts moving straight down at the log's w
 STILL = UniformFlow([0.0, 0.0, 0.0])   # the replay is through the water: currents move it, not its w or pitch
 
 
@@ -100,12 +106,19 @@ class Replay:
 
 def initial_state(record: FlightRecord, params: GliderParams, water: Water, k: int, sp: np.ndarray) -> np.ndarray:
     """The model's state at log sample k (module docstring): the log's depth (in the table's column),
-    attitude and measured w, the mapped actuators."""
+    attitude, the mapped actuators, and a velocity along the hull axis that gives the log's measured w
+    (``u = w / sin(theta)``; straight down at w where the pitch is within MIN_PITCH of level or w and
+    the pitch disagree)."""
     q = euler_to_quat(record.roll[k], record.pitch[k], record.heading[k])
     w60 = flightscore.measured_w(record)[1][k]
-    v_ned = np.array([0.0, 0.0, -(w60 if np.isfinite(w60) else 0.0)])
+    w60 = w60 if np.isfinite(w60) else 0.0
+    s = math.sin(record.pitch[k])
+    if abs(s) > math.sin(MIN_PITCH) and w60 / s > 0.0:
+        v = np.array([w60 / s, 0.0, 0.0])
+    else:
+        v = quat_to_rot(q).T @ np.array([0.0, 0.0, -w60])
     zeta = float(water.depth(record.pressure[k]))
-    return state_of(position=(0.0, 0.0, zeta), q=q, v=quat_to_rot(q).T @ v_ned, actuators=sp[k])
+    return state_of(position=(0.0, 0.0, zeta), q=q, v=v, actuators=sp[k])
 
 
 def replay(record: FlightRecord, params: GliderParams, water: Water | None = None) -> Replay:
@@ -134,8 +147,9 @@ def replay(record: FlightRecord, params: GliderParams, water: Water | None = Non
 
 
 def replay_outputs(rep: Replay) -> dict[str, np.ndarray]:
-    """The model's w (m/s, up), pitch, roll, heading (rad), depth (m, the log's convention: TEOS-10 depth of
-    the model's pressure at the log's mean GPS latitude) and zeta (m, the model's own) on the log's times."""
+    """The model's w (m/s, up; its 60 s running mean), pitch, roll, heading (rad), depth (m, the log's
+    convention: TEOS-10 depth of the model's pressure at the log's mean GPS latitude) and zeta (m, the model's
+    own) on the log's times."""
     x = rep.states
     ok = np.isfinite(x[:, 0])
     out = {name: np.full(x.shape[0], np.nan) for name in ("w", "pitch", "roll", "heading", "depth", "zeta")}
@@ -143,6 +157,7 @@ def replay_outputs(rep: Replay) -> dict[str, np.ndarray]:
         return out
     R = quat_to_rot(x[ok, QUAT])
     out["w"][ok] = -np.einsum("nj,nj->n", R[:, 2, :], x[ok, VEL])
+    out["w"] = flightscore.running_mean(rep.record.t, out["w"])       # like the log's: its 60 s running mean
     euler = quat_to_euler(x[ok, QUAT])
     out["roll"][ok], out["pitch"][ok], out["heading"][ok] = euler[:, 0], euler[:, 1], euler[:, 2]
     out["zeta"][ok] = x[ok, POS][:, 2]
@@ -205,7 +220,9 @@ FITTABLE = {"K_D0": 0.5, "mbar": 0.05, "hull_compressibility": 1e-10, "r_b_x": 0
 PROBES = {"K_L": 20.0, "K_D": 5.0}      # lift and the alpha^2 drag: not fitted; how well would the data fix them?
 SIGMA_W = 0.01                          # m/s: a w residual of 1 cm/s weighs as ...
 SIGMA_PITCH = math.radians(1.0)         # ... a pitch residual of 1 deg
+SIGMA_DEPTH = 10.0                      # m: ... and a depth residual of 10 m (the search's guard rail, see identify)
 MAX_NFEV = 60                           # residual evaluations (replays) of the search: ~25 s on the shipped log
+STEP = 0.01                             # LM starts within 100 x_scale = 1 typical step (FITTABLE) of the base
 FAILED = 100.0                          # residual of a sample after a numerical failure (100 cm/s: far off)
 
 
@@ -223,12 +240,13 @@ def with_parameters(params: GliderParams, values: dict[str, float]) -> GliderPar
 
 
 def residuals(record: FlightRecord, params: GliderParams, water: Water, keep: np.ndarray) -> np.ndarray:
-    """Weighted residuals [w / SIGMA_W, pitch / SIGMA_PITCH] of a replay over the samples ``keep`` (w against
-    the log's 60 s running mean); FAILED where the replay stopped."""
+    """Weighted residuals [w / SIGMA_W, pitch / SIGMA_PITCH, depth / SIGMA_DEPTH] of a replay over the samples
+    ``keep`` (w: both 60 s running means); FAILED where the replay stopped."""
     out = replay_outputs(replay(record, params, water))
     dw = (out["w"] - flightscore.measured_w(record)[1])[keep] / SIGMA_W
-    dpitch = np.angle(np.exp(1j * (out["pitch"] - record.pitch)))[keep] / SIGMA_PITCH
-    r = np.r_[dw, dpitch]
+    dpitch = wrap(out["pitch"] - record.pitch)[keep] / SIGMA_PITCH
+    ddepth = (out["depth"] - record.depth)[keep] / SIGMA_DEPTH
+    r = np.r_[dw, dpitch, ddepth]
     return np.where(np.isfinite(r), r, FAILED)
 
 
@@ -277,10 +295,10 @@ def identify(record: FlightRecord, base: GliderParams, names: list[str], fit: np
         try:
             return residuals(record, params_at(z), water, keep)
         except ConfigError:            # a step outside a parameter's range: far off, not an error
-            return np.full(2 * int(keep.sum()), FAILED)
+            return np.full(3 * int(keep.sum()), FAILED)
 
     # Levenberg-Marquardt: trust-region reflective stalls on this problem (xtol after ~20 replays, w RMS 4-7 cm/s)
-    sol = least_squares(fun, np.zeros(len(names)), method="lm", diff_step=1e-3, x_scale=1.0, max_nfev=max_nfev)
+    sol = least_squares(fun, np.zeros(len(names)), method="lm", diff_step=1e-3, x_scale=STEP, max_nfev=max_nfev)
     params = params_at(sol.x)
     dt = float(np.median(np.diff(record.t)))
     n_eff = sol.fun.size * dt / flightscore.WINDOW
