@@ -209,7 +209,7 @@ def select(record: FlightRecord, spec: str) -> tuple[np.ndarray, np.ndarray, str
     for leg in chosen:
         fit[leg.start:leg.stop] = True
     names = ", ".join(f"{leg.kind} {legs.index(leg)}" for leg in chosen)
-    return fit, ~fit, f"legs {text} of {len(legs)} ({names})"
+    return fit, ~fit, f"legs [{text}] of the {len(legs)} dive and climb legs ({names})"
 
 
 # ------------------------------------------------------------------ identification

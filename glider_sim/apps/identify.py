@@ -126,7 +126,7 @@ def main(args) -> int:
         print(f"not determined: {name}: {why}")
     print(f"trims stably at +-25 deg (slowest mode {rate:.3g} 1/s, at {gamma:+g} deg, {speed:.2f} m/s)")
     header = (f"# Identified by glider-sim identify on {', '.join(Path(p).name for p in args.logs)}, fit on "
-              f"{described}, from {base_path.name}.\n# Not determined by this data: "
+              f"{described}, from {base_path.name} (its comments kept below).\n# Not determined by this data: "
               f"{', '.join(undetermined) or 'none'}.\n")
     Path(args.out).write_text(vehicle_text(base_path.read_text(), result.params, result, header))
     if replay.load_vehicle(Path(args.out)) != result.params:
