@@ -1,9 +1,10 @@
 """A logged flight through the full model: the log's water column, its actuators, the replay (MODEL.md M17).
 
 - ``water_column``: the log's CTD in the model's water table (W1-W3): in-situ density and temperature
-  averaged in depth bins of ``BIN`` m, the depth of each CTD sample the inverse of W2 on its own
-  pressure, the deepest bin held below the deepest sample to ``DEEPER`` x the deepest depth (a model
-  that sinks faster than the log stays inside the table).
+  averaged in depth bins of ``BIN`` m, the depth of each CTD sample the inverse of W2 at the flight
+  computer's pressure at its time (``m_pressure``: the pressure the replay's depth is compared with;
+  the CTD's own reads 2.6 % more on ammonite), the deepest bin held below the deepest sample to
+  ``DEEPER`` x the deepest depth (a model that sinks faster than the log stays inside the table).
 - ``actuators``: the log's battery position b (m), buoyancy drive V (m^3, > 0 buoyant) and rudder
   (rad) as the model's set-points (M17): ``r_px = battery_scale b + battery_offset +
   battery_pressure_trim p``, ``m_b = m_b0 - rho_ref V``, ``delta_r`` = the fin angle, ``mu = 0``.
@@ -57,8 +58,9 @@ def water_column(record: FlightRecord, g: float) -> Water:
     """The water table of the log's CTD (module docstring): in-situ density (kg/m^3) and temperature
     (deg C) on depths 0, BIN, 2 BIN, ... m, steady and horizontally uniform."""
     ctd = record.ctd
-    order = np.argsort(ctd.pressure)
-    p, rho, T = np.maximum(ctd.pressure[order], 0.0), ctd.density[order], ctd.temperature[order]
+    p = np.maximum(np.interp(ctd.t, record.t, record.pressure), 0.0)     # the flight computer's (module docstring)
+    order = np.argsort(p)
+    p, rho, T = p[order], ctd.density[order], ctd.temperature[order]
     # W2 inverted along the samples: dzeta = dp / (rho g), from the surface at the first sample's density
     inv = 1.0 / (rho * g)
     zeta = np.r_[0.0, np.cumsum(0.5 * (inv[1:] + inv[:-1]) * np.diff(p))] + p[0] * inv[0]

@@ -9,7 +9,7 @@
 /**:
   ros__parameters:
     # --- masses and geometry
-    mbar: 54.83732346826917  # identified: 54.8373 +- 0.013 (glider-sim identify)
+    mbar: 54.837610077054094  # identified: 54.8376 +- 0.013 (glider-sim identify)
     m_rb: 45.5  # hull mass, kg (mbar - m_p - m_b0)
     m_p: 9.0  # pitch battery pack, kg
     m_b0: 0.5  # oil of the buoyancy engine, kg (constant: a bladder moves volume, not mass)
@@ -21,13 +21,13 @@
     J_f: [0.5, 0.0, 0.0, 0.0, 5.0, 0.0, 0.0, 0.0, 5.0]      # kg m^2
     C_f: [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]      # kg m
     # --- hydrodynamic coefficients (M11, M12): N/(m/s)^2 and N m/(m/s)^2, per rad or per rad/s
-    K_D0: 5.484139910472611  # identified: 5.48414 +- 0.17 (glider-sim identify)
+    K_D0: 5.4846409657211765  # identified: 5.48464 +- 0.17 (glider-sim identify)
     K_D: 55.0
     K_L0: 0.0
     K_L: 260.0
     K_beta: -60.0
     K_M0: 0.0
-    K_M: -40.98574326657422  # identified: -40.9857 +- 71 (glider-sim identify)
+    K_M: -40.95062650542002  # identified: -40.9506 +- 70 (glider-sim identify)
     K_q: -60.0
     K_MY: 90.0
     K_r: -60.0
@@ -39,10 +39,10 @@
     rho: 1025.0             # water density, kg/m^3
     g: 9.81                 # m/s^2
     # --- water column, hull and buoyancy engine (MODEL.md M14, M15)
-    hull_compressibility: 6.01934084339452e-10  # identified: 6.01934e-10 +- 6.9e-11 (glider-sim identify)
+    hull_compressibility: 6.127765095004914e-10  # identified: 6.12777e-10 +- 6.9e-11 (glider-sim identify)
     thermal_expansion: 0.0      # 1/K (aluminium Slocum hull: taken as 0, not identified)
     reference_temperature: 0.0  # deg C
-    r_b: [0.7031803789429854, 0.0, 0.0]  # identified: 0.70318 +- 0.27 (glider-sim identify)
+    r_b: [0.7032947977578567, 0.0, 0.0]  # identified: 0.703295 +- 0.26 (glider-sim identify)
     buoyancy_engine: bladder       # oil pumped into an external bladder: a volume at r_b
     # --- rudder (M16): estimates from the fin geometry (about 0.01 m^2 at 0.9 m behind the CB, lift slope
     # ~2 per rad), not a published identification
@@ -81,6 +81,6 @@
     gps_rate: 1.0           # Hz
     gps_max_depth: 0.5      # m
     p_atm: 101325.0         # Pa
-    battery_scale: 1.1851608648251322  # identified: 1.18516 +- 0.16 (glider-sim identify)
-    battery_offset: -0.008960565530285566  # identified: -0.00896057 +- 0.016 (glider-sim identify)
-    battery_pressure_trim: -7.823452308713303e-10  # identified: -7.82345e-10 +- 1.6e-10 (glider-sim identify)
+    battery_scale: 1.185160002784467  # identified: 1.18516 +- 0.16 (glider-sim identify)
+    battery_offset: -0.008967180636036506  # identified: -0.00896718 +- 0.016 (glider-sim identify)
+    battery_pressure_trim: -7.823441514395856e-10  # identified: -7.82344e-10 +- 1.6e-10 (glider-sim identify)
