@@ -23,13 +23,8 @@ ANCHOR = {"dive": 0.74, "climb": 0.97}
 
 
 @pytest.fixture(scope="module")
-def cache(tmp_path_factory):
-    return tmp_path_factory.mktemp("cache")
-
-
-@pytest.fixture(scope="module")
-def ammonite(cache):
-    return read_flight([shipped_log()], cache_dir=cache)
+def ammonite(tmp_path_factory):
+    return read_flight([shipped_log()], cache_dir=tmp_path_factory.mktemp("cache"))
 
 
 @pytest.fixture(scope="module")
@@ -94,13 +89,13 @@ def test_the_default_slocum_file_does_not(ammonite, slocum_1000m):
 
 
 @pytest.mark.slow
-def test_identify_deep_beats_the_vehicle_file_and_gliderflight_above(tmp_path, cache, ammonite, slocum_1000m, capsys):
+def test_identify_deep_beats_the_vehicle_file_and_gliderflight_above(tmp_path, ammonite, slocum_1000m, capsys):
     """identify --fit deep from the Slocum 1000 m file (30-90 s): the identified vehicle's replay beats the file's
     on the fitted samples, and above half the depth, out of sample, w RMS is under 1.2 cm/s (gliderflight
     fitted and evaluated alike: 1.36 published, 1.43 here); every parameter has a standard error, lift and
     the lift/drag split are reported as not determined; the vehicle file reads back as a vehicle."""
     out, report = tmp_path / "deep.yaml", tmp_path / "report"
-    assert cli.main(["identify", str(shipped_log()), "--cache-dir", str(cache), "--fit", "deep", "--out", str(out),
+    assert cli.main(["identify", str(shipped_log()), "--cache-dir", str(tmp_path), "--fit", "deep", "--out", str(out),
                      "--report", str(report)]) == 0
     summary = json.loads((report / "summary.json").read_text())
     assert set(summary["parameters"]) == set(flightmodel.FITTABLE)
@@ -124,14 +119,14 @@ def test_an_unstable_pitch_moment_is_found_unstable():
     assert slowest_mode(load_params(IDENTIFIED))[0] < 0.0
 
 
-def test_identify_refuses_an_unstable_result_in_one_line(tmp_path, cache, capsys):
+def test_identify_refuses_an_unstable_result_in_one_line(tmp_path, capsys):
     """A base vehicle with K_M = +120 and only the drag fitted: the result trims unstably, so identify exits 1
     with one line naming the eigenvalue and writes nothing."""
     text = (VEHICLES / "slocum_1000m.yaml").read_text().replace("    K_M: -100.0", "    K_M: 120.0")
     base = tmp_path / "unstable.yaml"
     base.write_text(text)
     out = tmp_path / "identified.yaml"
-    code = cli.main(["identify", str(shipped_log()), "--cache-dir", str(cache), "--vehicle", str(base),
+    code = cli.main(["identify", str(shipped_log()), "--cache-dir", str(tmp_path), "--vehicle", str(base),
                      "--parameters", "K_D0", "--max-nfev", "3", "--out", str(out)])
     err = capsys.readouterr().err
     assert code == 1 and err.count("\n") == 1
@@ -173,9 +168,9 @@ def test_out_of_sample_evaluation_scores_only_the_other_samples(ammonite):
     assert evaluated["w_rms_cm_s"] < 1.2
 
 
-def test_replay_writes_the_table_the_figures_and_the_summary(tmp_path, cache, capsys):
+def test_replay_writes_the_table_the_figures_and_the_summary(tmp_path, capsys):
     out = tmp_path / "replay"
-    assert cli.main(["replay", str(shipped_log()), "--cache-dir", str(cache), "--vehicle", "ammonite_identified",
+    assert cli.main(["replay", str(shipped_log()), "--cache-dir", str(tmp_path), "--vehicle", "ammonite_identified",
                      "--out", str(out)]) == 0
     summary = json.loads((out / "summary.json").read_text())
     assert set(summary) == {"dive", "climb", "legs", "max_depth_m"}
@@ -199,9 +194,9 @@ def test_replay_writes_the_table_the_figures_and_the_summary(tmp_path, cache, ca
     (["replay", "LOG", "--vehicle", "no_such_vehicle", "--out", "OUT"], "--vehicle: file not found: no_such_vehicle"),
     (["identify", "LOG", "--parameters", "K_D0,K_L", "--out", "OUT/v.yaml"], "--parameters: cannot fit K_L"),
 ])
-def test_bad_input_is_one_line_exit_2(tmp_path, cache, capsys, argv, words):
+def test_bad_input_is_one_line_exit_2(tmp_path, capsys, argv, words):
     argv = [a.replace("MISSING", str(tmp_path / "nope.mbd")).replace("LOG", str(shipped_log()))
-            .replace("OUT", str(tmp_path)) for a in argv] + ["--cache-dir", str(cache)]
+            .replace("OUT", str(tmp_path)) for a in argv] + ["--cache-dir", str(tmp_path)]
     assert cli.main(argv) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and words in err, err
