@@ -200,3 +200,20 @@ def test_bad_input_is_one_line_exit_2(tmp_path, capsys, argv, words):
     assert cli.main(argv) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and words in err, err
+
+
+def test_the_identified_vehicle_flies_the_default_mission(tmp_path, capsys):
+    """The identified file is a vehicle `run` takes: the default scenario's closed-loop 5-100 m saw-tooth at
+    25 deg, at 0.2 m/s (in the scenario's 1025 kg/m^3 water it is 0.16 kg heavier than in the log's
+    1028.6-1031.8, and its bladder lifts it at 0.25 m/s at most), dives to 100 m, climbs back to 5 m and dives again."""
+    text = (share_dir() / "config" / "scenarios" / "default.yaml").read_text()
+    text = text.replace("vehicle: config/glider.yaml", "vehicle: ammonite_identified").replace(
+        "m_b: 1.25}", "m_b: 0.6}").replace("speed: 0.35", "speed: 0.2")
+    scenario = tmp_path / "mission.yaml"
+    scenario.write_text(text)
+    assert cli.main(["run", str(scenario), "--out", str(tmp_path / "run.csv")]) == 0
+    run = np.genfromtxt(tmp_path / "run.csv", delimiter=",", names=True)
+    bottom = int(np.argmax(run["zeta"] > 99.0))
+    top = bottom + int(np.argmax(run["zeta"][bottom:] < 6.0))
+    assert bottom > 0 and top > bottom and run["zeta"].max() < 105.0
+    assert run["zeta"][top:].max() > 99.0                                  # and the second dive
