@@ -65,7 +65,7 @@ from glider_sim.params import GliderParams
 from glider_sim.scenario import Scenario
 from glider_sim.sensors import depth_from_pressure
 from glider_sim.simulation import Measurement
-from glider_sim.water import Water, constant
+from glider_sim.water import Water, column_of
 
 from .feedback import DEVIATION_NAMES, REGULATED, regulator
 from .mission import RUNTIME_KEYS, Mission, MissionConfig, MissionState
@@ -171,6 +171,15 @@ class _Input:
         return t - (self.t if self.t is not None else t0)
 
 
+def _actuators(a) -> np.ndarray | None:
+    """Finite actuator read-outs [r_px, mu, m_b, delta_r] (or their rates) from 4 values, or 3 (no rudder: 0)."""
+    v = _vector(a, 4)
+    if v is None:
+        v = _vector(a, 3)
+        v = None if v is None else np.append(v, 0.0)
+    return v
+
+
 def _vector(a, n: int) -> np.ndarray | None:
     """A finite float vector of length n, or None."""
     try:
@@ -190,12 +199,12 @@ class Controller:
 
     def __init__(self, model_params: GliderParams, config: MissionConfig, water: Water | None = None):
         self.params = model_params
-        self.water = water if water is not None else constant(model_params.vehicle.rho, model_params.vehicle.g)
+        self.water = water if water is not None else column_of(model_params.vehicle)
         self.rudder = model_params.actuators.rudder_max > 0.0
         self.config = config
         self.legs = plan(model_params, config)
         self.mission = Mission(config, self.legs[MissionState.DIVE].lead, self.legs[MissionState.CLIMB].lead)
-        self.observer = Observer(model_params)
+        self.observer = Observer(model_params, self.water)
         self.observer.v = self.legs[MissionState.DIVE].level.state()[VEL]    # launched into the first dive
         self.imu, self.pressure, self.actuators = _Input("imu"), _Input("pressure"), _Input("actuator_states")
         lo, _ = travel_limits(model_params.actuators, model_params.vehicle)
@@ -233,9 +242,9 @@ class Controller:
         self.pressure.offer(t, (depth,) if depth is not None and DEPTH_MIN <= depth <= DEPTH_MAX else None)
 
     def on_actuators(self, t: float, positions, rates) -> None:
-        """Measured [r_px m, mu rad, m_b kg absolute] and their rates, at time t (s) (a rudder angle and
-        rate after them are ignored: the heading loop does not need them)."""
-        positions, rates = _vector(np.ravel(positions)[:3], 3), _vector(np.ravel(rates)[:3], 3)
+        """Measured [r_px m, mu rad, m_b kg absolute(, delta_r rad)] and their rates, at time t (s); without the
+        rudder it is taken as centred (the observer's model flies with the rudder it is given)."""
+        positions, rates = _actuators(positions), _actuators(rates)
         self.actuators.offer(t, None if positions is None or rates is None else (positions, rates))
 
     def update(self, m: Measurement) -> np.ndarray:
@@ -263,7 +272,7 @@ class Controller:
         if any(i.value is None for i in (self.imu, self.pressure, self.actuators)):     # waiting for data
             return self._hold(self.legs[self.mission.state].level.setpoint)
         (q, omega), (depth,), (act, rates) = self.imu.value, self.pressure.value, self.actuators.value
-        self.observer.update(dt, q, omega, act, rates, depth, self.water.sample(np.array([[0.0, 0.0, depth]]), t)[0])
+        self.observer.update(dt, q, omega, act, rates, depth, t)
         if self._t_observer is None:
             self._t_observer = t
         if not np.all(np.isfinite(self.observer.v)):
@@ -280,7 +289,7 @@ class Controller:
             min(max(heading_error / self.config.heading_time_constant, leg.turn_rates[0]), leg.turn_rates[-1])
         rudder = RUDDER_GAIN * heading_error if self.rudder else 0.0
         ref = leg.reference(turn_rate)
-        measured = np.concatenate((euler[:2], self.observer.v, omega, act[:2], rates[:2], act[2:]))
+        measured = np.concatenate((euler[:2], self.observer.v, omega, act[:2], rates[:2], act[2:3]))
         dx = measured - ref                                        # feedback.REGULATED deviations
         if not self.settled:
             _, _, gamma = self.observer.glide()

@@ -12,8 +12,9 @@ import numpy as np
 
 from glider_sim.frames import quat_conjugate, quat_multiply, quat_to_rot
 from glider_sim.jit import njit
-from glider_sim.model import N_AUX, N_INPUT, N_STATE, VEL, constants_of, kernel, state_of
+from glider_sim.model import N_AUX, N_INPUT, N_STATE, VEL, constants_of, kernel, state_of, water_at_vehicle
 from glider_sim.params import GliderParams
+from glider_sim.water import Water, column_of
 
 OBSERVER_BANDWIDTH = 0.05             # rad/s, depth correction of the velocity observer
 OBSERVER_STEP = 0.1                   # s, largest integration step of the observer
@@ -38,8 +39,10 @@ class Observer:
     filter of bandwidth ``OBSERVER_BANDWIDTH`` on the vertical velocity.
     """
 
-    def __init__(self, params: GliderParams):
+    def __init__(self, params: GliderParams, water: Water | None = None):
+        """``water``: the column the observer's model flies in (default the vehicle's constant column)."""
         self.params = params
+        self.water = water if water is not None else column_of(params.vehicle)
         self.l1, self.l2 = 2.0 * 0.7 * OBSERVER_BANDWIDTH, OBSERVER_BANDWIDTH ** 2    # damping 0.7
         self.q: np.ndarray | None = None
         self.v = np.zeros(3)
@@ -47,18 +50,21 @@ class Observer:
         self.depth_rate = 0.0                  # m/s, mean rate of the depth estimate over the last update
 
     def update(self, dt: float, q: np.ndarray, omega: np.ndarray, actuators: np.ndarray,
-               rates: np.ndarray, depth: float, W: np.ndarray) -> None:
-        """Advance by dt (s) with the AHRS q, gyro omega, actuators [r_px, mu, m_b(, delta_r)] and rates, depth
-        (m) and the water there, W = [rho, p, T] (water.py)."""
+               rates: np.ndarray, depth: float, t: float = 0.0) -> None:
+        """Advance by dt (s) to time t (s) with the AHRS q, gyro omega, actuators [r_px, mu, m_b(, delta_r)]
+        and rates, depth (m)."""
         if self.q is None:
             self.q, self.depth = q.copy(), depth
         x = state_of(q=self.q, omega=omega, actuators=actuators, actuator_rates=rates[:2])   # v set in _observe
+        at_depth = x.copy()
+        at_depth[2] = depth
+        W = water_at_vehicle(self.water, at_depth[None], self.params, t)[0]       # the water at the vehicle
         down = quat_to_rot(self.q)[2]                      # k = R^T e3, body components of down
         n = max(1, int(math.ceil(dt / OBSERVER_STEP)))
         depth_before = self.depth
         self.v = np.array(self.v, dtype=float)             # own copy: _observe updates it in place
         self.depth = _observe(x, self.v, self.depth, depth, down, dt / n, n, self.l1, self.l2,
-                              np.ascontiguousarray(W, dtype=float), constants_of(self.params))
+                              W, constants_of(self.params))
         if dt > 0:
             self.depth_rate = (self.depth - depth_before) / dt
         q_pred = quat_multiply(self.q, _small_rotation(dt * omega))                 # M3

@@ -28,7 +28,7 @@ from scipy.stats import chi2
 from glider_sim.frames import half_vorticity, quat_to_euler, quat_to_rot, wrap
 from glider_sim.errors import ConfigError
 from glider_sim.params import GliderParams
-from glider_sim.water import Water, constant
+from glider_sim.water import Water, column_of
 from glider_sim.simulation import Measurement
 
 from .actuator_track import ActuatorTrack
@@ -103,7 +103,7 @@ class FlowEstimator:
         headless loop, whose measurements never miss) a window is the next N accepted measurements.
         ``water``: the column the filter's model flies in (default: the constant column of the vehicle's rho)."""
         self.params, self.config = model_params, config
-        self.water = water if water is not None else constant(model_params.vehicle.rho, model_params.vehicle.g)
+        self.water = water if water is not None else column_of(model_params.vehicle)
         if period is not None and not period > 0:
             raise ConfigError("estimator period", f"must be > 0 s, got {period}")
         self.period = period

@@ -71,7 +71,7 @@ def propagate(sigmas: np.ndarray, track: ActuatorTrack, t0: float, t1: float, n_
         x[:, model.M_B] = position[2] + net_mass_error
         x[:, model.DELTA_R] = position[3]
         return model.derivative(x, u, FlowSample(V_f(x[:, model.POS]), dV_f_dt, G), p,
-                                water.sample(x[:, model.POS], t))
+                                model.water_at_vehicle(water, x, p, t))
 
     for i in range(n_steps):
         x = rk4_step(xdot, t0 + h * i, x, h)

@@ -14,12 +14,12 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 from .actuators import hard_stops, servo, servo_input, servo_limits, setpoints
-from .errors import NumericalError
+from .errors import NumericalError, OutsideDomain
 from .flow import Flow
 from .jit import njit
-from .model import N_AUX, N_INPUT, POS, QUAT, Terms, constants_of, evaluate, kernel
+from .model import N_AUX, N_INPUT, POS, QUAT, Terms, constants_of, engine_point, evaluate, kernel, water_at_vehicle
 from .params import GliderParams
-from .water import Water, constant, water_at
+from .water import Water, column_of, water_at
 
 
 def rk4_step(f: Callable[[float, np.ndarray], np.ndarray], t: float, x: np.ndarray, dt: float) -> np.ndarray:
@@ -46,7 +46,7 @@ class Plant:
 
     def __post_init__(self):
         if self.water is None:
-            object.__setattr__(self, "water", constant(self.params.vehicle.rho, self.params.vehicle.g))
+            object.__setattr__(self, "water", column_of(self.params.vehicle))
 
     @cached_property
     def limits(self) -> np.ndarray:
@@ -57,14 +57,9 @@ class Plant:
         """Every model term at (t, x) with the servo driving towards ``setpoint`` [r_px, mu, m_b, delta_r]: one
         state (20,), or N states (N,20) with one time (s) or N times and one set-point or N."""
         u = servo_input(x, setpoint, self.limits)
-        X = np.atleast_2d(x)[:, POS]
-        return evaluate(x, u, self.flow.sample(X, t), self.params, self._water(X, t))
-
-    def _water(self, X: np.ndarray, t) -> np.ndarray:
-        """W (N,3) at points X (N,3): one time t, or N times (a batch of rows of a trajectory)."""
-        if np.ndim(t) == 0 or self.water.t.size == 1:
-            return self.water.sample(X, float(np.ravel(t)[0]))
-        return np.vstack([self.water.sample(X[i:i + 1], ti) for i, ti in enumerate(np.asarray(t, dtype=float))])
+        x2 = np.atleast_2d(x)
+        return evaluate(x, u, self.flow.sample(x2[:, POS], t), self.params,
+                        water_at_vehicle(self.water, x2, self.params, t))
 
     def rhs(self, t: float, x: np.ndarray, setpoint: np.ndarray) -> np.ndarray:
         """State derivative, same shape as x (servo and model in one compiled call)."""
@@ -73,8 +68,8 @@ class Plant:
         xdot = np.empty(x2.shape)
         _servo_and_model(np.ascontiguousarray(x2), setpoints(setpoint),
                          self.limits, np.ascontiguousarray(fs.V), np.ascontiguousarray(fs.dVdt),
-                         np.ascontiguousarray(fs.G), self.water.sample(x2[:, POS], t), constants_of(self.params),
-                         xdot)
+                         np.ascontiguousarray(fs.G), water_at_vehicle(self.water, x2, self.params, t),
+                         constants_of(self.params), xdot)
         return xdot.reshape(x.shape)
 
     def project(self, x: np.ndarray) -> np.ndarray:
@@ -88,13 +83,13 @@ class Plant:
         In an affine flow (``V = V0(t) + G X``: uniform, tidal, linear, stagnation and their sums) the
         steps run in one compiled call, with the flow at each stage's position and time exactly as the
         general path samples it; other flows are sampled in Python at every stage. The water column is
-        sampled at each stage in both. A step whose result is not finite raises NonFiniteState, which
-        carries the last finite state; a state outside the water column's table raises OutsideDomain
-        before the step.
+        sampled at each stage in both. A step whose result is not finite raises NonFiniteState, one that
+        ends outside the water column's table LeftTheColumn; both carry the last good state.
         """
         sp = setpoints(setpoint)
         w = self.water
         w.require_inside(x.reshape(-1, x.shape[-1])[:, POS], t, t + n * dt)
+        why = np.zeros(1, dtype=np.int64)
         stages = [self.flow.affine(t + 0.5 * j * dt) for j in range(2 * n + 1)]
         if all(a is not None for a in stages):
             x2 = np.ascontiguousarray(x.reshape(-1, x.shape[-1]))
@@ -102,9 +97,12 @@ class Plant:
             done = _rk4_affine(x2, sp, self.limits, np.array([a[0] for a in stages]),
                                np.array([a[1] for a in stages]), np.ascontiguousarray(stages[0][2], dtype=float),
                                w.t, w.xi, w.eta, w.zeta, w.rho, w.p, w.T, w.g, float(t),
-                               constants_of(self.params), dt, out)
+                               constants_of(self.params), dt, out, why)
             if done < n:
-                raise NonFiniteState(t + done * dt, out.reshape(x.shape), done)
+                x_last, t_last = out.reshape(x.shape), t + done * dt
+                if why[0] == LEFT:
+                    raise LeftTheColumn(w, t_last, x_last, done)
+                raise NonFiniteState(t_last, x_last, done)
             return out.reshape(x.shape)
         with np.errstate(over="ignore", invalid="ignore", divide="ignore"):    # a blow-up raises below
             for i in range(n):
@@ -112,6 +110,8 @@ class Plant:
                 x_next = self.project(rk4_step(lambda s, y: self.rhs(s, y, sp), ti, x, dt))
                 if not np.isfinite(x_next).all():
                     raise NonFiniteState(ti, x, i)
+                if not all(_inside(w.t, w.xi, w.eta, w.zeta, ti + dt, X) for X in x_next.reshape(-1, x.shape[-1])):
+                    raise LeftTheColumn(w, ti, x, i)
                 x = x_next
         return x
 
@@ -123,6 +123,35 @@ class NonFiniteState(NumericalError):
     def __init__(self, t: float, x: np.ndarray, steps: int):
         super().__init__(f"non-finite state in the step after t = {t:.3f} s; the simulation is stopped")
         self.t, self.x, self.steps = t, x, steps
+
+
+class LeftTheColumn(OutsideDomain):
+    """A step ended outside the water column's table (below its deepest level, or beyond its horizontal or
+    time axes); ``x`` is the last state inside, at time ``t`` (s), after ``steps`` good steps of the call."""
+
+    def __init__(self, water: Water, t: float, x: np.ndarray, steps: int):
+        depth = float(np.max(x.reshape(-1, x.shape[-1])[:, 2]))
+        super().__init__(f"{water.name}: in the step after t = {t:.3f} s the glider (at {depth:.1f} m) left the "
+                         f"water column ({water.extent()}); the simulation is stopped")
+        self.t, self.x, self.steps = t, x, steps
+
+
+LEFT = 2          # _rk4_affine's reason code for a step that ended outside the water column (1: not finite)
+
+
+@njit
+def _inside(w_t, w_xi, w_eta, w_zeta, t, X):
+    """A state X (its position) at time t is inside the water table (an axis of one node is unbounded, and
+    a homogeneous column bounds nothing)."""
+    if w_zeta.shape[0] == 1:
+        return True
+    return X[2] <= w_zeta[-1] and _within(w_t, t) and _within(w_xi, X[0]) and _within(w_eta, X[1])
+
+
+@njit
+def _within(axis, q):
+    """q within an axis's range (any q for an axis of one node)."""
+    return axis.shape[0] == 1 or axis[0] <= q <= axis[-1]
 
 
 @njit
@@ -138,18 +167,20 @@ def _servo_and_model(x, sp, limits, V_f, dVdt, G, W, constants, xdot):
 
 
 @njit
-def _rk4_affine(x, sp, limits, V0, dV0, G, w_t, w_xi, w_eta, w_zeta, w_rho, w_p, w_T, g, t0, constants, dt, out):
+def _rk4_affine(x, sp, limits, V0, dV0, G, w_t, w_xi, w_eta, w_zeta, w_rho, w_p, w_T, g, t0, constants, dt, out,
+                why):
     """RK4 steps of states x (N,20) in the flow V = V0 + G X and the water table (w_*, water.py), the same
     stages, servo, model and projection as Plant.step's general path. V0, dV0 (2n+1,3) are the rows at
-    t0, t0 + dt/2, ..., t0 + n dt, for n steps. Writes the state after the last finite step to out;
-    returns how many."""
+    t0, t0 + dt/2, ..., t0 + n dt, for n steps. Writes the state after the last good step to out; returns
+    how many, and why[0] = 1 if the next was not finite, LEFT if it left the water table."""
     vc = constants[0]
     k = np.empty((4, x.shape[1]))
     xs = np.empty((1, x.shape[1]))
     u = np.empty((1, N_INPUT))
     aux = np.empty(N_AUX)
     V_f = np.empty(3)
-    W = np.empty(3)
+    W, W_b, X_b = np.empty(4), np.empty(4), np.empty(3)
+    engine = vc.bladder and w_zeta.shape[0] > 1       # a bladder's buoyancy is taken at its own depth (M15)
     out[:] = x
     nxt = np.empty(x.shape)
     for step in range((V0.shape[0] - 1) // 2):
@@ -161,12 +192,23 @@ def _rk4_affine(x, sp, limits, V0, dV0, G, w_t, w_xi, w_eta, w_zeta, w_rho, w_p,
                 servo(xs, sp[j:j + 1], limits, u)
                 for a in range(3):                                     # V0 + G X at the stage's position
                     V_f[a] = V0[row, a] + (G[a, 0] * xs[0, 0] + G[a, 1] * xs[0, 1] + G[a, 2] * xs[0, 2])
-                water_at(w_t, w_xi, w_eta, w_zeta, w_rho, w_p, w_T, g, t0 + 0.5 * row * dt, xs[0], W)
+                t_s = t0 + 0.5 * row * dt
+                water_at(w_t, w_xi, w_eta, w_zeta, w_rho, w_p, w_T, g, t_s, xs[0], W)
+                W[3] = W[0]
+                if engine:
+                    engine_point(xs[0], vc.r_b, X_b)
+                    water_at(w_t, w_xi, w_eta, w_zeta, w_rho, w_p, w_T, g, t_s, X_b, W_b)
+                    W[3] = W_b[0]
                 kernel(xs[0], u[0], V_f, dV0[row], G, W, vc, k[s], aux)
             nxt[i] = out[i] + (dt / 6.0) * (k[0] + 2.0 * k[1] + 2.0 * k[2] + k[3])
         hard_stops(nxt, limits)
         if not np.all(np.isfinite(nxt)):
+            why[0] = 1
             return step
+        for i in range(x.shape[0]):
+            if not _inside(w_t, w_xi, w_eta, w_zeta, t0 + (step + 1) * dt, nxt[i]):
+                why[0] = LEFT
+                return step
         out[:] = nxt
     return (V0.shape[0] - 1) // 2
 

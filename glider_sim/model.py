@@ -16,8 +16,9 @@ State layout (the one definition; use the names, not numbers):
 ``E`` is the energy used so far (J), integrated with the motion so that the
 energy budget is as accurate as the trajectory; ``delta_r`` is the rudder angle
 (rad, M16). Input (from the actuator servo): ``u = [rddot_px, muddot, mdot_b,
-deltadot_r]``. The water column at the CB comes in like the flow:
-``W = [rho (kg/m^3), p (Pa, gauge), T (deg C)]`` (section 4b of MODEL.md).
+deltadot_r]``. The water column comes in like the flow: ``W = [rho (kg/m^3), p (Pa,
+gauge), T (deg C)]`` at the CB and the density at the buoyancy engine (``water_at_vehicle``; MODEL.md
+sections 4b, 7c).
 """
 from __future__ import annotations
 
@@ -31,7 +32,7 @@ from .flow import FlowSample
 from .frames import quat_to_rot
 from .jit import COMPILED, njit
 from .params import GliderParams
-from .water import constant
+from .water import Water, column_of
 
 
 # ---------------------------------------------------------------- state layout
@@ -261,7 +262,7 @@ N_AUX = 34
 @njit
 def kernel(x, u, V_fi, dVdt_i, G_i, W, vc, xdot, aux):
     """Evaluate M1-M16 for one state x (20,) with input u (4,), the flow at the CB (inertial) and the water
-    there, W = [rho, p, T] (kg/m^3, Pa gauge, deg C).
+    water, W = [rho, p, T at the CB, rho at the buoyancy engine] (kg/m^3, Pa gauge, deg C, kg/m^3).
 
     Writes xdot (20,) and aux (N_AUX,). ``vc`` is the VEHICLE_CONSTANTS record ``constants_of(p)[0]``.
     The compiled entry point of the model (the batch, the plant's RK4, the controller's observer).
@@ -272,7 +273,7 @@ def kernel(x, u, V_fi, dVdt_i, G_i, W, vc, xdot, aux):
     v, w = _vec(x[VEL]), _vec(x[OMEGA])
     rdot_px, mudot = x[RDOT_PX], x[MUDOT]
     rddot_px, muddot, mdot_b = u[RDDOT_PX], u[MUDDOT], u[MDOT_B]
-    rho_w, p_w, T_w = W[0], W[1], W[2]
+    rho_w, p_w, T_w, rho_b = W[0], W[1], W[2], W[3]
 
     # masses and the moving mass (section 2, M1, M2)
     k = (R[2, 0], R[2, 1], R[2, 2])                            # R^T e3
@@ -281,12 +282,13 @@ def kernel(x, u, V_fi, dVdt_i, G_i, W, vc, xdot, aux):
     # falls linearly as the CB rises above the water, to zero at one hull diameter, so a buoyant
     # glider floats (at a few mm) instead of flying out; below the surface mbar_s = mbar exactly.
     # M14: the hull displaces V0 exp(-epsilon p + alpha (T - T0)), V0 = mbar / rho_ref, of water of density
-    # rho_w; M15: a bladder adds the volume -(m_b - m_b0) / rho_ref at r_b (a pump's water is in m and c_m)
+    # rho_w; M15: a bladder adds the volume -(m_b - m_b0) / rho_ref at r_b, in the water there (density
+    # rho_b: a point buoyancy, so the pair is conservative in any column); a pump's water is in m and c_m
     surface = min(1.0, max(0.0, 1.0 + x[2] / vc.hull_diameter))
     ratio = rho_w / vc.rho
     mbar_hull = vc.mbar * ratio * np.exp(-vc.hull_compressibility * p_w
                                          + vc.thermal_expansion * (T_w - vc.reference_temperature))
-    m_bladder = ratio * (vc.m_b0 - x[M_B]) if vc.bladder else 0.0     # displaced mass of the bladder's volume
+    m_bladder = rho_b / vc.rho * (vc.m_b0 - x[M_B]) if vc.bladder else 0.0   # displaced mass of the bladder
     mbar_s = (mbar_hull + m_bladder) * surface
     mtilde = m - mbar_s
     c_g = _add(c_m, _sc(-m_bladder * surface, _vec(vc.r_b)))   # where gravity minus buoyancy acts, beyond the CB
@@ -333,7 +335,7 @@ def kernel(x, u, V_fi, dVdt_i, G_i, W, vc, xdot, aux):
              F_visc,
              _sc(-m, _cross(w, v)), _sc(-1.0, _cross(w, _cross(w, c_m))),
              _sc(-vc.m_p, coriolis_p))                                                   # M8
-    tau = _vsum(_cross(c_g, _sc(g, k)),
+    tau = _vsum(_cross(c_g, _sc(g, k)), _cross(_vec(vc.r_b), _sc(m_bladder * surface, a_f)),   # M15
                _sc(-1.0, _cross(w, H)), _sc(-1.0, _cross(v_r, P)),
                _mv(vc.C_f, vdot_f), _mv(vc.J_f, omegadot_f),
                T_visc,
@@ -416,10 +418,36 @@ class Terms(NamedTuple):
     rhs: np.ndarray             # (N,6) [f; tau] of M8, M9
 
 
-def constant_water(x: np.ndarray, p: GliderParams) -> np.ndarray:
-    """W (N,3) of the constant column of the vehicle's reference density at states x (N,20): rho, rho g zeta,
-    and the constant column's temperature (water.constant)."""
-    return constant(p.vehicle.rho, p.vehicle.g).sample(x[:, POS], 0.0)
+def water_at_vehicle(water: Water, x: np.ndarray, p: GliderParams, t) -> np.ndarray:
+    """W (N,4) = [rho, p, T at the CB, rho at the buoyancy engine] (kg/m^3, Pa gauge, deg C, kg/m^3) of states
+    x (N,20) in the water column at time t (s; or N times, one per state): what the kernel takes (M14, M15).
+    The engine's point X + R r_b matters only for a bladder in a column that is not constant."""
+    X = x[:, POS]
+    times = np.broadcast_to(np.asarray(t, dtype=float), (len(x),))
+    if water.t.size == 1 or np.all(times == times[0]):
+        W = water.sample(X, float(times[0]))
+    else:                                       # rows of a trajectory in a time-varying column
+        W = np.vstack([water.sample(X[i:i + 1], ti) for i, ti in enumerate(times)])
+    out = np.empty((len(x), 4))
+    out[:, :3] = W
+    vp = p.vehicle
+    if vp.buoyancy_engine == "bladder" and not water.homogeneous and np.any(vp.r_b):
+        X_b = np.empty((len(x), 3))
+        for i in range(len(x)):
+            engine_point(x[i], vp.r_b, X_b[i])
+        out[:, 3] = [water.sample(X_b[i:i + 1], ti)[0, 0] for i, ti in enumerate(times)]
+    else:
+        out[:, 3] = W[:, 0]
+    return out
+
+
+@njit
+def engine_point(x, r_b, out):
+    """out = X + R r_b: the NED position (m) of the buoyancy engine of state x (20,) (compiled: the plant's
+    affine RK4 and ``water_at_vehicle`` compute it alike)."""
+    R = _rotation(x[QUAT])
+    for a in range(3):
+        out[a] = x[a] + R[a, 0] * r_b[0] + R[a, 1] * r_b[1] + R[a, 2] * r_b[2]
 
 
 def _run(x: np.ndarray, u: np.ndarray, flow: FlowSample, p: GliderParams,
@@ -428,7 +456,8 @@ def _run(x: np.ndarray, u: np.ndarray, flow: FlowSample, p: GliderParams,
     n = x2.shape[0]
     u2 = np.empty((n, N_INPUT))
     u2[:] = u                                      # one input for all states, or one per state
-    W = constant_water(x2, p) if water is None else np.ascontiguousarray(water, dtype=float).reshape(n, 3)
+    W = water_at_vehicle(column_of(p.vehicle), x2, p, 0.0) if water is None else \
+        np.ascontiguousarray(water, dtype=float).reshape(n, 4)
     xdot = np.empty((n, N_STATE))
     aux = np.empty((n, N_AUX))
     _kernel_batch(x2, u2, np.ascontiguousarray(flow.V, dtype=float), np.ascontiguousarray(flow.dVdt, dtype=float),
@@ -439,7 +468,7 @@ def _run(x: np.ndarray, u: np.ndarray, flow: FlowSample, p: GliderParams,
 def evaluate(x: np.ndarray, u: np.ndarray, flow: FlowSample, p: GliderParams,
              water: np.ndarray | None = None) -> Terms:
     """All terms of M1-M16 for states x (20,)/(N,20), inputs u (4,)/(N,4), flow samples at the CB (N points)
-    and the water there, W (N,3) = [rho, p, T] (default: the constant column of the vehicle's ``rho``)."""
+    and the water, W (N,4) (``water_at_vehicle``; default: the constant column of the vehicle's ``rho``)."""
     xdot, aux = _run(x, u, flow, p, water)
     return Terms(xdot, aux[:, A_V], aux[:, A_ALPHA], aux[:, A_BETA], aux[:, A_UPX], aux[:, A_UMU],
                  aux[:, A_POWER], aux[:, A_PUMP], aux[:, A_SPECIFIC_FORCE], aux[:, A_V_R], aux[:, A_OMEGA_R],

@@ -165,7 +165,8 @@ def parse_scenario(doc: Any, base: Path | None = None, path: Path | None = None)
 
     flow_spec = doc.get("flow", STILL_WATER)
     flow = flow_of(flow_spec, base)
-    water = make_water(doc.get("water"), base, params.vehicle.g, params.vehicle.rho)
+    water = make_water(doc.get("water"), base, params.vehicle.g, params.vehicle.rho,
+                       temperature=params.vehicle.reference_temperature)
     try:                                  # a glider that starts outside a file's domain: bad input, not numerics
         x0 = initial_state(_mapping("initial", doc.get("initial"), _INITIAL_KEYS), params, flow)
         flow.sample(x0[None, POS], 0.0)

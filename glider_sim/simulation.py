@@ -12,7 +12,7 @@ import numpy as np
 
 from .actuators import clamp_setpoint
 from .flow import Flow
-from .integrate import NonFiniteState, Plant
+from .integrate import LeftTheColumn, NonFiniteState, Plant
 from .model import ACTUATORS, DELTA_R, M_B, MUDOT, POS, QUAT, RDOT_PX, Terms, OMEGA
 from .params import GliderParams
 from .sensors import SensorSuite
@@ -67,12 +67,12 @@ class Simulation:
         return self.setpoint
 
     def step(self, n: int = 1) -> None:
-        """Advance ``n`` RK4 steps with the set-point held; on a blow-up, raises NonFiniteState and keeps
-        the last finite state (and its time)."""
+        """Advance ``n`` RK4 steps with the set-point held; on a blow-up (NonFiniteState) or on leaving the
+        water column (LeftTheColumn) raises and keeps the last good state (and its time)."""
         try:
             self.x = self.plant.step(self.t, self.x, self.setpoint, self.dt, n)
             self._steps += n
-        except NonFiniteState as e:
+        except (NonFiniteState, LeftTheColumn) as e:
             self.x = e.x
             self._steps += e.steps
             raise

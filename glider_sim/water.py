@@ -30,7 +30,7 @@ RHO_RANGE = (900.0, 1100.0)          # kg/m^3, in-situ density of natural waters
 TEMPERATURE_RANGE = (-2.5, 40.0)     # deg C, in situ (sea water freezes near -1.9)
 SALINITY_RANGE = (0.0, 42.0)         # practical salinity (the Red Sea reaches 41)
 MAX_DEPTH = 11000.0                  # m
-DEFAULT_TEMPERATURE = 10.0           # deg C, of a constant column (read only by a hull with thermal expansion)
+DEFAULT_TEMPERATURE = 0.0            # deg C, of a constant column without a vehicle (the default reference_temperature)
 
 
 @dataclass(frozen=True)
@@ -87,6 +87,14 @@ class Water:
         dp = (p_gauge - np.where(below, p_k[-1], p_k[k])) / self.g
         disc = np.sqrt(np.maximum(rho0 * rho0 + 2.0 * drho * dp, 0.0))
         return z0 + 2.0 * dp / (rho0 + disc)       # the stable form of (-rho0 + disc) / drho
+
+    def extent(self) -> str:
+        """The table's extent in words: its deepest level, and its horizontal and time ranges where it has them."""
+        parts = [f"deepest level {self.zeta[-1]:g} m"]
+        for axis, what in ((self.xi, "north"), (self.eta, "east"), (self.t, "time")):
+            if axis.size > 1:
+                parts.append(f"{what} [{axis[0]:g}, {axis[-1]:g}] {'s' if what == 'time' else 'm'}")
+        return ", ".join(parts)
 
     def require_inside(self, X: np.ndarray, t0: float, t1: float) -> None:
         """Raise OutsideDomain (one line: where, and the table's extent) if a point X (N,3) or a time in
@@ -168,6 +176,12 @@ def hydrostatic(zeta: np.ndarray, rho: np.ndarray, g: float) -> np.ndarray:
     """Gauge pressure (Pa) at the nodes zeta (m, from 0) of the piecewise-linear rho (..., nzeta): W2."""
     layer = 0.5 * g * (rho[..., 1:] + rho[..., :-1]) * np.diff(zeta)
     return np.concatenate([np.zeros(rho.shape[:-1] + (1,)), np.cumsum(layer, axis=-1)], axis=-1)
+
+
+def column_of(vp) -> Water:
+    """The constant column a vehicle (params.Vehicle) flies in without a ``water``: its ``rho`` and ``g``, at
+    its ``reference_temperature`` (so that its hull displaces V0 at the surface)."""
+    return constant(vp.rho, vp.g, vp.reference_temperature)
 
 
 @functools.lru_cache(maxsize=16)
@@ -286,12 +300,14 @@ def _field(name: str, a: Any, shape: tuple[int, int], bounds, unit: str, timed: 
 _PROFILE_KEYS = ("depth", "temperature", "salinity", "latitude", "longitude", "time")
 
 
-def make_water(spec: Any, base: Path | None, g: float, rho: float, name: str = "water") -> Water:
-    """The water of a scenario's ``water`` value: None (the vehicle's constant ``rho``), or
-    ``{type: constant, rho, temperature}``, ``{type: profile, depth, temperature, salinity, latitude,
-    longitude[, time]}`` or ``{type: profile, file: CSV, latitude, longitude}``, ``{type: netcdf, ...}``."""
+def make_water(spec: Any, base: Path | None, g: float, rho: float, name: str = "water",
+               temperature: float = DEFAULT_TEMPERATURE) -> Water:
+    """The water of a scenario's ``water`` value: None (the vehicle's constant ``rho`` at ``temperature``, the
+    vehicle's reference_temperature: V = V0 at the surface), or ``{type: constant, rho, temperature}``,
+    ``{type: profile, depth, temperature, salinity, latitude, longitude[, time]}`` or ``{type: profile,
+    file: CSV, latitude, longitude}``, ``{type: netcdf, ...}``."""
     if spec is None:
-        return constant(rho, g, name=name)
+        return constant(rho, g, temperature, name)
     if not isinstance(spec, Mapping) or "type" not in spec:
         raise ConfigError(name, f"must be a mapping with a 'type' (constant, profile, netcdf), got {spec!r}")
     kind = spec["type"]
@@ -306,7 +322,7 @@ def make_water(spec: Any, base: Path | None, g: float, rho: float, name: str = "
     if kind == "constant":
         r = as_float(f"{name}.rho", spec.get("rho", rho))
         check_range(f"{name}.rho", r, *RHO_RANGE, "kg/m^3")
-        temp = as_float(f"{name}.temperature", spec.get("temperature", DEFAULT_TEMPERATURE))
+        temp = as_float(f"{name}.temperature", spec.get("temperature", temperature))
         check_range(f"{name}.temperature", temp, *TEMPERATURE_RANGE, "deg C")
         return constant(r, g, temp, name)
     if kind == "profile":

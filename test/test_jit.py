@@ -44,8 +44,7 @@ def test_compiled_functions_are_cached_in_that_directory():
 
     x0 = load_scenario(default_scenario_path()).x0
     Plant(GliderParams(), UniformFlow([0.1, 0.0, 0.0])).step(0.0, x0, np.array([0.01, 0.0, 1.25]), 0.1)
-    Observer(GliderParams()).update(1.0, x0[3:7], np.zeros(3), np.array([0.01, 0.0, 1.25]), np.zeros(3), 10.0,
-                                    np.array([1025.0, 1025.0 * 9.81 * 10.0, 10.0]))
+    Observer(GliderParams()).update(1.0, x0[3:7], np.zeros(3), np.array([0.01, 0.0, 1.25]), np.zeros(3), 10.0)
     assert jit.CACHE_DIR == jit.cache_dir(ROOT)
     indexes = {p.name.split("-")[0] for p in Path(jit.CACHE_DIR).rglob("*.nbi")}
     assert {"model.kernel", "integrate._rk4_affine", "observer._observe"} <= indexes

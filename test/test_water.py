@@ -7,9 +7,9 @@ from scipy.integrate import quad
 from scipy.optimize import brentq
 
 from glider_sim.errors import ConfigError, OutsideDomain
-from glider_sim.flow import UniformFlow
-from glider_sim.frames import euler_to_quat, quat_to_euler
-from glider_sim.integrate import Plant, simulate, simulate_reference
+from glider_sim.flow import UniformFlow, VortexFlow
+from glider_sim.frames import euler_to_quat, quat_to_euler, quat_to_rot
+from glider_sim.integrate import LeftTheColumn, Plant, simulate, simulate_reference
 from glider_sim.model import ACTUATORS, OMEGA, QUAT, VEL, mechanical_energy, state_of
 from glider_sim.params import GliderParams
 from glider_sim.sensors import SensorSuite, depth_from_pressure
@@ -107,30 +107,40 @@ def test_E1_neutral_depth(column, compressibility):
     assert abs(z_root - 130.0) < 0.5                               # the ballast was right
 
 
-def test_E2_energy_with_stratification_and_compressibility(column):
-    """E2: no damping, still water, moving mass fixed: 1/2 nu^T Mtot nu + g (|c| - c.k) + U(zeta), with the
-    buoyancy potential U(zeta) = -g int_z0^zeta (m - mbar(s)) ds, mbar(s) = rho(s) V(p(s)) (M14), is conserved."""
+@pytest.mark.parametrize("engine, r_b", [("pump", 0.0), ("pump", 0.5), ("bladder", 0.5)])
+def test_E2_energy_with_stratification_and_compressibility(column, engine, r_b):
+    """E2: no damping, still water, moving mass fixed: 1/2 nu^T Mtot nu + g (|c| - c.k) - g m zeta
+    + g int_0^zeta mbar_w(s) ds + g int_0^zeta_b m_bl(s) ds is conserved: the hull's buoyancy at the CB
+    (mbar_w(s) = rho(s) V(p(s)), M14) and a bladder's at its own depth zeta_b = zeta + r_b . k (m_bl(s) =
+    rho(s) / rho_ref (m_b0 - m_b), M15); a pump's water is in m and c."""
     p, m_b = neutral_params(6e-10, column, 130.0)
-    p = p.replace({**INVISCID, "m_b_min": -0.5, "m_b_max": 0.5})
+    p = p.replace({**INVISCID, "m_b_min": -0.5, "m_b_max": 0.5, "r_b": [r_b, 0.0, 0.0], "buoyancy_engine": engine,
+                   "r_rb": [-0.5 * r_b * p.vehicle.m_b0 / p.vehicle.m_rb, 0.0, 0.004]})
     vp = p.vehicle
-    m = vp.m_rb + vp.m_p + m_b
+    m = vp.m_rb + vp.m_p + (vp.m_b0 if engine == "bladder" else m_b)
     x0 = state_of(position=(0.0, 0.0, 110.0), q=euler_to_quat(0.1, -0.3, 0.2), v=(0.2, 0.02, 0.05),
                   omega=(0.02, -0.01, 0.03), actuators=(0.01, 0.3, m_b))
     plant = Plant(p, STILL, column)
     t = np.linspace(0.0, 300.0, 7)
     xs = simulate_reference(plant, x0, t, x0[ACTUATORS], rtol=1e-11, atol=1e-12)
 
-    def mbar(s):
-        rho, p_s, _ = column.sample(np.array([[0.0, 0.0, s]]), 0.0)[0]
-        return vp.mbar / vp.rho * rho * np.exp(-vp.hull_compressibility * p_s)
+    def rho_p(s):
+        return column.sample(np.array([[0.0, 0.0, s]]), 0.0)[0, :2]
 
-    def U(z):
-        return -G * quad(lambda s: m - mbar(s), 110.0, z, points=DEPTHS[(DEPTHS > min(110, z)) & (DEPTHS < max(110, z))],
-                         limit=200)[0]
+    def integral(f, z):
+        return quad(f, 0.0, z, points=DEPTHS[DEPTHS < z], limit=400)[0]
 
-    E = np.array([mechanical_energy(x, p) + U(x[2]) for x in xs])
+    def potential(x):
+        k = quat_to_rot(x[QUAT])[2]
+        hull = integral(lambda s: vp.mbar / vp.rho * rho_p(s)[0] * np.exp(-vp.hull_compressibility * rho_p(s)[1]), x[2])
+        bladder = integral(lambda s: rho_p(s)[0] / vp.rho * (vp.m_b0 - m_b), x[2] + vp.r_b @ k) \
+            if engine == "bladder" else 0.0
+        return G * (hull + bladder - m * x[2])
+
+    U = np.array([potential(x) for x in xs])
+    E = np.array([mechanical_energy(x, p) for x in xs]) + U - U[0]
     depth_swing = np.ptp(xs[:, 2])
-    buoyancy_work = max(abs(U(x[2])) for x in xs)
+    buoyancy_work = np.abs(U - U[0]).max()
     assert depth_swing > 5.0 and buoyancy_work > 0.05 * E[0], "the buoyancy potential is not exercised"
     assert np.max(np.abs(E - E[0])) / E[0] < 1e-7, f"energy drift {np.max(np.abs(E - E[0])) / E[0]:.3g}"
 
@@ -156,11 +166,16 @@ def test_E3_buoyancy_engine_moment(engine):
     assert np.abs(xs[-1, VEL]).max() < 1e-6 and np.abs(xs[-1, OMEGA]).max() < 1e-6 and abs(xs[-1, 2] - 50.0) < 0.5
 
 
-def test_outside_the_column_stops_with_one_line(column):
-    x0 = state_of(position=(0.0, 0.0, 399.9), actuators=(0.0, 0.0, 1.25))
-    plant = Plant(GliderParams(), STILL, column)
-    with pytest.raises(OutsideDomain, match=r"below the deepest level 400 m"):
-        simulate(plant, x0, 600.0, 0.5, lambda t: x0[ACTUATORS])
+@pytest.mark.parametrize("flow", [STILL, VortexFlow(1.0, 50.0)])       # the compiled path, the general path
+def test_outside_the_column_stops_at_the_step_that_leaves_it(column, flow):
+    """A heavy glider sinking from 399 m in one call of 3000 steps stops at the step that takes it below the
+    column's deepest level (400 m), with one line, keeping the last state inside."""
+    x0 = state_of(position=(0.0, 0.0, 399.0), actuators=(0.0, 0.0, 1.25))
+    plant = Plant(GliderParams(), flow, column)
+    with pytest.raises(LeftTheColumn, match=r"^water: in the step after t = .* left the water column "
+                                            r"\(deepest level 400 m\); the simulation is stopped$") as e:
+        plant.step(0.0, x0, x0[ACTUATORS], 0.5, 3000)
+    assert 399.0 < e.value.x[2] <= 400.0 and 0 < e.value.steps < 3000 and e.value.t == 0.5 * e.value.steps
 
 
 @pytest.mark.parametrize("spec, key", [

@@ -23,7 +23,7 @@ from glider_sim.checks import as_float, as_seed, as_vector, check_positive, chec
 from glider_sim.params import GliderParams, neutral_checks
 from glider_sim.ros.convert import from_joint_positions, to_joint_positions
 from glider_sim.scenario import STILL_WATER, Scenario, flow_of, initial_state
-from glider_sim.water import Water, make_water
+from glider_sim.water import Water, column_of, make_water
 
 WATER_DESCRIPTION = ("the water column: empty (the scenario's, else a constant column of the vehicle's rho), "
                      "or an inline YAML/JSON water spec ({type: profile, file: ...}: docs/ros.md)")
@@ -160,8 +160,9 @@ def water_of(text: object, params: GliderParams, scn: Scenario | None = None) ->
     working directory, then the share dir)."""
     spec = _spec("water", text)
     if spec is None:
-        return scn.water if scn is not None else make_water(None, None, params.vehicle.g, params.vehicle.rho)
-    return make_water(spec, Path.cwd(), params.vehicle.g, params.vehicle.rho)
+        return scn.water if scn is not None else column_of(params.vehicle)
+    return make_water(spec, Path.cwd(), params.vehicle.g, params.vehicle.rho,
+                      temperature=params.vehicle.reference_temperature)
 
 
 def _spec(name: str, text: object):
@@ -181,7 +182,7 @@ def _spec(name: str, text: object):
 
 
 def _initial_state(values: Mapping[str, object], params: GliderParams, flow: Flow) -> np.ndarray:
-    """The (19,) initial state from the initial_* parameters, through the scenario schema (ballast
+    """The (20,) initial state from the initial_* parameters, through the scenario schema (ballast
     relative to m_b0 here, as on every topic)."""
     actuators = from_joint_positions(as_vector("initial_actuators", values["initial_actuators"]), params.vehicle.m_b0)
     spec = {"position": values["initial_position"], "euler_deg": values["initial_euler_deg"],
