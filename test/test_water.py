@@ -3,6 +3,7 @@ section 9b, and the pressure sensor in a column (E4, the NetCDF half, is in test
 import gsw
 import numpy as np
 import pytest
+import yaml
 from scipy.integrate import quad
 from scipy.optimize import brentq
 
@@ -286,3 +287,19 @@ def test_a_profile_on_a_time_axis_is_linear_in_time_and_bounded_by_it(tmp_path):
     assert np.all(late[:, 0] > early[:, 0] + 0.5)                      # cooler: denser
     with pytest.raises(OutsideDomain, match=r"time \(s\) 3601"):
         water.require_inside(X, 0.0, 3601.0)
+
+
+@pytest.mark.parametrize("extra, key", [({"water": {"type": "profile", "file": "config/water/stratified.csv"}}, "water"),
+                                        ({"vehicle_overrides": {"hull_compressibility": 5e-10}}, "hull_compressibility"),
+                                        ({"vehicle_overrides": {"thermal_expansion": 7e-5}}, "thermal_expansion")])
+def test_the_particle_models_refuse_an_ocean_they_do_not_have(extra, key):
+    """P1 and P2 keep the paper's constant column and rigid hull: compare, sweep and run --model refuse a
+    scenario that has another, naming the key, instead of reporting the ocean's effect as a model error."""
+    from glider_sim.apps.particle import run_particle
+    from glider_sim.scenario import parse_scenario
+    from glider_sim.share import share_dir
+    doc = yaml.safe_load((share_dir() / "config" / "scenarios" / "compare_still_water.yaml").read_text())
+    run_particle(parse_scenario(doc, share_dir() / "config" / "scenarios"), "dynamic_particle")     # as shipped: runs
+    with pytest.raises(ConfigError) as e:
+        run_particle(parse_scenario({**doc, **extra}, share_dir() / "config" / "scenarios"), "kinematic_particle")
+    assert e.value.field == key

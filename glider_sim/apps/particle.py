@@ -100,6 +100,20 @@ def _row(t: float, X: np.ndarray, Xdot: np.ndarray, v_r: np.ndarray, glide: Trim
                            [0.0, theta, psi], [V, glide.alpha, 0.0, 0.0, 0.0]))
 
 
+def require_paper_ocean(scn: Scenario) -> None:
+    """The particle models (P1, P2) keep the paper's ocean: a constant column and a rigid hull. A scenario
+    with another is refused (ConfigError naming the key) rather than compared against a full model that
+    flies in a different ocean."""
+    vp = scn.params.vehicle
+    if not scn.water.homogeneous:
+        raise ConfigError("water", "the particle models (and compare, sweep) fly in a constant column only: "
+                          "drop water: or set {type: constant}")
+    for name in ("hull_compressibility", "thermal_expansion"):
+        if getattr(vp, name) != 0.0:
+            raise ConfigError(name, "the particle models (and compare, sweep) have a rigid hull: must be 0, "
+                              f"got {getattr(vp, name):g}")
+
+
 def run_particle(scn: Scenario, model: str) -> tuple[np.ndarray, np.ndarray]:
     """Fly a particle model through the scenario; rows every 1/output_rate s, t = 0 included.
 
@@ -107,7 +121,7 @@ def run_particle(scn: Scenario, model: str) -> tuple[np.ndarray, np.ndarray]:
     is the ``setpoint_trim`` of the scheduled (or held) set-point, switched instantly; the
     kinematic particle keeps the initial yaw as its heading, the dynamic one starts
     with the full model's initial inertial velocity. Returns times (M,) and a table
-    (M, 26) with the columns of ``CSV_COLUMNS``. Columns a particle does not have are
+    (M, 27) with the columns of ``CSV_COLUMNS``. Columns a particle does not have are
     filled so: attitude slaved to v_r (see the module doc); p, q, r = 0 (no attitude
     dynamics); r_px, mu, m_b = the set-point, rdot_px = mudot = 0 (no actuators);
     beta = 0; alpha = the trim alpha; energy = 0 (not modelled).
@@ -117,6 +131,7 @@ def run_particle(scn: Scenario, model: str) -> tuple[np.ndarray, np.ndarray]:
     if scn.actuator_mode == "controller":
         raise ConfigError("actuators.mode", "the particle models fly set-points: use hold or schedule, "
                           "not controller")
+    require_paper_ocean(scn)
     params, flow = scn.params, scn.flow
     glides: dict[tuple, Trim] = {}
 
