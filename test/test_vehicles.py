@@ -9,7 +9,7 @@ from glider_control.trim import glide_trim
 from glider_sim.flow import UniformFlow
 from glider_sim.frames import quat_to_euler
 from glider_sim.integrate import Plant, simulate
-from glider_sim.model import DELTA_R, QUAT
+from glider_sim.model import ACTUATORS, DELTA_R, QUAT
 from glider_sim.params import GliderParams, load_params
 from glider_sim.share import share_dir
 
@@ -95,3 +95,34 @@ def test_the_controller_steers_a_slocum_with_its_rudder_wings_level():
     assert np.abs(heading[after_turn] - 90.0).max() < 1.0
     assert np.abs(x[:, MU]).max() < 1e-9 and np.degrees(np.abs(x[:, DELTA_R]).max()) > 5.0
     assert x[:, 2].max() > 145.0 and x[-1, 2] < 1.0
+
+
+def test_the_rudder_force_and_moment_of_M16():
+    """At a steady glide (beta = 0) a rudder angle adds exactly K_FR delta V^2 to the body side force and
+    K_MR_delta delta V^2 to the yaw moment: to port (y < 0) and nose to starboard (z > 0) for delta > 0."""
+    from glider_sim.model import evaluate
+    from glider_sim.flow import FlowSample
+    p = vehicle("slocum_1000m")
+    trim = glide_trim(p, 0.3, math.radians(25.0))
+    x0, x1 = trim.state(), trim.state()
+    x1[DELTA_R] = 0.1
+    still = FlowSample(np.zeros((1, 3)), np.zeros((1, 3)), np.zeros((1, 3, 3)))
+    r0, r1 = (evaluate(x, np.zeros(4), still, p).rhs[0] for x in (x0, x1))
+    V2 = 0.3 ** 2
+    assert r1[1] - r0[1] == pytest.approx(p.vehicle.K_FR * 0.1 * V2, rel=1e-9) and r1[1] < r0[1]
+    assert r1[5] - r0[5] == pytest.approx(p.vehicle.K_MR_delta * 0.1 * V2, rel=1e-9) and r1[5] > r0[5]
+
+
+def test_the_rudder_servo_is_first_order_inside_its_rate_limit():
+    """A 0.02 rad step (its first rate 0.04 rad/s, inside the 0.1 rad/s limit): delta_r(t) = 0.02 (1 - exp(-t /
+    0.5 s)); a 0.4 rad step runs at the rate limit, 0.1 rad/s."""
+    from glider_sim.actuators import RUDDER_TIME_CONSTANT
+    p = vehicle("slocum_1000m")
+    x0 = glide_trim(p, 0.3, math.radians(25.0)).state()
+    for step in (0.02, 0.4):
+        sp = np.append(x0[ACTUATORS[:3]], step)
+        t, xs = simulate(Plant(p, STILL), x0, 2.0, 0.01, lambda _: sp)
+        if step == 0.02:
+            np.testing.assert_allclose(xs[:, DELTA_R], 0.02 * (1.0 - np.exp(-t / RUDDER_TIME_CONSTANT)), atol=1e-9)
+        else:
+            np.testing.assert_allclose(xs[:, DELTA_R], p.actuators.rudder_rate_max * t, atol=1e-12)

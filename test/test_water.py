@@ -51,7 +51,7 @@ def test_profile_pressure_is_the_hydrostatic_integral_of_its_density(column):
         p_int = G * quad(lambda s: column.sample(np.array([[0.0, 0.0, s]]), 0.0)[0, 0],
                          0.0, z, limit=200, points=DEPTHS[DEPTHS < z])[0]
         rho, p, T = column.sample(np.array([[0.0, 0.0, z]]), 0.0)[0]
-        assert abs(p - p_int) < 1.0, f"p({z}) = {p:.2f} Pa, the integral of rho {p_int:.2f} Pa"
+        assert abs(p - p_int) < 1e-3, f"p({z}) = {p:.4f} Pa, the integral of rho {p_int:.4f} Pa"
         rho_ref, p_ref, T_ref = teos10_at(z)
         assert abs(rho - rho_ref) < 2e-3 and abs(p - p_ref) < 20.0 and T == pytest.approx(T_ref)
     assert column.rho[0, 0, 0, -1] - column.rho[0, 0, 0, 0] > 3.0       # really stratified (kg/m^3)
@@ -77,27 +77,33 @@ def test_the_pressure_sensor_reads_the_column():
     assert sensor.pressure([0.0, 0.0, 300.0]) - flat.pressure([0.0, 0.0, 300.0]) > 5e3
 
 
-def neutral_params(compressibility: float, column, z_n: float):
-    """The default vehicle with hull compressibility, ballasted neutral at depth z_n in ``column``
-    (by TEOS-10 computed independently), and the ballast it needs."""
-    p = GliderParams().replace({"hull_compressibility": compressibility})
+def displaced_mass(vp, z: float) -> float:
+    """rho(z) V(p(z), T(z)) (kg) of M14 with TEOS-10 computed independently (teos10_at)."""
+    rho, p_z, T = teos10_at(z)
+    return vp.mbar / vp.rho * rho * np.exp(-vp.hull_compressibility * p_z
+                                           + vp.thermal_expansion * (T - vp.reference_temperature))
+
+
+def neutral_params(compressibility: float, column, z_n: float, expansion: float = 0.0):
+    """The default vehicle with hull compressibility (and thermal expansion about 15 deg C), ballasted neutral
+    at depth z_n in ``column`` (by TEOS-10 computed independently), and the ballast it needs."""
+    p = GliderParams().replace({"hull_compressibility": compressibility, "thermal_expansion": expansion,
+                                "reference_temperature": 15.0})
     vp = p.vehicle
-    rho, p_n, T = teos10_at(z_n)
-    m = vp.mbar / vp.rho * rho * np.exp(-compressibility * p_n)         # M14 with thermal_expansion = 0
-    return p, m - vp.m_rb - vp.m_p
+    return p, displaced_mass(vp, z_n) - vp.m_rb - vp.m_p
 
 
-@pytest.mark.parametrize("compressibility", [6e-10, 0.0])
-def test_E1_neutral_depth(column, compressibility):
-    """E1: released at rest at 160 m, ballasted for 130 m, the glider settles where rho(z) V(p(z)) = m
-    (the root by gsw, independently), to 0.5 m."""
-    p, m_b = neutral_params(compressibility, column, 130.0)
+@pytest.mark.parametrize("compressibility, expansion", [(6e-10, 0.0), (0.0, 0.0), (0.0, 7e-5)])
+def test_E1_neutral_depth(column, compressibility, expansion):
+    """E1: released at rest at 160 m, ballasted for 130 m, the glider settles where rho(z) V(p(z), T(z)) = m
+    (the root by gsw, independently), to 0.5 m: with a compressible hull, a rigid one, and a hull that
+    shrinks in the cold (Seaglider-like expansion 7e-5 1/K)."""
+    p, m_b = neutral_params(compressibility, column, 130.0, expansion)
     vp = p.vehicle
     m = vp.m_rb + vp.m_p + m_b
 
     def excess(z):
-        rho, p_z, _ = teos10_at(z)
-        return vp.mbar / vp.rho * rho * np.exp(-compressibility * p_z) - m
+        return displaced_mass(vp, z) - m
 
     z_root = brentq(excess, 20.0, 390.0, xtol=1e-4)
     x0 = state_of(position=(0.0, 0.0, 160.0), actuators=(0.0, 0.0, m_b))
@@ -226,8 +232,10 @@ def test_E4_netcdf_column_pressure_is_the_hydrostatic_integral(tmp_path):
     node = water.sample(np.array([[xi[i], eta[0], zeta[k]]]), 0.0)[0]
     lat = LAT + np.degrees(xi[i] / 6367489.0)            # near enough: rho moves 4e-6 kg/m^3 per km of latitude
     SA = gsw.SA_from_SP(SP[i, 0, k], node[1] / 1e4, LON, lat)
-    rho_ref = gsw.rho(SA, gsw.CT_from_pt(SA, theta[i, 0, k]), node[1] / 1e4)
-    assert node[0] == pytest.approx(rho_ref, abs=1e-3)
+    CT = gsw.CT_from_pt(SA, theta[i, 0, k])
+    assert node[0] == pytest.approx(gsw.rho(SA, CT, node[1] / 1e4), abs=1e-3)
+    assert node[2] == pytest.approx(gsw.t_from_CT(SA, CT, node[1] / 1e4), abs=1e-6)     # in situ, not potential
+    assert abs(node[2] - theta[i, 0, k]) > 1e-3
     assert water.zeta[0] == 0.0 and water.zeta[-1] == zeta[-1]
 
 
@@ -303,3 +311,32 @@ def test_the_particle_models_refuse_an_ocean_they_do_not_have(extra, key):
     with pytest.raises(ConfigError) as e:
         run_particle(parse_scenario({**doc, **extra}, share_dir() / "config" / "scenarios"), "kinematic_particle")
     assert e.value.field == key
+
+
+@pytest.mark.parametrize("engine", ["pump", "bladder"])
+def test_pump_power_is_the_work_against_the_columns_pressure(column, engine):
+    """Pumping out at 300 m in the stratified column: the pump's electrical power is p |mdot_b| / rho / eta
+    with p the column's pressure there and rho the water's own density for a pump's sea water, the reference
+    density for a bladder's oil (MODEL.md 7c); pumping in is free."""
+    p = GliderParams().replace({"buoyancy_engine": engine})
+    x = state_of(position=(0.0, 0.0, 300.0), actuators=(0.0, 0.0, 1.0))
+    rho, p_300, _ = column.sample(x[None, :3], 0.0)[0]
+    plant = Plant(p, STILL, column)
+    out, into = (plant.terms(0.0, x, [0.0, 0.0, m_b]) for m_b in (0.9, 1.1))      # the servo pumps out, in
+    mdot = p.actuators.mdot_b_max                    # 0.1 kg from the set-point: the rate limit
+    rho_pumped = rho if engine == "pump" else p.vehicle.rho
+    assert out.pump_power[0] == pytest.approx(p_300 * mdot / rho_pumped / p.actuators.pump_efficiency, rel=1e-12)
+    assert into.pump_power[0] == 0.0 and abs(rho - p.vehicle.rho) > 2.0      # and the two densities differ
+
+
+def test_the_ballast_at_r_b_adds_its_moment_and_inertia():
+    """M15, pump: the ballast m_b at r_b = [0.5, 0, 0] adds m_b r_b to the first moment c and -m_b hat(r_b)^2
+    (m_b |r_b|^2 about the y and z axes) to the inertia of M6; a bladder's constant oil m_b0 does."""
+    from glider_sim.model import generalised_mass
+    base = GliderParams()
+    x = state_of(position=(0.0, 0.0, 50.0), actuators=(0.0, 0.0, 1.2))
+    M0, c0 = generalised_mass(x, base)
+    for engine, m_B in (("pump", 1.2), ("bladder", base.vehicle.m_b0)):
+        M, c = generalised_mass(x, base.replace({"r_b": [0.5, 0.0, 0.0], "buoyancy_engine": engine}))
+        np.testing.assert_allclose(c - c0, [0.5 * m_B, 0.0, 0.0], atol=1e-15)
+        np.testing.assert_allclose(np.diag(M - M0)[3:], [0.0, 0.25 * m_B, 0.25 * m_B], atol=1e-14)
