@@ -4,7 +4,7 @@ For machines without ``ros2 bag``. The bag (MCAP by default, sqlite3 on request)
 reads in ``ros2 bag info``/``play``, Foxglove and PlotJuggler. Subscriptions are
 raw (the CDR bytes go to the bag unparsed), with the reliability the publishers
 offer. Default topics: everything under the node's namespace plus ``/clock``
-and ``/diagnostics``, discovered every ``discovery_period`` s, or the explicit
+and ``/diagnostics``, discovered every ``discovery_period`` s (wall: a steady-clock timer), or the explicit
 ``topics`` list. Each message is stamped with the recorder's clock at receipt
 (sim time with ``use_sim_time``), as ``ros2 bag record --use-sim-time`` does.
 Before the first ``/clock`` reaches a sim-time recorder its clock reads 0: such a
@@ -36,6 +36,7 @@ from pathlib import Path
 from typing import Mapping
 
 from rcl_interfaces.msg import ParameterDescriptor
+from rclpy.clock import Clock, ClockType
 from rclpy.event_handler import SubscriptionEventCallbacks
 from rclpy.exceptions import NameValidationException
 from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
@@ -161,7 +162,9 @@ class Recorder(Node):
                 self._record(name, msg_type, qos)
         else:
             self._discover()
-            self._timer = self.create_timer(period, self._discover)
+            # wall time: topics appear on the graph in wall time, and on the events executor a sim-time
+            # timer of a recorder joining a running clock under load was measured never to fire
+            self._timer = self.create_timer(period, self._discover, clock=Clock(clock_type=ClockType.STEADY_TIME))
 
     def _topic_name(self, topic: str) -> str:
         """The full name of one entry of ``topics``; ConfigError if it is not a valid topic name."""

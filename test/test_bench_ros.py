@@ -1,0 +1,35 @@
+"""``python -m glider_sim.apps.bench_ros`` (``make bench-ros``): both executors in one go, side by side, to
+JSON. The figures are printed, not checked (no timed assertion); what is checked is that every graph ran on
+every executor and each figure is a real-time factor."""
+import json
+import subprocess
+import sys
+
+from glider_sim.ros.spin import EXECUTORS
+from ros_helpers import REPO, ros_env
+
+
+def bench(*args) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-m", "glider_sim.apps.bench_ros", *args], env=ros_env(), cwd=REPO,
+                          capture_output=True, text=True, timeout=600)
+
+
+def test_bench_runs_every_executor_side_by_side(tmp_path):
+    out = tmp_path / "bench_ros.json"
+    result = bench("--duration", "2", "--runs", "1", "--json", str(out))
+    assert result.returncode == 0, result.stderr[-3000:]
+    doc = json.loads(out.read_text())
+    assert doc["executors"] == list(EXECUTORS) and doc["duration_s"] == 2.0
+    assert set(doc["graphs"]) == {"with estimator", "without estimator"}
+    for graph in doc["graphs"].values():
+        assert set(graph["real_time_factor"]) == set(EXECUTORS)
+        assert all(factor > 0 for factor in graph["real_time_factor"].values())
+        assert min(graph["speed_up"].values()) == 1.0
+    header = next(line for line in result.stdout.splitlines() if line.startswith("graph"))
+    assert all(kind in header for kind in EXECUTORS), result.stdout
+
+
+def test_bench_refuses_a_bad_option_in_one_line(tmp_path):
+    result = bench("--runs", "0")
+    assert result.returncode == 2 and result.stderr.strip().count("\n") == 0, result.stderr
+    assert "--runs" in result.stderr
