@@ -30,6 +30,8 @@ RHO_RANGE = (900.0, 1100.0)          # kg/m^3, in-situ density of natural waters
 TEMPERATURE_RANGE = (-2.5, 40.0)     # deg C, in situ (sea water freezes near -1.9)
 SALINITY_RANGE = (0.0, 42.0)         # practical salinity (the Red Sea reaches 41)
 MAX_DEPTH = 11000.0                  # m
+PRESSURE_TOLERANCE = 1e-6           # Pa: W1 and W2 solved together to this (5 passes to 1000 m, 8 to 11000 m)
+PASSES = 30                         # at most, of that fixed-point iteration
 DEFAULT_TEMPERATURE = 0.0            # deg C, of a constant column without a vehicle (the default reference_temperature)
 
 
@@ -199,19 +201,22 @@ def teos10_density(zeta: np.ndarray, temperature: np.ndarray, salinity: np.ndarr
     of the (..., nzeta) fields) of temperature (``in-situ``, ``potential`` or ``conservative``, deg C) and
     salinity (``practical``, or ``absolute`` in g/kg) at latitude, longitude (deg, the fields' leading
     shape), by TEOS-10 (gsw) at the pressure that the column itself makes (W1, W2: p and rho solved
-    together; 4 fixed-point passes converge to < 1e-6 Pa)."""
+    together by fixed-point passes until the pressure changes by less than PRESSURE_TOLERANCE)."""
     import gsw
     lat = np.broadcast_to(np.asarray(latitude, dtype=float)[..., None], temperature.shape)
     lon = np.broadcast_to(np.asarray(longitude, dtype=float)[..., None], temperature.shape)
     p = np.broadcast_to(1025.0 * g * zeta, temperature.shape)         # first guess: a 1025 kg/m^3 column
-    for _ in range(4):
+    for _ in range(PASSES):
         p_dbar = p / 1e4
         SA = salinity if salinity_kind == "absolute" else gsw.SA_from_SP(salinity, p_dbar, lon, lat)
         CT = {"in-situ": lambda: gsw.CT_from_t(SA, temperature, p_dbar),
               "potential": lambda: gsw.CT_from_pt(SA, temperature),
               "conservative": lambda: temperature}[temperature_kind]()
         rho = gsw.rho(SA, CT, p_dbar)
-        p = hydrostatic(zeta, rho, g)
+        p_new = hydrostatic(zeta, rho, g)
+        change, p = np.abs(p_new - p).max(), p_new
+        if change < PRESSURE_TOLERANCE:
+            break
     in_situ = temperature if temperature_kind == "in-situ" else gsw.t_from_CT(SA, CT, p / 1e4)
     return rho, in_situ
 
@@ -263,6 +268,8 @@ def netcdf(spec: Mapping[str, Any], base: Path | None, g: float, name: str = "wa
 def gridded(t, xi, eta, zeta, rho, T, g: float, name: str = "water") -> Water:
     """A water table from density (kg/m^3) and temperature (deg C) on axes t, xi, eta, zeta (zeta from 0 m):
     the pressure is their hydrostatic integral down each column (W2)."""
+    if zeta[0] != 0.0:
+        raise ConfigError(f"{name} (depth axis)", f"must start at the surface, 0 m, got {zeta[0]:g} m")
     check_range(f"{name} (in-situ density)", rho, *RHO_RANGE, "kg/m^3")
     p = hydrostatic(zeta, rho, g)
     arrays = [np.ascontiguousarray(a, dtype=float) for a in (t, xi, eta, zeta, rho, p, T)]

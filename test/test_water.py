@@ -1,5 +1,5 @@
 """The water column, the compressible hull and the buoyancy engine's place: checks E1-E3 of MODEL.md
-section 9b, and the pressure sensor in a column (E4, the NetCDF half, is in test_netcdf*.py)."""
+section 9b, and the pressure sensor in a column (the flow half of E4 is in test_oceandata.py)."""
 import gsw
 import numpy as np
 import pytest
@@ -155,8 +155,8 @@ def test_E2_energy_with_stratification_and_compressibility(column, engine, r_b):
 @pytest.mark.parametrize("engine", ["pump", "bladder"])
 def test_E3_buoyancy_engine_moment(engine):
     """E3: neutral, at rest, with the engine at r_b = [0.5, 0, 0] and 0.1 kg more ballast than m_b0: the glider
-    settles at the pitch where the first moment c + (m_b - m_b0) r_b (M15) is along gravity,
-    theta = atan2(-c_x, c_z), the same for a pump's water and a bladder's volume."""
+    settles at the pitch where the first moment c = m_rb r_rb + m_p r_p + m_b r_b is along gravity,
+    theta = atan2(-c_x, c_z): for a pump's water (c of M15) and a bladder's volume (its c_g) alike."""
     base = GliderParams()
     vp = base.vehicle
     m_b = vp.m_b0 + 0.1

@@ -10,7 +10,7 @@
     mbar: 54.0  # displaced mass, kg (about 52.7 l at 1025 kg/m^3; a G2 weighs 52-55 kg in air)
     m_rb: 44.75  # hull mass, kg (mbar - m_p - m_b0: neutral with the pump half full)
     m_p: 9.0  # pitch battery pack, kg
-    m_b0: 0.25  # sea water in the pump at neutral, kg (half of the +-233 cc stroke)
+    m_b0: 0.25  # sea water in the pump at neutral, kg (244 cc: the stroke of +-233 cc about it)
     r_rb: [-0.00307, 0.0, 0.004]  # hull CM from the CB, m: aft of it by m_b0 r_b,x / m_rb, so r_px = 0 is level
     R_p: 0.02               # moving-mass offset from the hull axis, m
     J_rb: [0.3, 0.0, 0.0, 0.0, 6.0, 0.0, 0.0, 0.0, 6.0]     # hull inertia about the CB, kg m^2
