@@ -296,14 +296,18 @@ class Controller:
             self.settled = gamma * leg.level.gamma > 0 and t - self._t_observer >= OBSERVER_WARMUP and \
                 (abs(dx[1]) < SETTLE_PITCH or t - self._t_leg >= FEEDFORWARD_MAX)
             if not self.settled:
-                return self._hold(np.append(ref[_SETPOINT], rudder))
+                return self._hold(self._steered(ref[_SETPOINT], rudder))
         xi = self.integrals[state]
         if not self.saturated[:3].any():                          # anti-windup: conditional integration
             xi += dt * np.array([dx[1], self.observer.depth_rate - leg.level.V * math.sin(leg.level.gamma)])
-        sp = ref[_SETPOINT] - leg.K @ np.concatenate((dx, xi))
-        if self.rudder:                # wings level: the rudder steers, the moving mass does not roll
-            sp[1] = ref[_SETPOINT][1]
-        return self._hold(np.append(sp, rudder))
+        return self._hold(self._steered(ref[_SETPOINT] - leg.K @ np.concatenate((dx, xi)), rudder))
+
+    def _steered(self, sp: np.ndarray, rudder: float) -> np.ndarray:
+        """[r_px, mu, m_b] and the rudder: on a vehicle with one, wings level (the rudder steers, mu = 0)."""
+        sp = np.append(sp, rudder)
+        if self.rudder:
+            sp[1] = 0.0
+        return sp
 
     def _hold(self, sp: np.ndarray) -> np.ndarray:
         clipped = clamp_setpoint(sp, self.params.actuators, self.params.vehicle)

@@ -93,7 +93,7 @@ def test_the_controller_steers_a_slocum_with_its_rudder_wings_level():
     heading = np.degrees(quat_to_euler(x[:, QUAT])[:, 2])
     after_turn = (t > 300.0) & (x[:, 2] > 10.0)
     assert np.abs(heading[after_turn] - 90.0).max() < 1.0
-    assert np.abs(x[:, MU]).max() < 1e-9 and np.degrees(np.abs(x[:, DELTA_R]).max()) > 5.0
+    assert np.all(x[:, MU] == 0.0) and np.degrees(np.abs(x[:, DELTA_R]).max()) > 5.0
     assert x[:, 2].max() > 145.0 and x[-1, 2] < 1.0
 
 

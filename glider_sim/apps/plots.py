@@ -3,8 +3,8 @@
 Reads the bag with ``rosbags`` (no ROS needed) and writes PNGs with matplotlib's
 Agg canvas: ``depth.png`` (saw-tooth, mission phases shaded), ``attitude.png``
 (pitch, roll, heading), ``glide.png`` (flow-relative glide path angle and speed),
-``actuators.png`` (positions and set-points), ``track.png`` (plan view with the
-current along the track and the GPS fixes), ``energy.png``, and, when the bag
+``actuators.png`` (positions and set-points; the rudder on a vehicle that uses it),
+``track.png`` (plan view with the current along the track and the GPS fixes), ``energy.png``, and, when the bag
 holds the estimator's ``flow_gradient``, ``flow_gradient.png`` (estimate and its
 2-sigma band against the truth). Everything is converted back to the model's
 NED/FRD with ``glider_sim.frames`` and shown in pilot terms: depth down,
@@ -182,14 +182,17 @@ def plot_glide(tr, cur, out: Path) -> Path:
 
 
 def plot_actuators(data, out: Path) -> Path:
-    fig = Figure(figsize=(10, 7), layout="constrained")
-    axes = fig.subplots(3, 1, sharex=True)
     scales = {"moving_mass_position": (1e3, "moving mass position (mm)"),
               "moving_mass_roll": (DEG, "moving mass roll (deg)"),
-              "ballast_mass": (1e3, "ballast (g, from neutral)")}
+              "ballast_mass": (1e3, "ballast (g, from neutral)"),
+              "rudder_angle": (DEG, "rudder (deg)")}
     t, pos = joints(data["actuator_states"])
     cmd = joints(data["actuator_cmd"]) if data.get("actuator_cmd") else None
-    for ax, name in zip(axes, JOINT_NAMES):
+    # the rudder's panel on a vehicle that has one (it moved); the other three always
+    names = [n for n in JOINT_NAMES if n != "rudder_angle" or np.nanmax(np.abs(pos[n]), initial=0.0) > 0.0]
+    fig = Figure(figsize=(10, 2.3 * len(names) + 0.1), layout="constrained")
+    axes = fig.subplots(len(names), 1, sharex=True)
+    for ax, name in zip(axes, names):
         scale, label = scales[name]
         ax.plot(_minutes(t), pos[name] * scale, lw=1.4, label="measured")
         if cmd is not None:
