@@ -6,6 +6,7 @@ uses its own namespace, so that nodes of one test never see another's.
 """
 from __future__ import annotations
 
+import atexit
 import math
 import os
 import signal
@@ -30,11 +31,27 @@ def ros_env() -> dict[str, str]:
     return env
 
 
+_STARTED: list[subprocess.Popen] = []
+
+
+@atexit.register
+def _kill_leftovers() -> None:
+    """Kill every node process a test started and did not stop (a failed assertion skips its stop): none
+    outlives the run to haunt the next one on the same domain."""
+    for process in _STARTED:
+        if process.poll() is None:
+            process.kill()
+            process.wait()
+
+
 def start(module: str, *args: str, log: Path | None = None) -> subprocess.Popen:
-    """``python -m module args...`` in the background, output to ``log`` (or discarded)."""
+    """``python -m module args...`` in the background, output to ``log`` (or discarded); killed at the end
+    of the run if still running."""
     out = open(log, "w") if log else subprocess.DEVNULL
-    return subprocess.Popen([sys.executable, "-m", module, *args], env=ros_env(), cwd=REPO,
-                            stdout=out, stderr=subprocess.STDOUT)
+    process = subprocess.Popen([sys.executable, "-m", module, *args], env=ros_env(), cwd=REPO,
+                               stdout=out, stderr=subprocess.STDOUT)
+    _STARTED.append(process)
+    return process
 
 
 def stop(process: subprocess.Popen, sig: int = signal.SIGINT, timeout: float = 20.0) -> int:
