@@ -267,10 +267,11 @@ class Identified:
 
 
 def _std(J: np.ndarray, r: np.ndarray, scales: np.ndarray, n_eff: float) -> np.ndarray:
-    """Standard errors of the parameters (in their units) from the Jacobian J (in scaled units) and the
-    residuals r: s^2 (J^T J)^-1 with s^2 = sum r^2 / (n_eff - p), pseudo-inverted (an undetermined
-    direction gives a huge std, not an error)."""
-    s2 = float(r @ r) / max(n_eff - J.shape[1], 1.0) * (r.size / n_eff)
+    """Standard errors of the parameters (in their units) from the Jacobian J (in scaled units) and the n
+    residuals r of which n_eff are independent: (n / n_eff) s^2 (J^T J)^-1 with the residual variance
+    s^2 = sum r^2 / (n - p n / n_eff), i.e. sum r^2 / (n_eff - p) (J^T J)^-1, pseudo-inverted (an
+    undetermined direction gives a huge std, not an error)."""
+    s2 = float(r @ r) / max(n_eff - J.shape[1], 1.0)
     cov = np.linalg.pinv(J.T @ J, rcond=1e-15) * s2
     return np.sqrt(np.maximum(np.diag(cov), 0.0)) * scales
 
@@ -309,7 +310,7 @@ def identify(record: FlightRecord, base: GliderParams, names: list[str], fit: np
     probe_cols = []
     for name, step in PROBES.items():
         shifted = with_parameters(params, {name: get_parameter(params, name) + step})
-        probe_cols.append((residuals(record, shifted, water, keep) - sol.fun) / 1.0)
+        probe_cols.append(residuals(record, shifted, water, keep) - sol.fun)    # one step: one scaled unit
     J_all = np.column_stack([sol.jac] + probe_cols)
     std_all = _std(J_all, sol.fun, np.r_[scales, list(PROBES.values())], n_eff)
     probes = {name: {"value": get_parameter(params, name), "std_if_fitted": float(s)}

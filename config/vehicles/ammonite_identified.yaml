@@ -1,5 +1,5 @@
 # Identified by glider-sim identify on ammonite-2008-028-01-000.mbd, fit on legs [:] of the 2 dive and climb legs (dive 0, climb 1), from slocum_1000m.yaml (its comments kept below).
-# Not determined by this data: battery_offset, K_M, K_L, K_D.
+# Not determined by this data: K_L, K_D.
 # Slocum 1000 m (deep; oil bladder in the nose).
 # From published figures where there are some (sources in docs/vehicles.md); the hydrodynamic coefficients are
 # the default vehicle's (representative, not identified) except where noted. ROS 2 parameter-file form:
@@ -9,7 +9,7 @@
 /**:
   ros__parameters:
     # --- masses and geometry
-    mbar: 54.837610077054094  # identified: 54.8376 +- 0.013 (glider-sim identify)
+    mbar: 54.837606455645584  # identified: 54.8376 +- 0.0034 (glider-sim identify)
     m_rb: 45.5  # hull mass, kg (mbar - m_p - m_b0)
     m_p: 9.0  # pitch battery pack, kg
     m_b0: 0.5  # oil of the buoyancy engine, kg (constant: a bladder moves volume, not mass)
@@ -21,13 +21,13 @@
     J_f: [0.5, 0.0, 0.0, 0.0, 5.0, 0.0, 0.0, 0.0, 5.0]      # kg m^2
     C_f: [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]      # kg m
     # --- hydrodynamic coefficients (M11, M12): N/(m/s)^2 and N m/(m/s)^2, per rad or per rad/s
-    K_D0: 5.4846409657211765  # identified: 5.48464 +- 0.17 (glider-sim identify)
+    K_D0: 5.484669437174585  # identified: 5.48467 +- 0.044 (glider-sim identify)
     K_D: 55.0
     K_L0: 0.0
     K_L: 260.0
     K_beta: -60.0
     K_M0: 0.0
-    K_M: -40.95062650542002  # identified: -40.9506 +- 70 (glider-sim identify)
+    K_M: -41.56669668031441  # identified: -41.5667 +- 18 (glider-sim identify)
     K_q: -60.0
     K_MY: 90.0
     K_r: -60.0
@@ -39,10 +39,10 @@
     rho: 1025.0             # water density, kg/m^3
     g: 9.81                 # m/s^2
     # --- water column, hull and buoyancy engine (MODEL.md M14, M15)
-    hull_compressibility: 6.127765095004914e-10  # identified: 6.12777e-10 +- 6.9e-11 (glider-sim identify)
+    hull_compressibility: 6.127254114175979e-10  # identified: 6.12725e-10 +- 1.8e-11 (glider-sim identify)
     thermal_expansion: 0.0      # 1/K (aluminium Slocum hull: taken as 0, not identified)
     reference_temperature: 0.0  # deg C
-    r_b: [0.7032947977578567, 0.0, 0.0]  # identified: 0.703295 +- 0.26 (glider-sim identify)
+    r_b: [0.7009656623809906, 0.0, 0.0]  # identified: 0.700966 +- 0.068 (glider-sim identify)
     buoyancy_engine: bladder       # oil pumped into an external bladder: a volume at r_b
     # --- rudder (M16): estimates from the fin geometry (about 0.01 m^2 at 0.9 m behind the CB, lift slope
     # ~2 per rad), not a published identification
@@ -81,6 +81,6 @@
     gps_rate: 1.0           # Hz
     gps_max_depth: 0.5      # m
     p_atm: 101325.0         # Pa
-    battery_scale: 1.185160002784467  # identified: 1.18516 +- 0.16 (glider-sim identify)
-    battery_offset: -0.008967180636036506  # identified: -0.00896718 +- 0.016 (glider-sim identify)
-    battery_pressure_trim: -7.823441514395856e-10  # identified: -7.82344e-10 +- 1.6e-10 (glider-sim identify)
+    battery_scale: 1.1850657207829514  # identified: 1.18507 +- 0.041 (glider-sim identify)
+    battery_offset: -0.008829776204180583  # identified: -0.00882978 +- 0.004 (glider-sim identify)
+    battery_pressure_trim: -7.833803224955758e-10  # identified: -7.8338e-10 +- 4.2e-11 (glider-sim identify)

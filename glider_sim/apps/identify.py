@@ -1,17 +1,18 @@
 """``glider-sim identify LOG... [--cache-dir DIR] [--vehicle BASE] [--fit LEGS] --out V.yaml [--report DIR]``.
 
 Least squares (glider_sim.flightmodel.identify) of the replay's w (against the log's 60 s running mean)
-and pitch on the fitted samples, for the parameters such data determines (``--parameters``, default
-all of flightmodel.FITTABLE: drag K_D0, displaced mass mbar, hull_compressibility, the buoyancy
-engine's arm r_b_x, the battery mapping's scale, offset and pressure trim (M17), the pitch moment K_M).
-The residual function is the full model's replay itself (RK4, 0.5 s steps), not a reduced model, so
-the reported numbers are the full model's. Each parameter is printed with its standard error (from the
-Jacobian, one independent sample per 60 s window); a parameter whose standard error exceeds its value,
-and the lift K_L and the alpha^2 drag K_D (which w and pitch alone do not pin down: they set the
-lift/drag split, the horizontal speed) are reported as not determined. A result whose trim at +-25 deg
-(0.3 m/s, or the nearest speed within the travel) is not open-loop stable is refused (one line, exit 1) and nothing is written. ``--fit``: a
-Python slice over the dive and climb legs in time order (``0:6``, default all) or ``deep`` / ``shallow``
-(below / above half the maximum depth); the other samples are evaluated out of sample.
+and pitch on the fitted samples, with a weak depth term, for the parameters such data determines
+(``--parameters``, default all of flightmodel.FITTABLE: drag K_D0, displaced mass mbar,
+hull_compressibility, the buoyancy engine's arm r_b_x, the battery mapping's scale, offset and pressure
+trim (M17), the pitch moment K_M). The residual function is the full model's replay itself (RK4, 0.5 s
+steps), not a reduced model, so the reported numbers are the full model's. Each parameter is printed
+with its standard error (from the Jacobian, one independent sample per 60 s window); a parameter whose
+standard error exceeds its value, and the lift K_L and the alpha^2 drag K_D had they been fitted (w and
+pitch alone do not pin them down: they set the lift/drag split, the horizontal speed) are reported as
+not determined. A result whose trim at +-25 deg (0.3 m/s, or the nearest speed within the travel) is not
+open-loop stable is refused (one line, exit 1) and nothing is written. ``--fit``: a Python slice over
+the dive and climb legs in time order (``0:6``, default all) or ``deep`` / ``shallow`` (below / above
+half the maximum depth); the other samples are evaluated out of sample.
 Output: a vehicle file in the form of config/vehicles/*.yaml (the base file with the fitted values put
 in, each commented with its standard error), and with ``--report DIR`` ``DIR/summary.json``:
 ``{"parameters": {NAME: {"value", "std"}}, "fit": S, "evaluate": S, "not_determined": {...}}`` with S the

@@ -93,10 +93,21 @@ def figures(rep: flightmodel.Replay, out: Path) -> list[Path]:
     record, o = rep.record, flightmodel.replay_outputs(rep)
     return [_figure(record, out / "depth.png", "depth (m)", record.depth, o["depth"], invert=True),
             _figure(record, out / "pitch.png", "pitch (deg, nose up)", record.pitch * DEG, o["pitch"] * DEG),
-            _figure(record, out / "w.png", "w (cm/s, up; log: 60 s mean)",
+            _figure(record, out / "w.png", "w (cm/s, up; 60 s running means)",
                     flightscore.measured_w(record)[1] * 100, o["w"] * 100),
-            _figure(record, out / "heading.png", "heading (deg from north)", np.unwrap(record.heading) * DEG,
-                    np.unwrap(np.nan_to_num(o["heading"])) * DEG)]
+            _figure(record, out / "heading.png", "heading (deg from north, unwrapped)",
+                    np.unwrap(record.heading) * DEG, _unwrapped_like(o["heading"], np.unwrap(record.heading)) * DEG)]
+
+
+def _unwrapped_like(heading: np.ndarray, reference: np.ndarray) -> np.ndarray:
+    """The model's heading (rad, NaN outside the replay) unwrapped, by whole turns onto the unwrapped log's
+    ``reference`` at the replay's first sample."""
+    out = np.full(heading.shape, np.nan)
+    ok = np.flatnonzero(np.isfinite(heading))
+    if ok.size:
+        out[ok] = np.unwrap(heading[ok])
+        out[ok] += 2 * np.pi * np.round((reference[ok[0]] - out[ok[0]]) / (2 * np.pi))
+    return out
 
 
 def write(rep: flightmodel.Replay, out: Path) -> dict:
