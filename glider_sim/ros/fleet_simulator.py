@@ -108,7 +108,12 @@ class FleetSimulator(Node):
 
     def tick(self) -> None:
         """A step of every vehicle (free-running: once every vehicle's followers have caught up)."""
-        if self.real_time_factor == 0.0 and any(v.free_running_held(self.now()) for v in self.vehicles):
+        held = [v for v in self.vehicles if v.free_running_held()] if self.real_time_factor == 0.0 else []
+        if held:
+            if self._timer is not None and all(v.followers.all_subscribed for v in held):
+                self._timer.cancel()              # no spinning on the spot: the next report wakes it
+                for vehicle in self.vehicles:
+                    vehicle.followers.wake = self._timer.reset
             return
         self.advance()
         self.publish_clock()

@@ -54,7 +54,6 @@ TOPICS = {"imu": Imu, "pressure": FluidPressure, "actuator_states": JointState, 
           "battery": BatteryState, "ground_truth/odom": Odometry, "ground_truth/current": TwistStamped,
           "ground_truth/flow_gradient": Float64MultiArray}
 WARN_EVERY = 5.0   # s (wall) between two warnings about actuator_cmd
-LAG_MESSAGES = 5       # messages of the fastest topic a free-running follower may be behind (of keep-last 10)
 MAX_CATCH_UP = 1000    # steps a follower of another /clock takes at one beat to catch up with it
 CLOCK_DISCOVERY = 4.0   # s (wall) a stand-alone simulator looks for another /clock publisher: DDS discovery
 #                         on this host takes 0.1 s or, often, 2.2 to 2.7 s (Fast DDS, measured)
@@ -130,10 +129,10 @@ class Simulator(Node):
         self.create_subscription(JointState, "actuator_cmd", self._on_actuator_cmd, RELIABLE)
         wait_for = self.declare_parameter("wait_for", [""], ParameterDescriptor(
             description="nodes (names in this namespace, or full names) that report on 'handled'; at "
-                        "real_time_factor 0 the steps wait for them (docs/ros.md, free-running)",
+                        "real_time_factor 0 each step waits until they have handled all sent so far "
+                        "(docs/ros.md, free-running)",
             read_only=True)).value
-        self.followers = Followers(self, [n for n in wait_for if n], "imu",
-                                   lag=LAG_MESSAGES * self.config.dt * min(self.config.every.values()))
+        self.followers = Followers(self, [n for n in wait_for if n], "imu")
         self.create_service(Trigger, "~/reset", self._on_reset)
         self.create_service(SetBool, "~/pause", self._on_pause)
         self.add_on_set_parameters_callback(self._check_parameters)
@@ -204,17 +203,20 @@ class Simulator(Node):
     def running(self) -> bool:
         return not self.paused and self.failure is None
 
-    def free_running_held(self, t: float) -> bool:
-        """At real_time_factor 0, whether a follower has not yet handled what is stamped t - lag."""
-        return self.config.real_time_factor == 0.0 and not self.followers.caught_up(t)
+    def free_running_held(self) -> bool:
+        """At real_time_factor 0, whether a follower has not yet handled all this simulator has sent."""
+        return self.config.real_time_factor == 0.0 and not self.followers.caught_up()
 
     def tick(self) -> None:
         """One beat of the timer: a physics step when running (free-running: once the followers have
         caught up), then whatever is due."""
         if self.running:
-            if not self.follows_clock and self.free_running_held(self.now()):
-                self.get_logger().info(f"free-running: waiting for {', '.join(self.followers.waiting_for(self.now()))}",
+            if not self.follows_clock and self.free_running_held():
+                self.get_logger().info(f"free-running: waiting for {', '.join(self.followers.waiting_for())}",
                                        throttle_duration_sec=WARN_EVERY)
+                if self.followers.all_subscribed and self._timer is not None:
+                    self._timer.cancel()          # no spinning on the spot: the next report wakes it
+                    self.followers.wake = self._timer.reset
                 return
             self.advance()
         self.publish()
@@ -292,25 +294,30 @@ class Simulator(Node):
         m, terms, fs = sample
         sensors = sim.sensors
         if due["imu"]:
-            self._pub["imu"].publish(rc.imu_msg(t, m.q, m.omega, m.specific_force, sensors.imu_covariances(),
+            self._send("imu", rc.imu_msg(t, m.q, m.omega, m.specific_force, sensors.imu_covariances(),
                                                 c.convention))
         if due["pressure"]:
-            self._pub["pressure"].publish(rc.pressure_msg(t, m.pressure, sensors.pressure_variance(), c.convention))
+            self._send("pressure", rc.pressure_msg(t, m.pressure, sensors.pressure_variance(), c.convention))
         if due["actuator_states"]:
             effort = [terms.u_px[0], terms.u_mu[0], terms.pump_power[0]]
-            self._pub["actuator_states"].publish(rc.actuator_state_msg(
+            self._send("actuator_states", rc.actuator_state_msg(
                 t, m.actuators, m.actuator_rates, effort, m_b0, c.convention))
         if due["gps"] and m.gps is not None:
             lat, lon = geodetic_from_local(*m.gps, *c.gps_origin)
-            self._pub["gps"].publish(rc.navsat_msg(t, lat, lon, sensors.gps_variance(), c.convention))
+            self._send("gps", rc.navsat_msg(t, lat, lon, sensors.gps_variance(), c.convention))
         if due["battery"]:
-            self._pub["battery"].publish(rc.battery_msg(t, x[ENERGY], terms.power[0], *c.battery, c.convention))
+            self._send("battery", rc.battery_msg(t, x[ENERGY], terms.power[0], *c.battery, c.convention))
         if due["ground_truth"]:
-            self._pub["ground_truth/odom"].publish(rc.odometry_msg(t, x, c.convention))
-            self._pub["ground_truth/current"].publish(rc.current_msg(t, fs.V[0], fs.G[0], c.convention))
-            self._pub["ground_truth/flow_gradient"].publish(rc.gradient_msg(fs.G[0], c.convention))
+            self._send("ground_truth/odom", rc.odometry_msg(t, x, c.convention))
+            self._send("ground_truth/current", rc.current_msg(t, fs.V[0], fs.G[0], c.convention))
+            self._send("ground_truth/flow_gradient", rc.gradient_msg(fs.G[0], c.convention))
         if due["diagnostics"]:
             self._publish_diagnostics()
+
+    def _send(self, topic: str, msg) -> None:
+        """Publish on ``topic`` (a TOPICS key), noting it for the followers a free-running step waits for."""
+        self._pub[topic].publish(msg)
+        self.followers.sent(self._pub[topic].topic_name, msg)
 
     def _sample(self, due: dict):
         """(measurement, model terms, flow sample), each only if a topic due needs it; None unless all finite."""

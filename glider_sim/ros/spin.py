@@ -6,9 +6,13 @@ form, a ``-p`` value that is a mapping), a parameter of the wrong type (``-p cyc
 integer) and a value the node's checks refuse (``ConfigError``). A numerical failure while the node
 is built (``NumericalError``) is one line and exit code 1.
 
-Every node spins on the fastest executor the installed rclpy offers (``make_executor``): the
-``EventsExecutor`` of ``rclpy.experimental`` where present (Jazzy), the ``SingleThreadedExecutor``
-otherwise; both run one callback at a time in the spinning thread.
+``make_executor`` gives the fastest executor the installed rclpy offers: the ``EventsExecutor`` of
+``rclpy.experimental`` where present (Jazzy), the ``SingleThreadedExecutor`` otherwise; both run one
+callback at a time in the spinning thread. ``bringup`` runs on it. A node on its own spins on
+``NODE_EXECUTOR``, the SingleThreadedExecutor: on the EventsExecutor the sim-time timers of a node that
+joins a running /clock on a busy machine were measured never to fire (a controller sent no command,
+a recorder never looked for topics), which the SingleThreadedExecutor does not do (docs/ros.md,
+"Executors").
 """
 from __future__ import annotations
 
@@ -61,6 +65,7 @@ _KINDS = {"BOOL": "true or false", "INTEGER": "an integer", "DOUBLE": "a number"
 # built and waited on in Python for every callback)
 EXECUTORS = ("events", "wait") if EventsExecutor is not None else ("wait",)
 FASTEST = EXECUTORS[0]
+NODE_EXECUTOR = "wait"        # what a node on its own spins on (module doc)
 
 
 def make_executor(kind: str = FASTEST) -> Executor:
@@ -71,12 +76,12 @@ def make_executor(kind: str = FASTEST) -> Executor:
 
 
 def spin_until_signal(node: Node) -> None:
-    """Spin ``node`` (and a fleet's ``vehicles``, nodes it steps) on the fastest executor until SIGINT or
+    """Spin ``node`` (and a fleet's ``vehicles``, nodes it steps) on NODE_EXECUTOR until SIGINT or
     SIGTERM. The signal only sets a flag, so the loop ends between two callbacks: no exception lands in
     the middle of one (of a bag write, say)."""
     stop = []
     previous = {sig: signal.signal(sig, lambda *_: stop.append(True)) for sig in (signal.SIGINT, signal.SIGTERM)}
-    executor = make_executor()
+    executor = make_executor(NODE_EXECUTOR)
     nodes = [node, *getattr(node, "vehicles", ())]
     for n in nodes:
         executor.add_node(n)
@@ -91,27 +96,29 @@ def spin_until_signal(node: Node) -> None:
 
 
 def report_handled(node: Node) -> None:
-    """Publish on ``handled`` (std_msgs/Header, in the node's namespace; frame_id the node's full name) the
-    latest header stamp of the messages ``node`` has handled, once per new stamp, after the callback ran:
+    """After each callback of a message with a header, publish on ``handled`` (std_msgs/Header, in the
+    node's namespace) its stamp, ``frame_id`` the node's full name and the topic (``handled_report``):
     what a free-running simulator (``real_time_factor`` 0, ``wait_for``) waits for (docs/ros.md)."""
     pub = node.create_publisher(Header, HANDLED, RELIABLE)
     name = node.get_fully_qualified_name()
-    latest = [-1]
 
-    def reporting(callback):
+    def reporting(callback, topic):
         def run(msg):
             callback(msg)
-            stamp = getattr(msg, "header", None)
-            if stamp is not None:
-                ns = stamp.stamp.sec * 1_000_000_000 + stamp.stamp.nanosec
-                if ns > latest[0]:
-                    latest[0] = ns
-                    pub.publish(Header(stamp=stamp.stamp, frame_id=name))
+            header = getattr(msg, "header", None)
+            if header is not None:
+                pub.publish(Header(stamp=header.stamp, frame_id=f"{name} {topic}"))
         return run
 
     for sub in node.subscriptions:
         if sub.topic_name != "/clock" and not sub.raw:
-            sub.callback = reporting(sub.callback)
+            sub.callback = reporting(sub.callback, sub.topic_name)
+
+
+def handled_report(msg: Header) -> tuple[str, str]:
+    """(node, topic) of a report of ``report_handled``."""
+    node, _, topic = msg.frame_id.partition(" ")
+    return node, topic
 
 
 def _override(node: Node, name: str):
