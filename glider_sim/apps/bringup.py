@@ -185,11 +185,15 @@ class LockStep:
         raise RuntimeError(f"lock-step: the nodes still had work after {MAX_ROUNDS} rounds at t = {t} s")
 
     def close(self) -> None:
-        """Give the nodes back their event handlers and destroy them."""
+        """Give the nodes back their event handlers, shut the executor down and destroy the nodes (the
+        events executor holds its nodes' handles until it is shut down: a node destroyed before would
+        live on, its /clock publisher seen by every later simulator of the process's graph)."""
         for node, handlers in self._set_aside.items():
             self.executor.remove_node(node)
             for handler in handlers:
                 node.add_waitable(handler)
+        self.executor.shutdown()
+        for node in self._set_aside:
             node.destroy_node()
 
     def _spin_round(self, nodes: list[Node]) -> set[Node]:
