@@ -173,11 +173,8 @@ class _Input:
 
 def _actuators(a) -> np.ndarray | None:
     """Finite actuator read-outs [r_px, mu, m_b, delta_r] (or their rates) from 4 values, or 3 (no rudder: 0)."""
-    v = _vector(a, 4)
-    if v is None:
-        v = _vector(a, 3)
-        v = None if v is None else np.append(v, 0.0)
-    return v
+    v = _vector(a, np.size(a) if np.size(a) in (3, 4) else 4)
+    return v if v is None or v.size == 4 else np.append(v, 0.0)
 
 
 def _vector(a, n: int) -> np.ndarray | None:

@@ -88,7 +88,8 @@ class Plant:
         """
         sp = setpoints(setpoint)
         w = self.water
-        w.require_inside(x.reshape(-1, x.shape[-1])[:, POS], t, t + n * dt)
+        if not w.homogeneous:
+            w.require_inside(x.reshape(-1, x.shape[-1])[:, POS], t, t + n * dt)
         why = np.zeros(1, dtype=np.int64)
         stages = [self.flow.affine(t + 0.5 * j * dt) for j in range(2 * n + 1)]
         if all(a is not None for a in stages):

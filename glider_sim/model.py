@@ -423,13 +423,16 @@ def water_at_vehicle(water: Water, x: np.ndarray, p: GliderParams, t) -> np.ndar
     x (N,20) in the water column at time t (s; or N times, one per state): what the kernel takes (M14, M15).
     The engine's point X + R r_b matters only for a bladder in a column that is not constant."""
     X = x[:, POS]
+    out = np.empty((len(x), 4))
+    if water.homogeneous:                       # the common case, without the table's machinery
+        rho = water.rho[0, 0, 0, 0]
+        out[:, 0], out[:, 1], out[:, 2], out[:, 3] = rho, rho * water.g * X[:, 2], water.T[0, 0, 0, 0], rho
+        return out
     times = np.broadcast_to(np.asarray(t, dtype=float), (len(x),))
     if water.t.size == 1 or np.all(times == times[0]):
-        W = water.sample(X, float(times[0]))
+        out[:, :3] = water.sample(X, float(times[0]))
     else:                                       # rows of a trajectory in a time-varying column
-        W = np.vstack([water.sample(X[i:i + 1], ti) for i, ti in enumerate(times)])
-    out = np.empty((len(x), 4))
-    out[:, :3] = W
+        out[:, :3] = np.vstack([water.sample(X[i:i + 1], ti) for i, ti in enumerate(times)])
     vp = p.vehicle
     if vp.buoyancy_engine == "bladder" and not water.homogeneous and np.any(vp.r_b):
         X_b = np.empty((len(x), 3))
@@ -437,7 +440,7 @@ def water_at_vehicle(water: Water, x: np.ndarray, p: GliderParams, t) -> np.ndar
             engine_point(x[i], vp.r_b, X_b[i])
         out[:, 3] = [water.sample(X_b[i:i + 1], ti)[0, 0] for i, ti in enumerate(times)]
     else:
-        out[:, 3] = W[:, 0]
+        out[:, 3] = out[:, 0]
     return out
 
 

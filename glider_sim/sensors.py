@@ -75,7 +75,11 @@ class SensorSuite:
         s = self.sensors
         X = np.array(X_true, dtype=float)
         X[..., 2] += s.depth_bias + self._noise(self._rng_pressure, s.depth_noise, X.shape[:-1])
-        p = s.p_atm + self.water.sample(X.reshape(-1, 3), t)[:, 1]
+        w = self.water
+        if w.homogeneous:                      # p_atm + rho g zeta', without the table's machinery
+            p = s.p_atm + w.rho[0, 0, 0, 0] * w.g * X[..., 2]
+            return float(p) if X.ndim == 1 else p
+        p = s.p_atm + w.sample(X.reshape(-1, 3), t)[:, 1]
         return float(p[0]) if X.ndim == 1 else p
 
     def depth_from_pressure(self, p, t: float = 0.0):
