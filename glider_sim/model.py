@@ -428,9 +428,9 @@ def water_at_vehicle(water: Water, x: np.ndarray, p: GliderParams, t) -> np.ndar
         rho = water.rho[0, 0, 0, 0]
         out[:, 0], out[:, 1], out[:, 2], out[:, 3] = rho, rho * water.g * X[:, 2], water.T[0, 0, 0, 0], rho
         return out
-    times = np.broadcast_to(np.asarray(t, dtype=float), (len(x),))
+    times = np.full(len(x), float(t)) if np.ndim(t) == 0 else np.asarray(t, dtype=float)
     if water.t.size == 1 or np.all(times == times[0]):
-        out[:, :3] = water.sample(X, float(times[0]))
+        out[:, :3] = water.sample(X, times[0])
     else:                                       # rows of a trajectory in a time-varying column
         out[:, :3] = np.vstack([water.sample(X[i:i + 1], ti) for i, ti in enumerate(times)])
     vp = p.vehicle

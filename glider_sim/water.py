@@ -76,19 +76,10 @@ class Water:
         p_gauge = np.asarray(p_gauge, dtype=float)
         if self.homogeneous:
             return p_gauge / (self.rho[0, 0, 0, 0] * self.g)
-        nodes = self.sample(np.column_stack([np.full(self.zeta.size, north), np.full(self.zeta.size, east),
-                                             self.zeta]), t)
-        rho_k, p_k = nodes[:, 0], nodes[:, 1]
-        k = np.clip(np.searchsorted(p_k, p_gauge, side="right") - 1, 0, self.zeta.size - 2)
-        z_k, drho = self.zeta[k], (rho_k[k + 1] - rho_k[k]) / (self.zeta[k + 1] - self.zeta[k])
-        # p - p_k = g (s rho_k + drho s^2 / 2), s = zeta - z_k; beyond the ends rho is constant (drho = 0)
-        above, below = p_gauge < p_k[0], p_gauge > p_k[-1]
-        drho = np.where(above | below, 0.0, drho)
-        rho0 = np.where(below, rho_k[-1], rho_k[k])
-        z0 = np.where(below, self.zeta[-1], z_k)
-        dp = (p_gauge - np.where(below, p_k[-1], p_k[k])) / self.g
-        disc = np.sqrt(np.maximum(rho0 * rho0 + 2.0 * drho * dp, 0.0))
-        return z0 + 2.0 * dp / (rho0 + disc)       # the stable form of (-rho0 + disc) / drho
+        out = np.empty(p_gauge.size)
+        _depth_batch(self.t, self.xi, self.eta, self.zeta, self.rho, self.p, self.g, float(t), float(north),
+                     float(east), p_gauge.reshape(-1), out)
+        return out.reshape(p_gauge.shape) if p_gauge.ndim else out[0]
 
     def extent(self) -> str:
         """The table's extent in words: its deepest level, and its horizontal and time ranges where it has them."""
@@ -148,17 +139,21 @@ def water_at(t_ax, xi_ax, eta_ax, zeta_ax, rho, p, T, g, t, X, out):
         k = np.searchsorted(zeta_ax, z, side="right") - 1
         k1 = k + 1
     r0 = r1 = p0 = T0 = T1 = 0.0
-    for c in range(8):                                     # the corners in (t, xi, eta) of the two levels
-        ot, ox, oe = c & 1, (c >> 1) & 1, (c >> 2) & 1
-        w = (st if ot else 1.0 - st) * (sx if ox else 1.0 - sx) * (se if oe else 1.0 - se)
-        if w == 0.0:
-            continue
-        a, b, d = min(it + ot, t_ax.shape[0] - 1), min(ix + ox, xi_ax.shape[0] - 1), min(ie + oe, eta_ax.shape[0] - 1)
-        r0 += w * rho[a, b, d, k]
-        r1 += w * rho[a, b, d, k1]
-        p0 += w * p[a, b, d, k]
-        T0 += w * T[a, b, d, k]
-        T1 += w * T[a, b, d, k1]
+    if t_ax.shape[0] == 1 and xi_ax.shape[0] == 1 and eta_ax.shape[0] == 1:     # one steady profile
+        r0, r1, p0, T0, T1 = rho[0, 0, 0, k], rho[0, 0, 0, k1], p[0, 0, 0, k], T[0, 0, 0, k], T[0, 0, 0, k1]
+    else:
+        for c in range(8):                                 # the corners in (t, xi, eta) of the two levels
+            ot, ox, oe = c & 1, (c >> 1) & 1, (c >> 2) & 1
+            w = (st if ot else 1.0 - st) * (sx if ox else 1.0 - sx) * (se if oe else 1.0 - se)
+            if w == 0.0:
+                continue
+            a, b = min(it + ot, t_ax.shape[0] - 1), min(ix + ox, xi_ax.shape[0] - 1)
+            d = min(ie + oe, eta_ax.shape[0] - 1)
+            r0 += w * rho[a, b, d, k]
+            r1 += w * rho[a, b, d, k1]
+            p0 += w * p[a, b, d, k]
+            T0 += w * T[a, b, d, k]
+            T1 += w * T[a, b, d, k1]
     if k == k1:                                            # beyond an end: rho, T constant, p linear
         out[0], out[1], out[2] = r0, p0 + g * (z - zeta_ax[k]) * r0, T0
         return
@@ -166,6 +161,39 @@ def water_at(t_ax, xi_ax, eta_ax, zeta_ax, rho, p, T, g, t, X, out):
     out[0] = r0 + s * (r1 - r0)
     out[1] = p0 + g * (z - zeta_ax[k]) * 0.5 * (r0 + out[0])   # the exact integral of the linear rho (W2)
     out[2] = T0 + s * (T1 - T0)
+
+
+@njit
+def _depth_batch(t_ax, xi_ax, eta_ax, zeta_ax, rho, p, g, t, north, east, p_gauge, out):
+    """out[i]: the depth (m) of gauge pressure p_gauge[i] (Pa) in the column at (north, east), time t (W2
+    inverted: within a level p - p_k = g (s rho_k + drho s^2 / 2), s = zeta - zeta_k, solved in its stable
+    form; beyond the end levels rho is constant)."""
+    it, st = _cell(t_ax, t)
+    ix, sx = _cell(xi_ax, north)
+    ie, se = _cell(eta_ax, east)
+    nz = zeta_ax.shape[0]
+    r_k, p_k = np.zeros(nz), np.zeros(nz)
+    for c in range(8):                                     # the column at (t, north, east), level by level
+        ot, ox, oe = c & 1, (c >> 1) & 1, (c >> 2) & 1
+        w = (st if ot else 1.0 - st) * (sx if ox else 1.0 - sx) * (se if oe else 1.0 - se)
+        if w == 0.0:
+            continue
+        a, b, d = min(it + ot, t_ax.shape[0] - 1), min(ix + ox, xi_ax.shape[0] - 1), min(ie + oe, eta_ax.shape[0] - 1)
+        for k in range(nz):
+            r_k[k] += w * rho[a, b, d, k]
+            p_k[k] += w * p[a, b, d, k]
+    for i in range(p_gauge.shape[0]):
+        q = p_gauge[i]
+        if q <= p_k[0]:
+            out[i] = zeta_ax[0] + (q - p_k[0]) / (g * r_k[0])
+        elif q >= p_k[nz - 1]:
+            out[i] = zeta_ax[nz - 1] + (q - p_k[nz - 1]) / (g * r_k[nz - 1])
+        else:
+            k = np.searchsorted(p_k, q, side="right") - 1
+            drho = (r_k[k + 1] - r_k[k]) / (zeta_ax[k + 1] - zeta_ax[k])
+            dp = (q - p_k[k]) / g
+            disc = np.sqrt(max(r_k[k] * r_k[k] + 2.0 * drho * dp, 0.0))
+            out[i] = zeta_ax[k] + 2.0 * dp / (r_k[k] + disc)
 
 
 @njit
