@@ -10,7 +10,7 @@
   ros__parameters:
     # --- masses and geometry
     mbar: 54.837606455645584  # identified: 54.8376 +- 0.0034 (glider-sim identify)
-    m_rb: 45.5  # hull mass, kg (mbar - m_p - m_b0)
+    m_rb: 45.5  # hull mass, kg (with m_p and m_b0 neutral at the mbar of 55 kg)
     m_p: 9.0  # pitch battery pack, kg
     m_b0: 0.5  # oil of the buoyancy engine, kg (constant: a bladder moves volume, not mass)
     r_rb: [-0.00659, 0.0, 0.004]  # hull CM from the CB, m: aft by m_b0 r_b,x / m_rb, so r_px = 0 is level
