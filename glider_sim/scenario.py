@@ -25,7 +25,7 @@ from .errors import ConfigError, OutsideDomain
 from .checks import as_float, as_seed, as_vector, check_range, read_yaml
 from .params import GliderParams, flight_checks, load_params
 from .share import resolve, share_dir
-from .water import Water, make_water, portable
+from .water import MAX_DEPTH, Water, make_water, portable
 
 ACTUATOR_MODES = ("hold", "schedule", "controller")
 _KEYS = {"vehicle", "vehicle_overrides", "truth_overrides", "flow", "water", "initial", "actuators", "mission",
@@ -41,7 +41,6 @@ STEPS_PER_WALL_S = 2e4             # roughly what the headless loop does on one 
 MAX_ROWS = 10 ** 6                 # output rows of a run
 RATE_RANGE = (1e-6, 1000.0)        # Hz, output_rate and estimator_rate
 CONTROL_RATE_RANGE = (0.1, 100.0)  # Hz, control_rate (the controller's LQR design range)
-MAX_DEPTH = 11000.0                # m, the deepest ocean
 MAX_RANGE = 2e7                    # m, horizontal distance from the origin (half the Earth's circumference)
 
 

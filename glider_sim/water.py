@@ -29,7 +29,7 @@ from .jit import njit
 RHO_RANGE = (900.0, 1100.0)          # kg/m^3, in-situ density of natural waters (fresh 1000, deep sea 1050)
 TEMPERATURE_RANGE = (-2.5, 40.0)     # deg C, in situ (sea water freezes near -1.9)
 SALINITY_RANGE = (0.0, 42.0)         # practical salinity (the Red Sea reaches 41)
-MAX_DEPTH = 11000.0                  # m
+MAX_DEPTH = 11000.0                  # m, the deepest ocean (a table's depth axis, a scenario's initial depth)
 PRESSURE_TOLERANCE = 1e-6           # Pa: W1 and W2 solved together to this (5 passes to 1000 m, 8 to 11000 m)
 PASSES = 30                         # at most, of that fixed-point iteration
 DEFAULT_TEMPERATURE = 0.0            # deg C, of a constant column without a vehicle (the default reference_temperature)
