@@ -17,15 +17,17 @@ from glider_sim.ros.spin import HANDLED, RELIABLE, handled_report
 
 
 class Followers:
-    """The ``names`` (resolved in ``node``'s namespace) that ``node`` waits for, seen on ``watched``."""
+    """The ``names`` (resolved in ``node``'s namespace) that ``node`` waits for, each subscribed on every
+    topic of ``watched`` (DDS matches a node's subscriptions one topic at a time: a follower seen on one
+    topic can still miss the first messages of another)."""
 
-    def __init__(self, node: Node, names: list[str], watched: str):
+    def __init__(self, node: Node, names: list[str], watched: tuple[str, ...]):
         self.node = node
         self.wake = None                              # called when the followers have caught up (a resume)
         ns = node.get_namespace().rstrip("/")
         self.names = {name if name.startswith("/") else f"{ns}/{name}" for name in names}
-        self.watched = node.resolve_topic_name(watched)
-        self.subscribed: set[str] = set()            # followers seen on ``watched``
+        self.watched = [node.resolve_topic_name(topic) for topic in watched]
+        self.subscribed: set[str] = set()            # followers seen on every topic of ``watched``
         self.handled: dict[tuple[str, str], int] = {}  # (follower, topic) -> latest stamp handled (ns)
         self.last_sent: dict[str, int] = {}           # topic -> stamp (ns) of the last message sent
         if self.names:
@@ -51,10 +53,9 @@ class Followers:
     def caught_up(self) -> bool:
         """Every follower has subscribed and handled the last message sent on each topic it reports on."""
         if len(self.subscribed) < len(self.names):
-            for info in self.node.get_subscriptions_info_by_topic(self.watched):
-                name = f"{info.node_namespace.rstrip('/')}/{info.node_name}"
-                if name in self.names:
-                    self.subscribed.add(name)
+            seen = [{f"{info.node_namespace.rstrip('/')}/{info.node_name}"
+                     for info in self.node.get_subscriptions_info_by_topic(topic)} for topic in self.watched]
+            self.subscribed = set.intersection(*seen) & self.names
             if len(self.subscribed) < len(self.names):
                 return False
         return all(stamp >= self.last_sent.get(topic, -1) for (_, topic), stamp in self.handled.items())

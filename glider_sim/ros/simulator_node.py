@@ -132,7 +132,7 @@ class Simulator(Node):
                         "real_time_factor 0 each step waits until they have handled all sent so far "
                         "(docs/ros.md, free-running)",
             read_only=True)).value
-        self.followers = Followers(self, [n for n in wait_for if n], "imu")
+        self.followers = Followers(self, [n for n in wait_for if n], ("imu", "pressure", "actuator_states"))
         self.create_service(Trigger, "~/reset", self._on_reset)
         self.create_service(SetBool, "~/pause", self._on_pause)
         self.add_on_set_parameters_callback(self._check_parameters)
