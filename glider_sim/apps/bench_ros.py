@@ -15,14 +15,11 @@ import sys
 import tempfile
 from pathlib import Path
 
-import rclpy
-from rclpy.signals import SignalHandlerOptions
-
 from glider_sim.apps import bringup
 from glider_sim.apps.checked import load_checked
 from glider_sim.checks import check_output
 from glider_sim.errors import ConfigError
-from glider_sim.ros.spin import EXECUTORS
+from glider_sim.ros.spin import EXECUTORS, ros_session
 from glider_sim.scenario import default_scenario_path, with_duration
 
 GRAPHS = {"with estimator": True, "without estimator": False}
@@ -84,11 +81,8 @@ def main(argv=None) -> int:
         print(f"bench-ros: error: {e}", file=sys.stderr)
         return 2
     # the nodes' log lines (start-up, recorder, mission state) would bury the table
-    rclpy.init(args=["--ros-args", "--log-level", "error"], signal_handler_options=SignalHandlerOptions.NO)
-    try:
+    with ros_session(["--ros-args", "--log-level", "error"]):
         figures = measure(scn, scn.duration, args.runs)
-    finally:
-        rclpy.try_shutdown()
     result = report(figures, str(scn.path), scn.duration)
     print_table(result)
     if args.json is not None:

@@ -32,14 +32,12 @@ from pathlib import Path
 from typing import Mapping
 
 import numpy as np
-import rclpy
 from rclpy.duration import Duration
 from rclpy.event_handler import EventHandler
 from rclpy.executors import TimeoutException
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import ReliabilityPolicy
-from rclpy.signals import SignalHandlerOptions
 from sensor_msgs.msg import JointState
 
 from glider_control.ros.controller_node import ControllerNode
@@ -53,7 +51,7 @@ from glider_sim.ros import convert as rc
 from glider_sim.ros.fleet_simulator import FleetSimulator
 from glider_sim.ros.parameters import node_parameters
 from glider_sim.ros.recorder import Recorder
-from glider_sim.ros.spin import EXECUTORS, FASTEST, RELIABLE, make_executor
+from glider_sim.ros.spin import EXECUTORS, FASTEST, RELIABLE, make_executor, ros_session
 from glider_sim.scenario import Scenario, default_scenario_path
 
 NAMESPACE = "/glider"
@@ -308,12 +306,9 @@ def main(argv=None) -> int:
         check_output("--out", args.out, folder=True)
         if (args.out / "bag").exists() and not (args.out / "bag" / "metadata.yaml").is_file():
             raise ConfigError("--out", f"{args.out / 'bag'} exists and is not a bag; not replacing it")
-        rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
-        try:
+        with ros_session():
             summary = run(fleet, args.out, duration, args.storage, estimator=not args.no_estimator,
                           executor=args.executor)
-        finally:
-            rclpy.try_shutdown()
     except ConfigError as e:
         print(f"bringup: error: {e}", file=sys.stderr)
         return 2

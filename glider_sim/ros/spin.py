@@ -75,6 +75,17 @@ def make_executor(kind: str = FASTEST) -> Executor:
     return EventsExecutor() if kind == "events" else SingleThreadedExecutor()
 
 
+@contextlib.contextmanager
+def ros_session(args: list[str] | None = None):
+    """rclpy initialised for a whole in-process graph (bringup, bench-ros) without its signal handlers (the
+    caller handles SIGINT), shut down however the block ends."""
+    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+    try:
+        yield
+    finally:
+        rclpy.try_shutdown()
+
+
 def spin_until_signal(node: Node) -> None:
     """Spin ``node`` (and a fleet's ``vehicles``, nodes it steps) on NODE_EXECUTOR until SIGINT or
     SIGTERM. The signal only sets a flag, so the loop ends between two callbacks: no exception lands in
