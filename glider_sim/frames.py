@@ -20,6 +20,7 @@ through unchanged and only the frame ids change.
 """
 from __future__ import annotations
 
+import math
 from typing import Literal
 
 import numpy as np
@@ -69,6 +70,19 @@ def _components(a: np.ndarray):
     return a.tolist() if a.ndim == 1 else np.moveaxis(a, -1, 0)
 
 
+def _lib(*values):
+    """``math`` when every value is a finite float (one vector: its functions cost a twentieth of NumPy's
+    on scalars), else NumPy (a batch; and NaN, not math's ValueError, of a non-finite angle)."""
+    return math if all(isinstance(v, float) and math.isfinite(v) for v in values) else np
+
+
+def _clip_unit(s):
+    """``s`` (a float or an array) clipped to [-1, 1], against rounding; NaN stays NaN."""
+    if isinstance(s, float):
+        return 1.0 if s > 1.0 else -1.0 if s < -1.0 else s
+    return np.minimum(1.0, np.maximum(-1.0, s))
+
+
 def _stacked(parts) -> np.ndarray:
     """Inverse of ``_components``: the array (..., len(parts))."""
     if all(isinstance(p, float) for p in parts):           # floats and numpy float64 scalars
@@ -101,10 +115,11 @@ def quat_normalize(q: np.ndarray) -> np.ndarray:
 
 def euler_to_quat(phi, theta, psi) -> np.ndarray:
     """Unit quaternions (..., 4) of ZYX Euler angles roll, pitch, yaw (rad; arrays broadcast)."""
-    phi, theta, psi = (0.5 * np.asarray(a, dtype=float) for a in (phi, theta, psi))
-    cf, sf = np.cos(phi), np.sin(phi)
-    ct, st = np.cos(theta), np.sin(theta)
-    cp, sp = np.cos(psi), np.sin(psi)
+    xp = _lib(phi, theta, psi)
+    phi, theta, psi = (0.5 * (a if xp is math else np.asarray(a, dtype=float)) for a in (phi, theta, psi))
+    cf, sf = xp.cos(phi), xp.sin(phi)
+    ct, st = xp.cos(theta), xp.sin(theta)
+    cp, sp = xp.cos(psi), xp.sin(psi)
     # q = q_z(psi) (x) q_y(theta) (x) q_x(phi)
     return _stacked([
         cf * ct * cp + sf * st * sp,
@@ -120,10 +135,14 @@ def quat_to_euler(q: np.ndarray) -> np.ndarray:
     Roll and yaw in (-pi, pi], pitch in [-pi/2, pi/2]; ill-conditioned near pitch +-90 deg.
     """
     w, x, y, z = _components(q)
-    phi = np.arctan2(2.0 * (w * x + y * z), 1.0 - 2.0 * (x * x + y * y))
-    theta = np.arcsin(np.minimum(1.0, np.maximum(-1.0, 2.0 * (w * y - z * x))))
-    psi = np.arctan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
+    xp = _lib(w)
+    phi = xp.atan2(2.0 * (w * x + y * z), 1.0 - 2.0 * (x * x + y * y))
+    theta = xp.asin(_clip_unit(2.0 * (w * y - z * x)))
+    psi = xp.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
     return _stacked([phi, theta, psi])
+
+
+_VEE_ENTRIES = np.array([7, 2, 3])           # A_21, A_02, A_10 of a 3x3 matrix read row by row
 
 
 def hat(a: np.ndarray) -> np.ndarray:
@@ -139,7 +158,7 @@ def hat(a: np.ndarray) -> np.ndarray:
 def vee(A: np.ndarray) -> np.ndarray:
     """Inverse of ``hat``: the vector (..., 3) of skew matrices (..., 3, 3)."""
     A = np.asarray(A, dtype=float)
-    return np.stack([A[..., 2, 1], A[..., 0, 2], A[..., 1, 0]], axis=-1)
+    return A.reshape(A.shape[:-2] + (9,)).take(_VEE_ENTRIES, axis=-1)
 
 
 def half_vorticity(G: np.ndarray) -> np.ndarray:
@@ -180,17 +199,21 @@ T_ENU_NED = _constant([[0, 1, 0], [1, 0, 0], [0, 0, -1]])       # v_enu = T v_ne
 S_FLU_FRD = _constant(np.diag([1, -1, -1]))                     # v_flu = S v_frd (and back)
 Q_ENU_NED = _constant([0, np.sqrt(0.5), np.sqrt(0.5), 0])       # quaternion of T: pi about (north + east)/sqrt(2)
 Q_FRD_FLU = _constant([0, 1, 0, 0])                             # quaternion of S: pi about forward
+_ENU_OF_NED = np.array([1, 0, 2])                               # T swaps north and east...
+_UP_OF_DOWN = _constant([1, 1, -1])                             # ... and flips down
+_FLU_OF_FRD = _constant(np.diag(S_FLU_FRD))                     # S's signs
+# q -> Q_ENU_NED (x) q (x) Q_FRD_FLU is linear in q: its matrix, row i the image of the basis quaternion e_i
+_ENU_FLU_OF_NED_FRD = _constant(quat_multiply(quat_multiply(Q_ENU_NED, np.eye(4)), Q_FRD_FLU))
 
 
 def ned_to_enu_vector(v: np.ndarray) -> np.ndarray:
     """World vectors (..., 3) NED -> ENU: [north, east, down] -> [east, north, up]. Its own inverse."""
-    v = np.asarray(v, dtype=float)
-    return np.stack([v[..., 1], v[..., 0], -v[..., 2]], axis=-1)
+    return np.asarray(v, dtype=float).take(_ENU_OF_NED, axis=-1) * _UP_OF_DOWN
 
 
 def frd_to_flu_vector(v: np.ndarray) -> np.ndarray:
     """Body vectors (..., 3) FRD -> FLU: [fwd, right, down] -> [fwd, left, up]. Its own inverse."""
-    return np.asarray(v, dtype=float) * np.array([1.0, -1.0, -1.0])
+    return np.asarray(v, dtype=float) * _FLU_OF_FRD
 
 
 enu_to_ned_vector = ned_to_enu_vector   # T is an involution
@@ -199,7 +222,7 @@ flu_to_frd_vector = frd_to_flu_vector   # S is an involution
 
 def ned_frd_quat_to_enu_flu(q_ned_frd: np.ndarray) -> np.ndarray:
     """Attitude of FLU body in ENU world: ``q_enu_flu = q_(ENU<-NED) (x) q_ned_frd (x) q_(FRD<-FLU)``."""
-    return quat_multiply(quat_multiply(Q_ENU_NED, q_ned_frd), Q_FRD_FLU)
+    return np.asarray(q_ned_frd, dtype=float) @ _ENU_FLU_OF_NED_FRD
 
 
 # its own inverse too: q_(NED<-ENU) = conj(Q_ENU_NED) = -Q_ENU_NED, q_(FLU<-FRD) = -Q_FRD_FLU, and the signs cancel

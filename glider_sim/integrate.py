@@ -15,7 +15,7 @@ from scipy.integrate import solve_ivp
 
 from .actuators import hard_stops, servo, servo_input, servo_limits, setpoints
 from .errors import NumericalError, OutsideDomain
-from .flow import Flow
+from .flow import Flow, FlowSample
 from .jit import njit
 from .model import N_AUX, N_INPUT, POS, QUAT, Terms, constants_of, engine_point, evaluate, kernel, water_at_vehicle
 from .params import GliderParams
@@ -53,12 +53,13 @@ class Plant:
         """Servo limits of the parameter set (see actuators.servo_limits)."""
         return servo_limits(self.params.actuators, self.params.vehicle)
 
-    def terms(self, t, x: np.ndarray, setpoint: np.ndarray) -> Terms:
+    def terms(self, t, x: np.ndarray, setpoint: np.ndarray, flow: FlowSample | None = None) -> Terms:
         """Every model term at (t, x) with the servo driving towards ``setpoint`` [r_px, mu, m_b, delta_r]: one
-        state (20,), or N states (N,20) with one time (s) or N times and one set-point or N."""
+        state (20,), or N states (N,20) with one time (s) or N times and one set-point or N; ``flow``: the
+        flow sample at their positions and time(s), when the caller has it."""
         u = servo_input(x, setpoint, self.limits)
         x2 = np.atleast_2d(x)
-        return evaluate(x, u, self.flow.sample(x2[:, POS], t), self.params,
+        return evaluate(x, u, self.flow.sample(x2[:, POS], t) if flow is None else flow, self.params,
                         water_at_vehicle(self.water, x2, self.params, t))
 
     def rhs(self, t: float, x: np.ndarray, setpoint: np.ndarray) -> np.ndarray:

@@ -39,6 +39,10 @@ class SensorSuite:
         self._rng_imu = np.random.default_rng(imu_seed)
         self._rng_pressure = np.random.default_rng(pressure_seed)
         self._rng_gps = np.random.default_rng(gps_seed)
+        self._imu_covariances = tuple(np.diag(np.full(3, sigma ** 2)) for sigma in
+                                      (sensors.attitude_noise, sensors.gyro_noise, sensors.accel_noise))
+        for covariance in self._imu_covariances:
+            covariance.setflags(write=False)
 
     def _noise(self, rng: np.random.Generator, sigma: float, shape: tuple[int, ...]) -> np.ndarray:
         """White Gaussian noise of standard deviation ``sigma`` (zeros in zero-noise mode)."""
@@ -101,8 +105,7 @@ class SensorSuite:
         Each is isotropic (one sigma per sensor), hence the same in FRD and FLU axes.
         They describe the sensor model and are reported in zero-noise mode too.
         """
-        s = self.sensors
-        return tuple(sigma ** 2 * np.eye(3) for sigma in (s.attitude_noise, s.gyro_noise, s.accel_noise))
+        return self._imu_covariances
 
     def pressure_variance(self) -> float:
         """Configured variance of the pressure reading, Pa^2: ``(rho g depth_noise)^2``, rho of the column's top."""

@@ -48,6 +48,7 @@ class Simulation:
         self.seed = seed
         self.zero_noise = zero_noise
         self._x0 = self.plant.project(np.array(x0, dtype=float))
+        self._actuator_bias = np.append(params.sensors.actuator_bias, 0.0)     # the rudder reads true
         self.reset()
 
     def reset(self) -> None:
@@ -55,7 +56,7 @@ class Simulation:
         self.t = 0.0
         self.x = self._x0.copy()
         self.setpoint = self.x[ACTUATORS].copy()
-        self._terms = None
+        self._terms = self._flow = None
         self.sensors = SensorSuite(self.params.sensors, self.plant.water, seed=self.seed, zero_noise=self.zero_noise)
         self._steps = 0
 
@@ -78,17 +79,19 @@ class Simulation:
             raise
         finally:
             self.t = self._steps * self.dt
-            self._terms = None
+            self._terms = self._flow = None
 
     def terms(self) -> Terms:
         """The model's terms at the current state (flow-relative speed, angles, loads, power...)."""
         if self._terms is None:
-            self._terms = self.plant.terms(self.t, self.x, self.setpoint)
+            self._terms = self.plant.terms(self.t, self.x, self.setpoint, self.flow_sample())
         return self._terms
 
     def flow_sample(self):
         """The flow at the CB now (inertial NED): velocity, time derivative, gradient."""
-        return self.plant.flow.sample(self.x[None, POS], self.t)
+        if self._flow is None:
+            self._flow = self.plant.flow.sample(self.x[None, POS], self.t)
+        return self._flow
 
     def measure(self) -> Measurement:
         """Sample every sensor once at the current time."""
@@ -99,6 +102,6 @@ class Simulation:
         xdot = terms.xdot[0]
         return Measurement(t=self.t, q=q, omega=omega, specific_force=f, pressure=p,
                            depth=float(self.sensors.depth_from_pressure(p, self.t)),
-                           actuators=x[ACTUATORS] + np.append(self.params.sensors.actuator_bias, 0.0),
+                           actuators=x[ACTUATORS] + self._actuator_bias,
                            actuator_rates=np.array([x[RDOT_PX], x[MUDOT], xdot[M_B], xdot[DELTA_R]]),
                            gps=self.sensors.gps(x[POS]))

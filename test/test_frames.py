@@ -102,6 +102,19 @@ def test_euler_quat_round_trip(rng):
     np.testing.assert_allclose(fr.quat_to_euler(fr.rot_to_quat(fr.quat_to_rot(q))), euler, atol=1e-10)
 
 
+def test_one_vector_takes_the_batch_values(rng):
+    """One vector goes through math's functions on floats, a batch through NumPy's: the same angles."""
+    euler = np.column_stack([rng.uniform(-math.pi, math.pi, 20), rng.uniform(-1.5, 1.5, 20),
+                             rng.uniform(-math.pi, math.pi, 20)])
+    q = fr.euler_to_quat(*euler.T)
+    for i in range(20):
+        np.testing.assert_allclose(fr.euler_to_quat(*euler[i]), q[i], rtol=0, atol=1e-15)
+        np.testing.assert_allclose(fr.quat_to_euler(q[i]), fr.quat_to_euler(q)[i], rtol=0, atol=1e-15)
+    with np.errstate(invalid="ignore"):
+        assert np.isnan(fr.euler_to_quat(math.inf, 0.0, 0.0)).all()
+        assert np.isnan(fr.quat_to_euler([math.nan, 0.0, 0.0, 1.0])).all()
+
+
 def test_hat_vee(rng):
     a, b = rng.standard_normal((10, 3)), rng.standard_normal((10, 3))
     np.testing.assert_allclose(np.einsum("nij,nj->ni", fr.hat(a), b), np.cross(a, b), atol=TOL)

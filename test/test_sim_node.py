@@ -392,6 +392,26 @@ def test_current_and_gradient_in_map_axes():
     assert [twist.angular.x, twist.angular.y, twist.angular.z] == pytest.approx([0.0, 0.0, -0.1])
 
 
+def test_a_message_filled_again_is_the_one_built_new():
+    """The simulator fills each topic's last message again (convert's ``msg``): nothing of the earlier one stays."""
+    x, y = known_state(), known_state()
+    y[POS], y[QUAT] = [1.0, 2.0, 3.0], frames.euler_to_quat(0.1, 0.2, 0.3)
+    V, G = np.array([0.2, 0.1, 0.0]), np.arange(9.0).reshape(3, 3) * 1e-3
+    covariances = [np.eye(3) * c for c in (1e-4, 1e-6, 1e-2)]
+    builders = [(rc.odometry_msg, (12.5, x, "enu"), (3.0, y, "ned")),
+                (rc.current_msg, (12.5, V, G, "enu"), (3.0, -V, G.T, "ned")),
+                (rc.gradient_msg, (G, "enu"), (G.T, "ned")),
+                (rc.imu_msg, (12.5, x[QUAT], x[OMEGA], x[VEL], covariances, "enu"),
+                 (3.0, y[QUAT], -x[OMEGA], -x[VEL], covariances[::-1], "ned")),
+                (rc.pressure_msg, (12.5, 2e5, 4.0, "enu"), (3.0, 1e5, 1.0, "ned")),
+                (rc.actuator_state_msg, (12.5, x[13:17], x[16:20], [1.0, 2.0, 3.0], 0.1, "enu"),
+                 (3.0, y[16:20], y[13:17], [3.0, 2.0], 0.2, "ned")),
+                (rc.navsat_msg, (12.5, 41.0, 2.0, 9.0, "enu"), (3.0, 40.0, 1.0, 4.0, "ned")),
+                (rc.battery_msg, (12.5, 1e5, 2.0, 15.0, 100.0, "enu"), (3.0, 2e5, 1.0, 14.0, 90.0, "ned"))]
+    for build, args, other in builders:
+        assert build(*args, msg=build(*other)) == build(*args), build.__name__
+
+
 def test_setpoints_from_joint_states():
     current = np.array([0.01, 0.1, 1.2])
     m_b0 = 1.0

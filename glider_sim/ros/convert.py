@@ -9,6 +9,11 @@ Actuator names and the ballast convention (kg relative to the neutral ``m_b0``)
 are those of INTERFACES.md; the model's set-point ``[r_px, mu, m_b, delta_r]`` holds
 ``m_b`` absolute. The rudder (``rudder_angle``) is optional on input: a command or a
 state without it leaves it where it is (a state: at 0).
+
+The builders of the simulator's topics take ``msg``: a message of an earlier call to fill again
+instead of a new one (rclpy serialises a message when it publishes it, so a published one can be
+filled again; building rclpy's nested message objects costs more than filling them). Each sets
+every field it sets on a new message, so the message filled again is the one it would build.
 """
 from __future__ import annotations
 
@@ -51,10 +56,12 @@ def from_joint_positions(positions: np.ndarray, m_b0: float) -> np.ndarray:
 
 # ---------------------------------------------------------------- time
 
-def stamp(t: float) -> Time:
-    """builtin_interfaces/Time of ``t`` seconds (rounded to the nanosecond)."""
+def stamp(t: float, time: Time | None = None) -> Time:
+    """builtin_interfaces/Time of ``t`` seconds (rounded to the nanosecond), set in ``time`` if given."""
     ns = int(round(t * 1e9))
-    return Time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)
+    time = Time() if time is None else time
+    time.sec, time.nanosec = divmod(ns, 1_000_000_000)
+    return time
 
 
 def seconds(time: Time) -> float:
@@ -69,15 +76,15 @@ def clock_msg(t: float) -> Clock:
 # ---------------------------------------------------------------- small field helpers
 
 def _set_xyz(field, v: np.ndarray) -> None:
-    field.x, field.y, field.z = (float(c) for c in v)
+    field.x, field.y, field.z = np.asarray(v, dtype=float).tolist()
 
 
 def _set_quat(field, q_wxyz: np.ndarray) -> None:
-    field.w, field.x, field.y, field.z = (float(c) for c in q_wxyz)
+    field.w, field.x, field.y, field.z = np.asarray(q_wxyz, dtype=float).tolist()
 
 
 def _header(msg, t: float, frame_id: str):
-    msg.header.stamp = stamp(t)
+    stamp(t, msg.header.stamp)
     msg.header.frame_id = frame_id
     return msg
 
@@ -85,10 +92,10 @@ def _header(msg, t: float, frame_id: str):
 # ---------------------------------------------------------------- sensors
 
 def imu_msg(t: float, q: np.ndarray, omega: np.ndarray, specific_force: np.ndarray,
-            covariances: Sequence[np.ndarray], convention: FrameConvention) -> Imu:
+            covariances: Sequence[np.ndarray], convention: FrameConvention, msg: Imu | None = None) -> Imu:
     """Imu in the body frame: attitude of the body in the world frame, rate (rad/s), specific force
     (m/s^2, +g up at rest in FLU); covariances 3x3 (orientation rad^2, rate, acceleration)."""
-    msg = _header(Imu(), t, frame_ids(convention)[1])
+    msg = _header(Imu() if msg is None else msg, t, frame_ids(convention)[1])
     _set_quat(msg.orientation, quat_to_ros(q, convention))
     _set_xyz(msg.angular_velocity, body_vector_to_ros(omega, convention))
     _set_xyz(msg.linear_acceleration, body_vector_to_ros(specific_force, convention))
@@ -98,29 +105,31 @@ def imu_msg(t: float, q: np.ndarray, omega: np.ndarray, specific_force: np.ndarr
     return msg
 
 
-def pressure_msg(t: float, p: float, variance: float, convention: FrameConvention) -> FluidPressure:
+def pressure_msg(t: float, p: float, variance: float, convention: FrameConvention,
+                 msg: FluidPressure | None = None) -> FluidPressure:
     """Absolute pressure (Pa) and its variance (Pa^2) at the CB (body frame)."""
-    msg = _header(FluidPressure(), t, frame_ids(convention)[1])
+    msg = _header(FluidPressure() if msg is None else msg, t, frame_ids(convention)[1])
     msg.fluid_pressure = float(p)
     msg.variance = float(variance)
     return msg
 
 
 def actuator_state_msg(t: float, position: np.ndarray, velocity: np.ndarray, effort: np.ndarray,
-                       m_b0: float, convention: FrameConvention) -> JointState:
+                       m_b0: float, convention: FrameConvention, msg: JointState | None = None) -> JointState:
     """JointState of the model's [r_px, mu, m_b (absolute), delta_r] and rates; ballast reported relative to
     m_b0. Effort: lead-screw force (N), roll torque (N m), pump power (W), rudder (0: not modelled)."""
-    msg = _header(JointState(), t, frame_ids(convention)[1])
+    msg = _header(JointState() if msg is None else msg, t, frame_ids(convention)[1])
     msg.name = list(JOINT_NAMES)
     msg.position = to_joint_positions(position, m_b0).tolist()
-    msg.velocity = [float(v) for v in velocity]
-    msg.effort = [float(e) for e in effort] + [0.0] * (len(JOINT_NAMES) - len(effort))
+    msg.velocity = np.asarray(velocity, dtype=float).tolist()
+    msg.effort = np.asarray(effort, dtype=float).tolist() + [0.0] * (len(JOINT_NAMES) - len(effort))
     return msg
 
 
-def navsat_msg(t: float, lat: float, lon: float, variance: float, convention: FrameConvention) -> NavSatFix:
+def navsat_msg(t: float, lat: float, lon: float, variance: float, convention: FrameConvention,
+               msg: NavSatFix | None = None) -> NavSatFix:
     """A GPS fix (deg) at the sea surface (altitude 0 m), diagonal covariance (m^2, ENU order)."""
-    msg = _header(NavSatFix(), t, frame_ids(convention)[1])
+    msg = _header(NavSatFix() if msg is None else msg, t, frame_ids(convention)[1])
     msg.status.status = NavSatStatus.STATUS_FIX
     msg.status.service = NavSatStatus.SERVICE_GPS
     msg.latitude, msg.longitude, msg.altitude = float(lat), float(lon), 0.0
@@ -130,10 +139,10 @@ def navsat_msg(t: float, lat: float, lon: float, variance: float, convention: Fr
 
 
 def battery_msg(t: float, energy: float, power: float, voltage: float, capacity: float,
-                convention: FrameConvention) -> BatteryState:
+                convention: FrameConvention, msg: BatteryState | None = None) -> BatteryState:
     """Battery of constant ``voltage`` (V) and ``capacity`` (Ah) after ``energy`` (J) used, drawing
     ``power`` (W): ``charge = capacity - energy / (3600 voltage)``, discharge current negative."""
-    msg = _header(BatteryState(), t, frame_ids(convention)[1])
+    msg = _header(BatteryState() if msg is None else msg, t, frame_ids(convention)[1])
     used = energy / (3600.0 * voltage)                       # Ah
     msg.voltage = float(voltage)
     msg.current = float(-power / voltage)
@@ -155,10 +164,10 @@ def battery_energy(msg: BatteryState) -> float:
 
 # ---------------------------------------------------------------- ground truth
 
-def odometry_msg(t: float, x: np.ndarray, convention: FrameConvention) -> Odometry:
+def odometry_msg(t: float, x: np.ndarray, convention: FrameConvention, msg: Odometry | None = None) -> Odometry:
     """True pose of the body in the world frame and its twist in body axes (truth: zero covariance)."""
     world, body = frame_ids(convention)
-    msg = _header(Odometry(), t, world)
+    msg = _header(Odometry() if msg is None else msg, t, world)
     msg.child_frame_id = body
     _set_xyz(msg.pose.pose.position, world_vector_to_ros(x[POS], convention))
     _set_quat(msg.pose.pose.orientation, quat_to_ros(x[QUAT], convention))
@@ -167,20 +176,23 @@ def odometry_msg(t: float, x: np.ndarray, convention: FrameConvention) -> Odomet
     return msg
 
 
-def current_msg(t: float, V: np.ndarray, G: np.ndarray, convention: FrameConvention) -> TwistStamped:
+def current_msg(t: float, V: np.ndarray, G: np.ndarray, convention: FrameConvention,
+                msg: TwistStamped | None = None) -> TwistStamped:
     """Flow at the CB in the world frame: linear = velocity (m/s), angular = half vorticity (rad/s)."""
-    msg = _header(TwistStamped(), t, frame_ids(convention)[0])
+    msg = _header(TwistStamped() if msg is None else msg, t, frame_ids(convention)[0])
     _set_xyz(msg.twist.linear, world_vector_to_ros(V, convention))
     _set_xyz(msg.twist.angular, world_vector_to_ros(half_vorticity(G), convention))
     return msg
 
 
-def gradient_msg(G: np.ndarray, convention: FrameConvention) -> Float64MultiArray:
+def gradient_msg(G: np.ndarray, convention: FrameConvention,
+                 msg: Float64MultiArray | None = None) -> Float64MultiArray:
     """3x3 gradient dV_i/dX_j (1/s) in world axes, row-major, dims ``row``, ``col``."""
-    msg = Float64MultiArray()
+    if msg is None:
+        msg = Float64MultiArray()
     msg.layout.dim = [MultiArrayDimension(label="row", size=3, stride=9),
                       MultiArrayDimension(label="col", size=3, stride=3)]
-    msg.data = gradient_to_ros(G, convention).reshape(9)
+    msg.data = gradient_to_ros(G, convention).reshape(9).tolist()
     return msg
 
 

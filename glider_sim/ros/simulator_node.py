@@ -122,6 +122,8 @@ class Simulator(Node):
                 raise clock_refusal(others)
 
         self._pub = {name: self.create_publisher(kind, name, RELIABLE) for name, kind in TOPICS.items()}
+        self._topic_names = {name: pub.topic_name for name, pub in self._pub.items()}   # full names
+        self._last = {}                      # topic -> its last message, filled again for the next (convert)
         self._clock_pub = None               # exists while publish_clock is true: no idle /clock publisher
         if self.config.publish_clock and own_clock:
             self._clock_pub = self.create_publisher(ClockMsg, "/clock", CLOCK_QOS)
@@ -294,30 +296,31 @@ class Simulator(Node):
         m, terms, fs = sample
         sensors = sim.sensors
         if due["imu"]:
-            self._send("imu", rc.imu_msg(t, m.q, m.omega, m.specific_force, sensors.imu_covariances(),
-                                                c.convention))
+            self._send("imu", rc.imu_msg, t, m.q, m.omega, m.specific_force, sensors.imu_covariances(), c.convention)
         if due["pressure"]:
-            self._send("pressure", rc.pressure_msg(t, m.pressure, sensors.pressure_variance(), c.convention))
+            self._send("pressure", rc.pressure_msg, t, m.pressure, sensors.pressure_variance(), c.convention)
         if due["actuator_states"]:
             effort = [terms.u_px[0], terms.u_mu[0], terms.pump_power[0]]
-            self._send("actuator_states", rc.actuator_state_msg(
-                t, m.actuators, m.actuator_rates, effort, m_b0, c.convention))
+            self._send("actuator_states", rc.actuator_state_msg, t, m.actuators, m.actuator_rates, effort, m_b0,
+                       c.convention)
         if due["gps"] and m.gps is not None:
             lat, lon = geodetic_from_local(*m.gps, *c.gps_origin)
-            self._send("gps", rc.navsat_msg(t, lat, lon, sensors.gps_variance(), c.convention))
+            self._send("gps", rc.navsat_msg, t, lat, lon, sensors.gps_variance(), c.convention)
         if due["battery"]:
-            self._send("battery", rc.battery_msg(t, x[ENERGY], terms.power[0], *c.battery, c.convention))
+            self._send("battery", rc.battery_msg, t, x[ENERGY], terms.power[0], *c.battery, c.convention)
         if due["ground_truth"]:
-            self._send("ground_truth/odom", rc.odometry_msg(t, x, c.convention))
-            self._send("ground_truth/current", rc.current_msg(t, fs.V[0], fs.G[0], c.convention))
-            self._send("ground_truth/flow_gradient", rc.gradient_msg(fs.G[0], c.convention))
+            self._send("ground_truth/odom", rc.odometry_msg, t, x, c.convention)
+            self._send("ground_truth/current", rc.current_msg, t, fs.V[0], fs.G[0], c.convention)
+            self._send("ground_truth/flow_gradient", rc.gradient_msg, fs.G[0], c.convention)
         if due["diagnostics"]:
             self._publish_diagnostics()
 
-    def _send(self, topic: str, msg) -> None:
-        """Publish on ``topic`` (a TOPICS key), noting it for the followers a free-running step waits for."""
+    def _send(self, topic: str, build, *args) -> None:
+        """Publish ``build(*args)`` (a builder of convert) on ``topic`` (a TOPICS key), filling the topic's last
+        message again, and note it for the followers a free-running step waits for."""
+        msg = self._last[topic] = build(*args, msg=self._last.get(topic))
         self._pub[topic].publish(msg)
-        self.followers.sent(self._pub[topic].topic_name, msg)
+        self.followers.sent(self._topic_names[topic], msg)
 
     def _sample(self, due: dict):
         """(measurement, model terms, flow sample), each only if a topic due needs it; None unless all finite."""
