@@ -56,7 +56,7 @@ from glider_sim.scenario import Scenario, default_scenario_path
 
 NAMESPACE = "/glider"
 RECORDED_GLOBALS = ("/clock", "/diagnostics")
-SETTLE_TIMEOUT = 30.0      # s (wall) a reliable message may take to be acknowledged
+SETTLE_TIMEOUT = Duration(seconds=30.0)      # (wall) a reliable message may take to be acknowledged
 MAX_ROUNDS = 1000          # rounds of callbacks one stage may take (a loop between nodes otherwise)
 LEAN = {"start_parameter_services": False}   # bringup is a batch run: no parameter services
 
@@ -165,8 +165,9 @@ class LockStep:
         nodes, ns = self.nodes, round(t * 1e9)
         for round_index in range(MAX_ROUNDS):
             for pub in self.reliable:
-                if not pub.wait_for_all_acked(Duration(seconds=SETTLE_TIMEOUT)):
-                    raise RuntimeError(f"lock-step: {pub.topic_name} not acknowledged within {SETTLE_TIMEOUT} s")
+                if not pub.wait_for_all_acked(SETTLE_TIMEOUT):
+                    raise RuntimeError(f"lock-step: {pub.topic_name} not acknowledged within "
+                                       f"{SETTLE_TIMEOUT.nanoseconds * 1e-9:g} s")
             if self.kind == "events":
                 before = self.callbacks
                 self.executor.spin_until_future_complete(self.executor.create_task(_marker))

@@ -92,6 +92,10 @@ class ReceiveTimes:
 
     def stamp(self, connection, now: int, raw: bytes, reader=None) -> list[tuple[object, int, bytes]]:
         """The (connection, time, raw) to write now for a message received at ``now`` (ns)."""
+        if now > 0 and not self.held:            # the clock runs, nothing waits: the common case
+            self.latest = now if self.latest is None else max(self.latest, now)
+            t = self._last[connection] = max(now, self._last.get(connection, 0))
+            return [(connection, t, raw)]
         t: int | None = now if now > 0 else None
         if t is None and reader is not None:
             t = reader(raw)
