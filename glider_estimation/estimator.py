@@ -109,6 +109,8 @@ class FlowEstimator:
         self.period = period
         self.flow_model = make_flow_model(config.flow_model, config.linear_entries)
         self.layout = Layout(self.flow_model, config.nuisance)
+        fm = self.flow_model
+        self._omega_f_of_theta = half_vorticity(fm.gradient(np.eye(fm.n_params))).T     # omega_f = A theta (M4)
         n = self.layout.n
         lam = config.ukf_alpha ** 2 * (n + config.ukf_kappa) - n
         if not (n + lam > 0 and lam / (n + lam) + 1.0 - config.ukf_alpha ** 2 + config.ukf_beta >= 0.0):
@@ -127,8 +129,8 @@ class FlowEstimator:
                 raise ConfigError(name, f"must be > 0 for the estimator, got {noise}: the filter needs a "
                                   "positive-definite measurement covariance")
         a = model_params.actuators
-        self._actuator_rate_max = config.actuator_rate_margin * np.array([a.r_px_rate_max, a.mu_rate_max,
-                                                                          a.mdot_b_max, a.rudder_rate_max])
+        self._actuator_rate_max = [config.actuator_rate_margin * r for r in (a.r_px_rate_max, a.mu_rate_max,
+                                                                             a.mdot_b_max, a.rudder_rate_max)]
         self._gate = float(chi2.isf(config.gate_probability, N_MEAS)) if config.gate_probability > 0 else math.inf
         self.n_dropped_nonfinite = self.n_dropped_out_of_order = self.n_resets = self.n_updates = 0
         self.n_gated = self.n_rejected_stamp = self.n_rejected_actuators = 0
@@ -296,11 +298,9 @@ class FlowEstimator:
     def _actuators_plausible(self, a: Measurement, b: Measurement) -> bool:
         """b's actuator read-outs reachable from a's within the servo rate limits (times the margin)."""
         dt = b.t - a.t
-        limit = self._actuator_rate_max
-        n = min(np.size(a.actuators), np.size(b.actuators))          # with or without the rudder
-        jump = np.ravel(b.actuators)[:n] - np.ravel(a.actuators)[:n]
-        return bool(dt > 0 and np.all(np.abs(np.ravel(b.actuator_rates)[:n]) <= limit[:n])
-                    and np.all(np.abs(jump) <= limit[:n] * dt))
+        before, after, rates = (np.ravel(v).tolist() for v in (a.actuators, b.actuators, b.actuator_rates))
+        return bool(dt > 0 and all(abs(rate) <= limit and abs(y - x) <= limit * dt    # zip: with or without the rudder
+                                   for x, y, rate, limit in zip(before, after, rates, self._actuator_rate_max)))
 
     def _log_reset(self, reason: str) -> None:
         self.n_resets += 1
@@ -406,8 +406,7 @@ class FlowEstimator:
         theta, theta_cov = x[L.theta], P[L.t_theta, L.t_theta]
         shear, shear_cov = _depth_column(fm, theta, theta_cov)
         current, current_cov = self.current.current_at(x[L.depth], shear, shear_cov)
-        A = half_vorticity(fm.gradient(np.eye(fm.n_params))).T           # omega_f = A theta (M4)
-        eig = np.linalg.eigvalsh(P)
+        A = self._omega_f_of_theta
         return FlowEstimate(
             t=self._t, G=fm.gradient(theta), G_std=fm.gradient_std(theta_cov), flow_param_names=fm.param_names,
             flow_params=theta.copy(), flow_cov=theta_cov.copy(), current=current, current_cov=current_cov,
@@ -417,9 +416,12 @@ class FlowEstimator:
             v_r=x[L.v_r].copy(), v_r_cov=P[L.t_v_r, L.t_v_r].copy(), depth=float(x[L.depth]),
             nuisance={n: float(x[i]) for n, i in L.i_nuisance.items()},
             nuisance_std={n: math.sqrt(P[i, i]) for n, i in L.t_nuisance.items()},
-            diagnostics=self._diagnostics(eig[0], eig[-1] / eig[0]))
+            diagnostics=self.diagnostics())
 
-    def _diagnostics(self, min_eig: float, condition: float) -> Diagnostics:
+    def diagnostics(self) -> Diagnostics:
+        """The filter's health now (the estimate's ``diagnostics``, without the estimate)."""
+        P = self.ukf.P if self.ukf is not None else self._prior()[1]
+        eig = np.linalg.eigvalsh(P)
         w = min(self.n_updates, self.config.nis_window)
         return Diagnostics(
             running=self.running, n_updates=self.n_updates, n_gated=self.n_gated,
@@ -431,7 +433,7 @@ class FlowEstimator:
             nis_mean=float(np.nanmean(self._nis)) if w else None,
             nis_bounds=nis_bounds(max(w, 1)),
             innovation_rms=np.sqrt(np.nanmean(self._nu2, axis=0)) if w else None,
-            cov_min_eig=float(min_eig), cov_condition=float(condition), gps_cycles=self.current.cycles)
+            cov_min_eig=float(eig[0]), cov_condition=float(eig[-1] / eig[0]), gps_cycles=self.current.cycles)
 
 
 @functools.lru_cache(maxsize=1024)
@@ -454,12 +456,12 @@ def _depth_column(fm: FlowModel, theta: np.ndarray, cov: np.ndarray) -> tuple[np
 def _finite(m: Measurement) -> bool:
     """All fields finite and of the right size (actuators and rates: 3, or 4 with the rudder), the quaternion of (nearly) unit norm, GPS finite when present."""
     try:
-        q = np.asarray(m.q, dtype=float)
-        parts = [np.ravel(np.asarray(a, dtype=float)) for a in (m.q, m.omega, m.actuators, m.actuator_rates)]
-        values = np.concatenate(parts + [np.array([m.t, m.depth], dtype=float)]
-                                + ([np.asarray(m.gps, dtype=float)] if m.gps is not None else []))
+        gps = m.gps if m.gps is not None else ()
+        q, omega, actuators, rates, gps = (np.ravel(np.asarray(a, dtype=float)).tolist()
+                                           for a in (m.q, m.omega, m.actuators, m.actuator_rates, gps))
+        values = q + omega + actuators + rates + gps + [float(m.t), float(m.depth)]
     except (TypeError, ValueError):
         return False
-    sizes_ok = [len(a) for a in parts[:2]] == [4, 3] and len(parts[2]) == len(parts[3]) in (3, 4) \
+    sizes_ok = [len(q), len(omega)] == [4, 3] and len(actuators) == len(rates) in (3, 4) \
         and (m.gps is None or len(m.gps) == 2)                 # actuators with the rudder or without
-    return sizes_ok and bool(np.all(np.isfinite(values))) and abs(np.sqrt(q @ q) - 1.0) < 1e-3
+    return sizes_ok and all(map(math.isfinite, values)) and abs(math.hypot(*q) - 1.0) < 1e-3

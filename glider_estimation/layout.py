@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from glider_sim.frames import quat_multiply, quat_to_rotvec, rotvec_to_quat
+from glider_sim.jit import njit
 
 from .flow_models import FlowModel
 
@@ -47,14 +47,61 @@ class Layout:
     def add(self, x: np.ndarray, dx: np.ndarray) -> np.ndarray:
         """x [+] dx: the quaternion times exp(body rotation vector), the rest added (batched)."""
         out = np.array(np.broadcast_to(x, np.broadcast_shapes(x.shape, dx.shape[:-1] + x.shape[-1:])))
-        out[..., 4:] += dx[..., 3:]
-        out[..., self.q] = quat_multiply(x[..., self.q], rotvec_to_quat(dx[..., self.t_att]))
+        _add(out.reshape(-1, out.shape[-1]), _rows(dx, out.shape[:-1]))
         return out
 
     def diff(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
         """a [-] b: the body rotation vector from b's attitude to a's, the rest subtracted (batched)."""
-        dq = quat_multiply(b[..., self.q] * np.array([1.0, -1.0, -1.0, -1.0]), a[..., self.q])
-        return np.concatenate((quat_to_rotvec(dq), a[..., 4:] - b[..., 4:]), axis=-1)
+        shape = np.broadcast_shapes(a.shape, b.shape)
+        out = np.empty(shape[:-1] + (self.n,))
+        _diff(_rows(a, shape[:-1]), _rows(b, shape[:-1]), out.reshape(-1, self.n))
+        return out
+
+
+def _rows(a: np.ndarray, batch: tuple) -> np.ndarray:
+    """a broadcast to the batch shape, as rows (M, a.shape[-1])."""
+    return np.broadcast_to(a, batch + a.shape[-1:]).reshape(-1, a.shape[-1])
+
+
+# Compiled, row by row (the sigma points of a filter step are a few dozen rows: NumPy's overhead on them would
+# cost more than the arithmetic). The quaternion algebra of glider_sim.frames: rotvec_to_quat, quat_multiply,
+# quat_to_rotvec.
+
+@njit
+def _add(x, dx):
+    """x[i] [+] dx[i] in place: q (x) exp(rotation vector), the rest added."""
+    for i in range(x.shape[0]):
+        r0, r1, r2 = dx[i, 0], dx[i, 1], dx[i, 2]
+        angle = np.sqrt(r0 * r0 + r1 * r1 + r2 * r2)
+        half = 0.5 * angle
+        sinc = np.sin(half) / max(angle, 1e-300) if angle > 1e-12 else 0.5 - angle ** 2 / 48.0
+        ew, ex, ey, ez = np.cos(half), sinc * r0, sinc * r1, sinc * r2    # exp(r)
+        qw, qx, qy, qz = x[i, 0], x[i, 1], x[i, 2], x[i, 3]
+        x[i, 0] = qw * ew - qx * ex - qy * ey - qz * ez
+        x[i, 1] = qw * ex + qx * ew + qy * ez - qz * ey
+        x[i, 2] = qw * ey - qx * ez + qy * ew + qz * ex
+        x[i, 3] = qw * ez + qx * ey - qy * ex + qz * ew
+        for j in range(4, x.shape[1]):
+            x[i, j] += dx[i, j - 1]
+
+
+@njit
+def _diff(a, b, out):
+    """out[i] = a[i] [-] b[i]: the rotation vector of conj(q_b) (x) q_a (the short way round), the rest subtracted."""
+    for i in range(a.shape[0]):
+        cw, cx, cy, cz = b[i, 0], -b[i, 1], -b[i, 2], -b[i, 3]            # conj(q_b)
+        qw, qx, qy, qz = a[i, 0], a[i, 1], a[i, 2], a[i, 3]
+        w = cw * qw - cx * qx - cy * qy - cz * qz
+        v0 = cw * qx + cx * qw + cy * qz - cz * qy
+        v1 = cw * qy - cx * qz + cy * qw + cz * qx
+        v2 = cw * qz + cx * qy - cy * qx + cz * qw
+        if w < 0.0:
+            w, v0, v1, v2 = -w, -v0, -v1, -v2
+        s = np.sqrt(v0 * v0 + v1 * v1 + v2 * v2)
+        factor = 2.0 * np.arctan2(s, w) / max(s, 1e-300) if s > 1e-12 else 2.0 / w
+        out[i, 0], out[i, 1], out[i, 2] = factor * v0, factor * v1, factor * v2
+        for j in range(4, a.shape[1]):
+            out[i, j - 1] = a[i, j] - b[i, j]
 
 
 def _shift(s: slice) -> slice:

@@ -63,9 +63,9 @@ STALE_AFTER = 2.0              # s without a required input: the report says ERR
 MEASUREMENT_NAMES = ("roll", "pitch", "yaw", "p", "q", "r", "depth")     # models.measure, for innovation_rms
 
 
-def _vector(values, n: int) -> np.ndarray | None:
-    a = np.asarray(values, dtype=float)
-    return a if a.shape == (n,) and np.all(np.isfinite(a)) else None
+def _vector(values: list[float], n: int) -> np.ndarray | None:
+    """The array (n,) of n finite numbers, else None."""
+    return np.array(values, dtype=float) if len(values) == n and all(map(math.isfinite, values)) else None
 
 
 class EstimatorNode(Node):
@@ -127,7 +127,7 @@ class EstimatorNode(Node):
     def _parse_imu(self, msg: Imu):
         o, w, a = msg.orientation, msg.angular_velocity, msg.linear_acceleration
         q, omega, f = _vector([o.w, o.x, o.y, o.z], 4), _vector([w.x, w.y, w.z], 3), _vector([a.x, a.y, a.z], 3)
-        if q is None or omega is None or f is None or abs(np.linalg.norm(q) - 1.0) > 1e-3:
+        if q is None or omega is None or f is None or abs(math.hypot(*q) - 1.0) > 1e-3:
             return None
         return (quat_from_ros(q, self.convention), body_vector_from_ros(omega, self.convention),
                 body_vector_from_ros(f, self.convention))
@@ -167,7 +167,7 @@ class EstimatorNode(Node):
                                                      e.omega_cov, c))
 
     def _on_report(self) -> None:
-        d = self.core.estimate().diagnostics
+        d = self.core.diagnostics()
         now = self.get_clock().now().nanoseconds * 1e-9
         stale = self.sync.stale(now, STALE_AFTER)
         stamps = sum(self.sync.rejected_stamps.values())
@@ -179,7 +179,8 @@ class EstimatorNode(Node):
         values = {**{f"rejected {k}": n for k, n in self.rejected.items()},
                   **{f"rejected stamp {k}": n for k, n in self.sync.rejected_stamps.items()},
                   "unpaired imu": self.sync.unpaired_imu, "skipped imu": self.sync.skipped_imu,
-                  **{k: v for k, v in dataclasses.asdict(d).items() if k not in ("innovation_rms", "nis_bounds")},
+                  **{f.name: getattr(d, f.name) for f in dataclasses.fields(d)
+                     if f.name not in ("innovation_rms", "nis_bounds")},
                   "nis_bound_low": d.nis_bounds[0], "nis_bound_high": d.nis_bounds[1]}
         if d.innovation_rms is not None:
             values.update({f"innovation_rms {n}": float(r) for n, r in zip(MEASUREMENT_NAMES, d.innovation_rms)})
