@@ -20,7 +20,7 @@ def test_bench_runs_every_executor_side_by_side(tmp_path):
     assert result.returncode == 0, result.stderr[-3000:]
     doc = json.loads(out.read_text())
     assert doc["executors"] == list(EXECUTORS) and doc["duration_s"] == 2.0
-    assert set(doc["graphs"]) == {"with estimator", "without estimator"}
+    assert set(doc["graphs"]) == {"with estimator", "without estimator", "ROS plumbing only"}
     for graph in doc["graphs"].values():
         assert set(graph["real_time_factor"]) == set(EXECUTORS)
         assert all(factor > 0 for factor in graph["real_time_factor"].values())
