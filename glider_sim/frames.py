@@ -64,7 +64,7 @@ def rot_to_quat(R: np.ndarray) -> np.ndarray:
     return np.where(q[..., :1] < 0.0, -q, q)
 
 
-def _components(a: np.ndarray):
+def components(a: np.ndarray):
     """The components of a along its last axis: floats for one vector (cheap), arrays for a batch."""
     a = np.asarray(a, dtype=float)
     return a.tolist() if a.ndim == 1 else np.moveaxis(a, -1, 0)
@@ -84,7 +84,7 @@ def _clip_unit(s):
 
 
 def _stacked(parts) -> np.ndarray:
-    """Inverse of ``_components``: the array (..., len(parts))."""
+    """Inverse of ``components``: the array (..., len(parts))."""
     if all(isinstance(p, float) for p in parts):           # floats and numpy float64 scalars
         return np.array(parts)
     return np.stack(np.broadcast_arrays(*parts), axis=-1)
@@ -92,8 +92,8 @@ def _stacked(parts) -> np.ndarray:
 
 def quat_multiply(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """Hamilton product ``a (x) b`` (..., 4): rotation ``b`` first, then ``a``."""
-    aw, ax, ay, az = _components(a)
-    bw, bx, by, bz = _components(b)
+    aw, ax, ay, az = components(a)
+    bw, bx, by, bz = components(b)
     return _stacked([
         aw * bw - ax * bx - ay * by - az * bz,
         aw * bx + ax * bw + ay * bz - az * by,
@@ -134,7 +134,7 @@ def quat_to_euler(q: np.ndarray) -> np.ndarray:
 
     Roll and yaw in (-pi, pi], pitch in [-pi/2, pi/2]; ill-conditioned near pitch +-90 deg.
     """
-    w, x, y, z = _components(q)
+    w, x, y, z = components(q)
     xp = _lib(w)
     phi = xp.atan2(2.0 * (w * x + y * z), 1.0 - 2.0 * (x * x + y * y))
     theta = xp.asin(_clip_unit(2.0 * (w * y - z * x)))

@@ -12,7 +12,7 @@ import math
 
 import numpy as np
 
-from .frames import euler_to_quat, quat_to_euler
+from .frames import components, euler_to_quat, quat_to_euler
 from .params import Sensors
 from .water import Water
 
@@ -39,13 +39,14 @@ class SensorSuite:
         self._rng_imu = np.random.default_rng(imu_seed)
         self._rng_pressure = np.random.default_rng(pressure_seed)
         self._rng_gps = np.random.default_rng(gps_seed)
-        self._imu_covariances = tuple(np.diag(np.full(3, sigma ** 2)) for sigma in
-                                      (sensors.attitude_noise, sensors.gyro_noise, sensors.accel_noise))
+        self._imu_sigmas = np.array([sensors.attitude_noise, sensors.gyro_noise, sensors.accel_noise])
+        self._imu_covariances = tuple(np.diag(np.full(3, sigma ** 2)) for sigma in self._imu_sigmas)
         for covariance in self._imu_covariances:
             covariance.setflags(write=False)
 
     def _noise(self, rng: np.random.Generator, sigma: float, shape: tuple[int, ...]) -> np.ndarray:
-        """White Gaussian noise of standard deviation ``sigma`` (zeros in zero-noise mode)."""
+        """White Gaussian noise of standard deviation ``sigma`` (a float, or an array broadcast against
+        ``shape``; zeros in zero-noise mode)."""
         if self.zero_noise:
             return np.zeros(shape)
         return sigma * rng.standard_normal(shape)
@@ -58,18 +59,18 @@ class SensorSuite:
         (so a pitch bias is exactly a pitch offset; valid away from pitch +-90 deg).
         ``q_meas`` is returned in the hemisphere of ``q_true`` (no sign flips in the stream).
         Gyro: ``omega + gyro_bias + noise`` (rad/s). Accelerometer: ``f + noise`` (m/s^2),
-        where the caller supplies the specific force ``a - g k``.
+        where the caller supplies the specific force ``a - g k``. One sample, or N of each.
         """
         s = self.sensors
         q_true = np.asarray(q_true, dtype=float)
-        omega_true = np.asarray(omega_true, dtype=float)
-        f_true = np.asarray(specific_force_true, dtype=float)
-        euler = (quat_to_euler(q_true) + s.attitude_bias
-                 + self._noise(self._rng_imu, s.attitude_noise, q_true.shape[:-1] + (3,)))
-        q_meas = euler_to_quat(euler[..., 0], euler[..., 1], euler[..., 2])
+        shape = q_true.shape[:-1] + (3,)
+        # the attitude, gyro and accelerometer noise in one draw, in that order
+        attitude_noise, gyro_noise, accel_noise = self._noise(
+            self._rng_imu, self._imu_sigmas.reshape((3,) + (1,) * len(shape)), (3,) + shape)
+        q_meas = euler_to_quat(*components(quat_to_euler(q_true) + s.attitude_bias + attitude_noise))
         q_meas = np.where((q_meas * q_true).sum(axis=-1, keepdims=True) < 0.0, -q_meas, q_meas)
-        omega_meas = omega_true + s.gyro_bias + self._noise(self._rng_imu, s.gyro_noise, omega_true.shape)
-        f_meas = f_true + self._noise(self._rng_imu, s.accel_noise, f_true.shape)
+        omega_meas = np.asarray(omega_true, dtype=float) + s.gyro_bias + gyro_noise
+        f_meas = np.asarray(specific_force_true, dtype=float) + accel_noise
         return q_meas, omega_meas, f_meas
 
     def pressure(self, X_true: np.ndarray, t: float = 0.0):
