@@ -112,7 +112,7 @@ class LockStep:
         self.passive = set(passive)
         self.kind = executor
         self.executor = make_executor(executor)
-        self.callbacks = 0                 # callbacks run (events executor), to see a round that ran none
+        self._active: set[Node] = set()   # the nodes that ran a callback in this round (events executor)
         self._timer_order: list = []       # the timers, nodes in order (events executor)
         self._due: list = []               # (timer index, callback) of the timers that fired in this round
         # QoS event handlers only warn of incompatible QoS, which cannot arise between these nodes, and
@@ -124,9 +124,9 @@ class LockStep:
                 node.remove_waitable(handler)
             if executor == "events":
                 for sub in node.subscriptions:
-                    sub.callback = self._counted(sub.callback)
+                    sub.callback = self._counted(sub.callback, node)
                 for timer in node.timers:
-                    timer.callback = self._deferred(timer.callback, len(self._timer_order))
+                    timer.callback = self._deferred(timer.callback, len(self._timer_order), node)
                     self._timer_order.append(timer)
             self.executor.add_node(node)
         self.clocked = [n for n in nodes if n.get_parameter("use_sim_time").value]
@@ -137,20 +137,22 @@ class LockStep:
                 subscribers.setdefault(sub.topic_name, set()).add(node)
         self.woken = {node: {node} | {s for p in node.publishers for s in subscribers.get(p.topic_name, ())}
                       for node in nodes if node not in self.passive}
-        self.reliable = [p for n in nodes for p in n.publishers
-                         if p.qos_profile.reliability == ReliabilityPolicy.RELIABLE]
+        # each node's reliable publishers: what a round waits on to be acknowledged (only a node that ran a
+        # callback can have published since the last round)
+        self.reliable = {n: [p for p in n.publishers if p.qos_profile.reliability == ReliabilityPolicy.RELIABLE]
+                         for n in nodes}
 
-    def _counted(self, callback):
+    def _counted(self, callback, node: Node):
         def run(*args):
-            self.callbacks += 1
+            self._active.add(node)
             return callback(*args)
         return run
 
-    def _deferred(self, callback, index: int):
+    def _deferred(self, callback, index: int, node: Node):
         """A timer's callback held until the end of the round: the executor runs timers due at one time
         in no fixed order, the round runs them in the order of the nodes and of their timers."""
         def hold():
-            self.callbacks += 1
+            self._active.add(node)
             self._due.append((index, callback))
         return hold
 
@@ -161,21 +163,25 @@ class LockStep:
 
     def settle(self, t: float) -> None:
         """Handle everything published so far at sim time t: first round over every node, which must leave
-        every clock at t (else /clock was not delivered with the data), then rounds until none is left."""
+        every clock at t (else /clock was not delivered with the data), then rounds until none is left.
+        Each round starts once what the nodes published so far has been acknowledged: first every node's
+        (the simulator published outside a round), then those of the nodes that ran a callback."""
         nodes, ns = self.nodes, round(t * 1e9)
+        published = self.nodes
         for round_index in range(MAX_ROUNDS):
-            for pub in self.reliable:
+            for pub in (p for n in published for p in self.reliable[n]):
                 if not pub.wait_for_all_acked(SETTLE_TIMEOUT):
                     raise RuntimeError(f"lock-step: {pub.topic_name} not acknowledged within "
                                        f"{SETTLE_TIMEOUT.nanoseconds * 1e-9:g} s")
             if self.kind == "events":
-                before = self.callbacks
+                self._active = set()
                 self.executor.spin_until_future_complete(self.executor.create_task(_marker))
                 self._run_due_timers()
-                done = self.callbacks == before and not any(timer.time_until_next_call() <= 0 for timer in self.timers)
+                published = self._active
+                done = not published and not any(timer.time_until_next_call() <= 0 for timer in self.timers)
             else:
-                active = self._spin_round(nodes)
-                nodes = [n for n in self.nodes if any(n in self.woken[a] for a in active if a in self.woken)]
+                published = self._spin_round(nodes)
+                nodes = [n for n in self.nodes if any(n in self.woken[a] for a in published if a in self.woken)]
                 done = not nodes
             if round_index == 0 and any(n.get_clock().now().nanoseconds != ns for n in self.clocked):
                 raise RuntimeError(f"lock-step: /clock at t = {t} s did not arrive with the data stamped t")
