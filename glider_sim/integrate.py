@@ -25,8 +25,9 @@ from .water import Water, column_of, water_at
 def rk4_step(f: Callable[[float, np.ndarray], np.ndarray], t: float, x: np.ndarray, dt: float) -> np.ndarray:
     """One classical Runge-Kutta step of xdot = f(t, x) from time t (s) over dt (s); x of any shape.
 
-    The one RK4 of the project: the plant's general path, the particle models and the estimator's
-    process model step with it (the plant's affine path is the same step, compiled: _rk4_affine).
+    The plant's general path and the particle models step with it; the plant's affine path
+    (_rk4_affine) and the estimator's process model (glider_estimation.models._rk4) are the same
+    stages, compiled.
     """
     k1 = f(t, x)
     k2 = f(t + 0.5 * dt, x + 0.5 * dt * k1)
