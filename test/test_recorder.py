@@ -13,6 +13,7 @@ import pytest
 from rosbags.highlevel import AnyReader
 from rosbags.typesys import Stores, get_typestore
 
+from glider_sim.ros.recorder import ReceiveTimes
 from ros_helpers import REPO, ros_args, ros_env, start, stop, write_scenario
 
 NS = "/rec_test"
@@ -159,3 +160,16 @@ def test_recover_replaces_receive_times_of_0(tmp_path):
     assert topics["/array"][0] == pytest.approx([100.0, 100.0, 100.1, 100.206, 100.306], abs=1e-6)
     with AnyReader([bag], default_typestore=TYPESTORE) as reader:
         assert reader.start_time == int(100.0 * 1e9) and reader.end_time >= int(100.306 * 1e9)
+
+
+def test_receive_times_never_go_back_across_topics():
+    """A message handled before the first /clock takes its header's stamp; the clock, arriving after it,
+    can read earlier: the times written stay in order across topics (an unindexed MCAP, what a killed
+    recorder leaves, is recovered only in time order), and a message with no stamp waits for a time."""
+    times = ReceiveTimes()
+    header = lambda ns: (lambda raw: ns)           # noqa: E731 - a stamp reader of a message stamped ns
+    assert times.stamp("flow_gradient", 0, b"a") == []                     # no stamp, no time yet: held
+    first = times.stamp("imu", 0, b"b", header(3_200_000_000))
+    assert [(c, t) for c, t, _ in first] == [("flow_gradient", 3_200_000_000), ("imu", 3_200_000_000)]
+    later = times.stamp("pressure", 3_100_000_000, b"c") + times.stamp("imu", 3_300_000_000, b"d")
+    assert [t for _, t, _ in later] == [3_200_000_000, 3_300_000_000]

@@ -83,19 +83,16 @@ class ReceiveTimes:
     """Receive times from a clock that reads 0 until it starts (a sim-time clock before the first /clock):
     a message received at 0 gets its own stamp (a header's or /clock's, which is 0 only at a simulation's
     very start), else the latest time known; one with neither waits (``held``) for the first time known.
-    Per connection, times never go backwards."""
+    Times never go backwards, across all topics: an unindexed MCAP (what a killed recorder leaves) is
+    recovered only in time order, and a message can be handled before the /clock sent ahead of it (on
+    the events executor, or stamped by its header before the first /clock)."""
 
     def __init__(self):
-        self.latest: int | None = None
+        self.latest: int | None = None            # the latest time given (ns)
         self.held: list[tuple[object, bytes]] = []
-        self._last: dict[object, int] = {}
 
     def stamp(self, connection, now: int, raw: bytes, reader=None) -> list[tuple[object, int, bytes]]:
         """The (connection, time, raw) to write now for a message received at ``now`` (ns)."""
-        if now > 0 and not self.held:            # the clock runs, nothing waits: the common case
-            self.latest = now if self.latest is None else max(self.latest, now)
-            t = self._last[connection] = max(now, self._last.get(connection, 0))
-            return [(connection, t, raw)]
         t: int | None = now if now > 0 else None
         if t is None and reader is not None:
             t = reader(raw)
@@ -104,13 +101,9 @@ class ReceiveTimes:
         if t is None:
             self.held.append((connection, raw))
             return []
-        self.latest = t if self.latest is None else max(self.latest, t)
+        t = self.latest = t if self.latest is None else max(self.latest, t)
         out = [(c, t, r) for c, r in self.held] + [(connection, t, raw)]
         self.held = []
-        for i, (c, t_i, r) in enumerate(out):
-            t_i = max(t_i, self._last.get(c, 0))
-            self._last[c] = t_i
-            out[i] = (c, t_i, r)
         return out
 
 
