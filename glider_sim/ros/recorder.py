@@ -159,8 +159,7 @@ class Recorder(Node):
                 self._record(name, msg_type, qos)
         else:
             self._discover()
-            # wall time: topics appear on the graph in wall time, and on the events executor a sim-time
-            # timer of a recorder joining a running clock under load was measured never to fire
+            # wall time: topics appear on the graph in wall time
             self._timer = self.create_timer(period, self._discover, clock=Clock(clock_type=ClockType.STEADY_TIME))
 
     def _topic_name(self, topic: str) -> str:
