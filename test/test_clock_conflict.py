@@ -130,3 +130,21 @@ def test_a_lone_simulator_publishes_the_clock(graph, probe, tmp_path):
         assert time.monotonic() - started >= CLOCK_DISCOVERY      # it looked for another clock first
     finally:
         assert stop(process) == 0, log.read_text()
+
+
+def test_bringup_next_to_another_clock_refuses_with_one_line(graph, first_clock, probe, tmp_path):
+    """bringup's lock-step needs the only /clock of its graph: another one's times would reach its nodes'
+    clocks between the steps. Started next to one, it stops with one line naming both and exit code 2."""
+    _, executor = graph
+    wait_discovered(executor, probe[0], "/glider1/first_clock")
+    log = tmp_path / "bringup.log"
+    process = start("glider_sim.apps.bringup", "--duration", "600", "--no-plots", "--out", str(tmp_path / "out"),
+                    log=log)
+    deadline = time.monotonic() + 120.0
+    while process.poll() is None and time.monotonic() < deadline:
+        spin_for(executor, 0.1)
+    code = stop(process)
+    errors = [line for line in log.read_text().splitlines() if line.startswith("bringup: error:")]
+    assert code == 2 and len(errors) == 1, log.read_text()[-3000:]
+    assert "/glider1/first_clock" in errors[0] and "/clock" in errors[0] and "ROS_DOMAIN_ID" in errors[0]
+    assert "Traceback" not in log.read_text()

@@ -18,12 +18,14 @@ the step from t, as in the headless loop.
 
 The bag goes to ``DIR/bag/`` (replaced if it holds an earlier bag), the figures
 to ``DIR/``. Exit code 0 at the scenario's end, 1 if the simulation stopped on a
-non-finite state, 2 for a bad scenario or option, 130 after SIGINT or SIGTERM
-(which stop the run between two steps, with the bag closed).
+non-finite state, 2 for a bad scenario or option or a graph that already has a /clock
+(another simulator on the same ROS_DOMAIN_ID), 130 after SIGINT or SIGTERM (which stop the
+run between two steps, with the bag closed).
 """
 from __future__ import annotations
 
 import argparse
+import os
 import shutil
 import signal
 import sys
@@ -184,10 +186,22 @@ class LockStep:
                 nodes = [n for n in self.nodes if any(n in self.woken[a] for a in published if a in self.woken)]
                 done = not nodes
             if round_index == 0 and any(n.get_clock().now().nanoseconds != ns for n in self.clocked):
+                self._refuse_other_clocks()
                 raise RuntimeError(f"lock-step: /clock at t = {t} s did not arrive with the data stamped t")
             if done:
                 return
         raise RuntimeError(f"lock-step: the nodes still had work after {MAX_ROUNDS} rounds at t = {t} s")
+
+    def _refuse_other_clocks(self) -> None:
+        """ConfigError if /clock has publishers besides this graph's one (another simulator on the same
+        ROS_DOMAIN_ID): their times reach the nodes' clocks between the steps."""
+        found = self.nodes[0].get_publishers_info_by_topic("/clock")
+        if len(found) > 1:
+            names = sorted({f"{i.node_namespace.rstrip('/')}/{i.node_name}" for i in found})
+            domain = os.environ.get("ROS_DOMAIN_ID", "0") or "0"
+            raise ConfigError("ROS_DOMAIN_ID", f"{domain}: /clock has {len(found)} publishers on this graph "
+                              f"({', '.join(names)}), bringup's and another's: bringup needs a graph without "
+                              "another simulator; stop it, or run bringup with another ROS_DOMAIN_ID")
 
     def close(self) -> None:
         """Give the nodes back their event handlers, shut the executor down and destroy the nodes (the
