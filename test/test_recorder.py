@@ -163,13 +163,28 @@ def test_recover_replaces_receive_times_of_0(tmp_path):
 
 
 def test_receive_times_never_go_back_across_topics():
-    """A message handled before the first /clock takes its header's stamp; the clock, arriving after it,
-    can read earlier: the times written stay in order across topics (an unindexed MCAP, what a killed
-    recorder leaves, is recovered only in time order), and a message with no stamp waits for a time."""
+    """Before the first time known (the recorder's sim-time clock still at 0) messages wait; then a header
+    stamp counts up to that first time, one of another clock far ahead is capped at it, an unstamped one
+    takes the latest stamp before it, and the times written stay in order across topics (an unindexed
+    MCAP, what a killed recorder leaves, is recovered only in time order). A /clock message is a time."""
+    header = lambda ns: ((lambda raw: ns), False)       # noqa: E731 - a header stamp reader
+    clock = lambda ns: ((lambda raw: ns), True)         # noqa: E731 - a /clock message's time
     times = ReceiveTimes()
-    header = lambda ns: (lambda raw: ns)           # noqa: E731 - a stamp reader of a message stamped ns
-    assert times.stamp("flow_gradient", 0, b"a") == []                     # no stamp, no time yet: held
-    first = times.stamp("imu", 0, b"b", header(3_200_000_000))
-    assert [(c, t) for c, t, _ in first] == [("flow_gradient", 3_200_000_000), ("imu", 3_200_000_000)]
-    later = times.stamp("pressure", 3_100_000_000, b"c") + times.stamp("imu", 3_300_000_000, b"d")
-    assert [t for _, t, _ in later] == [3_200_000_000, 3_300_000_000]
+    assert times.stamp("flow_gradient", 0, b"a") == []
+    assert times.stamp("imu", 0, b"b", header(3_000_000_000)) == []
+    assert times.stamp("wall_node", 0, b"c", header(1_700_000_000_000_000_000)) == []   # another clock
+    assert times.stamp("flow_gradient", 0, b"d") == []
+    first = times.stamp("pressure", 3_100_000_000, b"e")
+    assert [(c, t) for c, t, _ in first] == [("flow_gradient", 3_000_000_000), ("imu", 3_000_000_000),
+                                             ("wall_node", 3_100_000_000), ("flow_gradient", 3_100_000_000),
+                                             ("pressure", 3_100_000_000)]
+    later = times.stamp("imu", 3_050_000_000, b"f") + times.stamp("imu", 0, b"g") + \
+        times.stamp("imu", 3_200_000_000, b"h")
+    assert [t for _, t, _ in later] == [3_100_000_000, 3_100_000_000, 3_200_000_000]
+    on_clock = ReceiveTimes()
+    assert on_clock.stamp("imu", 0, b"i", header(5_000_000_000)) == []
+    assert [t for _, t, _ in on_clock.stamp("/clock", 0, b"j", clock(4_900_000_000))] == [4_900_000_000] * 2
+    never = ReceiveTimes()                           # no time ever known: at the end, at their own stamps
+    for connection, raw, reader in (("flow_gradient", b"k", None), ("imu", b"l", header(7)), ("imu", b"m", header(6))):
+        assert never.stamp(connection, 0, raw, reader) == []
+    assert [t for _, t, _ in never.release()] == [7, 7, 7]

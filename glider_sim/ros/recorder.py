@@ -8,10 +8,10 @@ and ``/diagnostics``, discovered every ``discovery_period`` s (wall: a steady-cl
 ``topics`` list. Each message is stamped with the recorder's clock at receipt
 (sim time with ``use_sim_time``), as ``ros2 bag record --use-sim-time`` does.
 Before the first ``/clock`` reaches a sim-time recorder its clock reads 0: such a
-message is stamped with its own header stamp (or ``/clock``'s time), a message
-without one with the latest time seen, and one received before any time is
-known is held until the first is (no message gets 0 unless the simulation
-itself is at t = 0).
+message is held until a time is known (the clock's, or a ``/clock`` message's own),
+then written at its header stamp capped at that first time, one without a header
+at the latest stamp before it (``ReceiveTimes``; no message gets 0 unless the
+simulation itself is at t = 0).
 
 Crash guarantee. SIGINT/SIGTERM close the bag cleanly (index, summary,
 ``metadata.yaml``). A recorder killed outright (SIGKILL, OOM) leaves an MCAP file
@@ -60,8 +60,9 @@ STAMP_TYPES = ("std_msgs/msg/Header", "builtin_interfaces/msg/Time")   # first f
 
 
 def stamp_reader(msgtype: str):
-    """A function of a message's CDR bytes giving its stamp (ns: the header's, or Clock's time; None if
-    unreadable) for types whose first field is a Header or a Time; None for the other types."""
+    """(read, is_clock) for types whose first field is a Header or a Time, None for the other types: ``read``
+    a function of a message's CDR bytes giving its stamp (ns: the header's, or Clock's time; None if
+    unreadable), ``is_clock`` whether that stamp is the time itself (rosgraph_msgs/Clock)."""
     try:
         fields = TYPESTORE.fielddefs[msgtype][1]
     except KeyError:
@@ -76,33 +77,47 @@ def stamp_reader(msgtype: str):
         ns = sec * 10 ** 9 + nanosec
         return ns if ns >= 0 else None
 
-    return read
+    return read, msgtype == "rosgraph_msgs/msg/Clock"
 
 
 class ReceiveTimes:
-    """Receive times from a clock that reads 0 until it starts (a sim-time clock before the first /clock):
-    a message received at 0 gets its own stamp (a header's or /clock's, which is 0 only at a simulation's
-    very start), else the latest time known; one with neither waits (``held``) for the first time known.
-    Times never go backwards, across all topics: an unindexed MCAP (what a killed recorder leaves) is
-    recovered only in time order, and a message can be handled before the /clock sent ahead of it (on
-    the events executor, or stamped by its header before the first /clock)."""
+    """Receive times from a clock that reads 0 until it starts (a sim-time clock before the first /clock).
+
+    Until a time is known (a clock reading, or a /clock message's own time) the messages are held; then
+    each held one is written at its header stamp capped at that first time (a stamp of another clock, far
+    ahead, cannot carry the bag with it), one without a header at the latest stamp before it (the first
+    stamp, for those before any). Times never go back, across all topics: an unindexed MCAP (what a killed
+    recorder leaves) is recovered only in time order, and on the events executor a message can be handled
+    before the /clock sent ahead of it. A message received at 0 once a time is known (a simulation reset
+    to 0) gets the latest time."""
 
     def __init__(self):
-        self.latest: int | None = None            # the latest time given (ns)
-        self.held: list[tuple[object, bytes]] = []
+        self.latest: int | None = None                           # the latest time given (ns)
+        self.held: list[tuple[object, bytes, int | None]] = []  # (connection, raw, own stamp)
 
     def stamp(self, connection, now: int, raw: bytes, reader=None) -> list[tuple[object, int, bytes]]:
-        """The (connection, time, raw) to write now for a message received at ``now`` (ns)."""
-        t: int | None = now if now > 0 else None
-        if t is None and reader is not None:
-            t = reader(raw)
-        if t is None:
-            t = self.latest
-        if t is None:
-            self.held.append((connection, raw))
+        """The (connection, time, raw) to write now for a message received at ``now`` (ns); ``reader`` its
+        type's stamp_reader."""
+        if now <= 0 and self.latest is None:
+            own = reader[0](raw) if reader is not None else None
+            if own is None or not reader[1]:
+                self.held.append((connection, raw, own))
+                return []
+            now = own                              # a /clock message: its time is the time
+        t = self.latest = now if self.latest is None else max(self.latest, now)
+        return self.release(t) + [(connection, t, raw)]
+
+    def release(self, first: int | None = None) -> list[tuple[object, int, bytes]]:
+        """The held messages, in order, at their own stamps capped at ``first`` (the first time known; None
+        at the end of a recording that never knew one: uncapped); none if no time is known at all."""
+        stamps = [own for _, _, own in self.held if own is not None]
+        if not self.held or (first is None and not stamps):
             return []
-        t = self.latest = t if self.latest is None else max(self.latest, t)
-        out = [(c, t, r) for c, r in self.held] + [(connection, t, raw)]
+        cap = first if first is not None else max(stamps)
+        t, out = min(stamps[0], cap) if stamps else cap, []
+        for connection, raw, own in self.held:
+            t = max(t, min(own, cap)) if own is not None else t
+            out.append((connection, t, raw))
         self.held = []
         return out
 
@@ -210,9 +225,7 @@ class Recorder(Node):
         reader = stamp_reader(name)
 
         def write(data: bytes) -> None:
-            for c, t, raw in self._times.stamp(connection.id, clock.now().nanoseconds, data, reader):
-                self.writer.write(self._connections[c][0], t, raw)
-                self.counts[self._connections[c][1]] += 1
+            self._write(self._times.stamp(connection.id, clock.now().nanoseconds, data, reader))
 
         self._connections[connection.id] = (connection, topic)
 
@@ -221,9 +234,17 @@ class Recorder(Node):
                                  event_callbacks=SubscriptionEventCallbacks(use_default_callbacks=False))
         self.get_logger().info(f"recording {topic} ({name})")
 
+    def _write(self, entries) -> None:
+        """Write (connection id, time, raw) entries of ReceiveTimes."""
+        for c, t, raw in entries:
+            self.writer.write(self._connections[c][0], t, raw)
+            self.counts[self._connections[c][1]] += 1
+
     def close(self) -> None:
-        """Finish the bag (index, summary, metadata.yaml); idempotent."""
+        """Finish the bag (index, summary, metadata.yaml), with what is still held (no time was ever
+        known: at its own stamps); idempotent."""
         if self.writer is not None:
+            self._write(self._times.release())
             self.writer.close()
             self.writer = None
             if self.context.ok():             # after a shutdown (SIGINT) the log has nowhere to go
@@ -330,6 +351,9 @@ def _copy_messages(mcap: Path, bag: Path) -> int:
             for c, t, r in times.stamp(connection.id, timestamp, raw, readers[connection.id]):
                 writer.write(out[c], t, r)
                 count += 1
+        for c, t, r in times.release():
+            writer.write(out[c], t, r)
+            count += 1
     return count
 
 
