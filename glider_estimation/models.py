@@ -19,9 +19,9 @@ import numpy as np
 from glider_sim import model
 from glider_sim.frames import quat_to_euler, quat_to_rot, wrap
 from glider_sim.jit import njit
-from glider_sim.model import DELTA_R, M_B, MU, MUDOT, N_AUX, N_STATE, R_PX, RDOT_PX, engine_point, kernel
+from glider_sim.model import DELTA_R, M_B, MU, MUDOT, N_AUX, N_STATE, R_PX, RDOT_PX, kernel, stage_water
 from glider_sim.params import GliderParams
-from glider_sim.water import Water, water_at
+from glider_sim.water import Water
 
 from .actuator_track import ActuatorTrack
 from .layout import Layout
@@ -97,12 +97,7 @@ def _rk4(x, X0, V_c, G, position, rate, u, mu_offset, net_mass_error, w_t, w_xi,
                     V_f[a] = V_c[n, a] + (G[n, a, 0] * (xs[0] - X0[n, 0]) + G[n, a, 1] * (xs[1] - X0[n, 1])
                                           + G[n, a, 2] * (xs[2] - X0[n, 2]))
                 t_s = t if s == 0 else t + c
-                water_at(w_t, w_xi, w_eta, w_zeta, w_rho, w_p, w_T, g, t_s, xs, W)
-                W[3] = W[0]
-                if engine:
-                    engine_point(xs, vc.r_b, X_b)
-                    water_at(w_t, w_xi, w_eta, w_zeta, w_rho, w_p, w_T, g, t_s, X_b, W_b)
-                    W[3] = W_b[0]
+                stage_water(w_t, w_xi, w_eta, w_zeta, w_rho, w_p, w_T, g, t_s, xs, engine, vc.r_b, W, W_b, X_b)
                 kernel(xs, u[row], V_f, zero, G[n], W, vc, k[s], aux)
             for j in range(N_STATE):
                 x[n, j] = x[n, j] + (h / 6.0) * (k[0, j] + 2.0 * k[1, j] + 2.0 * k[2, j] + k[3, j])

@@ -17,9 +17,9 @@ from .actuators import hard_stops, servo, servo_input, servo_limits, setpoints
 from .errors import NumericalError, OutsideDomain
 from .flow import Flow, FlowSample
 from .jit import njit
-from .model import N_AUX, N_INPUT, POS, QUAT, Terms, constants_of, engine_point, evaluate, kernel, water_at_vehicle
+from .model import N_AUX, N_INPUT, POS, QUAT, Terms, constants_of, evaluate, kernel, stage_water, water_at_vehicle
 from .params import GliderParams
-from .water import Water, column_of, water_at
+from .water import Water, column_of
 
 
 def rk4_step(f: Callable[[float, np.ndarray], np.ndarray], t: float, x: np.ndarray, dt: float) -> np.ndarray:
@@ -196,12 +196,7 @@ def _rk4_affine(x, sp, limits, V0, dV0, G, w_t, w_xi, w_eta, w_zeta, w_rho, w_p,
                 for a in range(3):                                     # V0 + G X at the stage's position
                     V_f[a] = V0[row, a] + (G[a, 0] * xs[0, 0] + G[a, 1] * xs[0, 1] + G[a, 2] * xs[0, 2])
                 t_s = t0 + 0.5 * row * dt
-                water_at(w_t, w_xi, w_eta, w_zeta, w_rho, w_p, w_T, g, t_s, xs[0], W)
-                W[3] = W[0]
-                if engine:
-                    engine_point(xs[0], vc.r_b, X_b)
-                    water_at(w_t, w_xi, w_eta, w_zeta, w_rho, w_p, w_T, g, t_s, X_b, W_b)
-                    W[3] = W_b[0]
+                stage_water(w_t, w_xi, w_eta, w_zeta, w_rho, w_p, w_T, g, t_s, xs[0], engine, vc.r_b, W, W_b, X_b)
                 kernel(xs[0], u[0], V_f, dV0[row], G, W, vc, k[s], aux)
             nxt[i] = out[i] + (dt / 6.0) * (k[0] + 2.0 * k[1] + 2.0 * k[2] + k[3])
         hard_stops(nxt, limits)

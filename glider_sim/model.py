@@ -32,7 +32,7 @@ from .flow import FlowSample
 from .frames import quat_to_rot
 from .jit import COMPILED, njit
 from .params import GliderParams
-from .water import Water, column_of
+from .water import Water, column_of, water_at
 
 
 # ---------------------------------------------------------------- state layout
@@ -446,11 +446,25 @@ def water_at_vehicle(water: Water, x: np.ndarray, p: GliderParams, t) -> np.ndar
 
 @njit
 def engine_point(x, r_b, out):
-    """out = X + R r_b: the NED position (m) of the buoyancy engine of state x (20,) (compiled: the plant's
-    affine RK4 and ``water_at_vehicle`` compute it alike)."""
+    """out = X + R r_b: the NED position (m) of the buoyancy engine of state x (20,) (compiled:
+    ``stage_water`` and ``water_at_vehicle`` compute it alike)."""
     R = _rotation(x[QUAT])
     for a in range(3):
         out[a] = x[a] + R[a, 0] * r_b[0] + R[a, 1] * r_b[1] + R[a, 2] * r_b[2]
+
+
+@njit
+def stage_water(w_t, w_xi, w_eta, w_zeta, w_rho, w_p, w_T, g, t, x, engine, r_b, W, W_b, X_b):
+    """W (4,) the kernel takes for state x (20,) at time t (s), in place, from the water table (w_*, g:
+    water.py): rho, p, T at the CB, and rho at the buoyancy engine's point X + R r_b when ``engine`` (a
+    bladder in a column that is not constant), the CB's otherwise (compiled: the plant's affine RK4 and
+    the estimator's prediction sample each stage so); W_b (4,), X_b (3,) scratch."""
+    water_at(w_t, w_xi, w_eta, w_zeta, w_rho, w_p, w_T, g, t, x, W)
+    W[3] = W[0]
+    if engine:
+        engine_point(x, r_b, X_b)
+        water_at(w_t, w_xi, w_eta, w_zeta, w_rho, w_p, w_T, g, t, X_b, W_b)
+        W[3] = W_b[0]
 
 
 def _run(x: np.ndarray, u: np.ndarray, flow: FlowSample, p: GliderParams,
