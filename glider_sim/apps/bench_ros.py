@@ -61,7 +61,9 @@ def plumbing(duration: float, dt: float, out: Path, kind: str) -> float:
     for sink in sinks:
         for topic in SENSORS:
             sink.create_subscription(TOPICS[topic], topic, lambda _: None, RELIABLE)
-    recorder = Recorder({p.topic_name: (p.msg_type, p.qos_profile) for p in source.publishers}, namespace=ns, **lean,
+    recorded = [p for p in source.publishers                 # what bringup records of them
+                if p.topic_name in bringup.RECORDED_GLOBALS or p.topic_name.startswith(ns + "/")]
+    recorder = Recorder({p.topic_name: (p.msg_type, p.qos_profile) for p in recorded}, namespace=ns, **lean,
                         parameter_overrides=bringup.overrides({"output": str(out / "plumbing_bag")},
                                                                    use_sim_time=True))
     lock = bringup.LockStep([source, *sinks, recorder], passive=[source, recorder], executor=kind)
