@@ -6,87 +6,30 @@ recorder, and without the estimator, each ``--runs`` times, alternating the exec
 the same machine load; the figure is the fastest run (simulated s per wall s of the stepping loop, as
 ``bringup`` prints it), every run listed. A third graph, ``ROS plumbing only``, is the ceiling rclpy
 sets on this machine: the same lock-step, the same messages per step and the same subscriptions, with
-nodes that compute nothing (``plumbing``). Prints a table, executors side by side, and the ratio of
+nodes that compute nothing (``bringup.run_plumbing``). Prints a table, executors side by side, and the ratio of
 each to the slowest; ``--json`` writes the same numbers.
 """
 from __future__ import annotations
 
 import argparse
 import json
-import shutil
 import sys
 import tempfile
-import time
 from pathlib import Path
-
-from rclpy.node import Node
-from rosgraph_msgs.msg import Clock
 
 from glider_sim.apps import bringup
 from glider_sim.apps.checked import load_checked
 from glider_sim.checks import check_output
 from glider_sim.errors import ConfigError
-from glider_sim.ros import convert as rc
-from glider_sim.ros.recorder import Recorder
-from glider_sim.ros.simulator_node import CLOCK_QOS, TOPICS
-from glider_sim.ros.spin import EXECUTORS, RELIABLE, ros_session
+from glider_sim.ros.spin import EXECUTORS, ros_session
 from glider_sim.scenario import default_scenario_path, with_duration
 
 GRAPHS = {"with estimator": True, "without estimator": False}
 PLUMBING = "ROS plumbing only"
 WARM_UP = 10.0          # s simulated before timing: the kernels compiled or loaded, the caches warm
-# what the default scenario's graph moves at every step besides /clock: the simulator's topics due every
-# step, and the topics the controller and the estimator each subscribe to
-EVERY_STEP = ("imu", "pressure", "actuator_states", "ground_truth/odom", "ground_truth/current",
-              "ground_truth/flow_gradient")
-SENSORS = ("imu", "pressure", "actuator_states")
-
-
-def plumbing(duration: float, dt: float, out: Path, kind: str) -> float:
-    """x real time of bringup's graph without its computation, on executor ``kind``: at every step of ``dt``
-    s, /clock and a message of each EVERY_STEP topic (default-valued, four joints, nine gradient entries)
-    from one node; two sim-time nodes (as the controller and the estimator) subscribed to SENSORS with
-    callbacks that do nothing, and the recorder writing every topic to a bag in ``out`` (removed after), in
-    bringup's lock-step."""
-    ns, lean = bringup.NAMESPACE, bringup.LEAN
-    source = Node("simulator", namespace=ns, **lean, parameter_overrides=bringup.overrides({}, use_sim_time=False))
-    clock = source.create_publisher(Clock, "/clock", CLOCK_QOS)
-    messages = {topic: TOPICS[topic]() for topic in EVERY_STEP}
-    joints = messages["actuator_states"]
-    joints.name, joints.position, joints.velocity, joints.effort = ["joint"] * 4, [0.0] * 4, [0.0] * 4, [0.0] * 4
-    messages["ground_truth/flow_gradient"].data = [0.0] * 9
-    publishers = {topic: source.create_publisher(TOPICS[topic], topic, RELIABLE) for topic in EVERY_STEP}
-    sinks = [Node(name, namespace=ns, **lean, parameter_overrides=bringup.overrides({}, use_sim_time=True))
-             for name in ("controller", "estimator")]
-    for sink in sinks:
-        for topic in SENSORS:
-            sink.create_subscription(TOPICS[topic], topic, lambda _: None, RELIABLE)
-    recorded = [p for p in source.publishers                 # what bringup records of them
-                if p.topic_name in bringup.RECORDED_GLOBALS or p.topic_name.startswith(ns + "/")]
-    recorder = Recorder({p.topic_name: (p.msg_type, p.qos_profile) for p in recorded}, namespace=ns, **lean,
-                        parameter_overrides=bringup.overrides({"output": str(out / "plumbing_bag")},
-                                                                   use_sim_time=True))
-    lock = bringup.LockStep([source, *sinks, recorder], passive=[source, recorder], executor=kind)
-    n_steps = int(round(duration / dt))
-    wall0 = time.perf_counter()
-    try:
-        for k in range(n_steps + 1):
-            stamp = rc.clock_msg(k * dt)
-            clock.publish(stamp)
-            for topic, msg in messages.items():
-                if hasattr(msg, "header"):
-                    msg.header.stamp = stamp.clock
-                publishers[topic].publish(msg)
-            lock.settle(k * dt)
-        return n_steps * dt / (time.perf_counter() - wall0)
-    finally:
-        recorder.close()
-        lock.close()
-        shutil.rmtree(out / "plumbing_bag")
-
-
 def measure(scn, duration: float, runs: int) -> dict:
-    """{graph: {executor: [real-time factor of each run]}} of ``bringup.run`` on ``scn`` and of ``plumbing``."""
+    """{graph: {executor: [real-time factor of each run]}} of ``bringup.run`` on ``scn`` and of
+    ``bringup.run_plumbing``."""
     figures = {graph: {kind: [] for kind in EXECUTORS} for graph in (*GRAPHS, PLUMBING)}
     with tempfile.TemporaryDirectory() as tmp:
         out = Path(tmp)
@@ -99,7 +42,7 @@ def measure(scn, duration: float, runs: int) -> dict:
                                           executor=kind)
                     figures[graph][kind].append(round(summary["real_time_factor"], 1))
             for kind in EXECUTORS:
-                figures[PLUMBING][kind].append(round(plumbing(duration, scn.dt, out, kind), 1))
+                figures[PLUMBING][kind].append(round(bringup.run_plumbing(duration, scn.dt, out, kind), 1))
     return figures
 
 

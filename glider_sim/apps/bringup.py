@@ -40,6 +40,7 @@ from rclpy.executors import TimeoutException
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import ReliabilityPolicy
+from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 
 from glider_control.ros.controller_node import ControllerNode
@@ -53,6 +54,7 @@ from glider_sim.ros import convert as rc
 from glider_sim.ros.fleet_simulator import FleetSimulator
 from glider_sim.ros.parameters import node_parameters
 from glider_sim.ros.recorder import Recorder
+from glider_sim.ros.simulator_node import CLOCK_QOS, TOPICS
 from glider_sim.ros.spin import EXECUTORS, FASTEST, RELIABLE, make_executor, ros_session
 from glider_sim.scenario import Scenario, default_scenario_path
 
@@ -61,6 +63,11 @@ RECORDED_GLOBALS = ("/clock", "/diagnostics")
 SETTLE_TIMEOUT = Duration(seconds=30.0)      # (wall) a reliable message may take to be acknowledged
 MAX_ROUNDS = 1000          # rounds of callbacks one stage may take (a loop between nodes otherwise)
 LEAN = {"start_parameter_services": False}   # bringup is a batch run: no parameter services
+# what the default scenario's graph moves at every step besides /clock: the simulator's topics due every
+# step, and the topics the controller and the estimator each subscribe to
+EVERY_STEP = ("imu", "pressure", "actuator_states", "ground_truth/odom", "ground_truth/current",
+              "ground_truth/flow_gradient")
+SENSORS = ("imu", "pressure", "actuator_states")
 
 
 def overrides(values: Mapping[str, object], use_sim_time: bool) -> list[Parameter]:
@@ -303,6 +310,49 @@ def run(scn: Scenario | Fleet, out: Path, duration: float, storage: str = "mcap"
         lock.close()
     return {"simulated_s": sim.now(), "wall_s": wall, "real_time_factor": sim.now() / wall,
             "failure": sim.failure, "interrupted": bool(stop), "bag": bag, "counts": counts, "nodes": names}
+
+
+def run_plumbing(duration: float, dt: float, out: Path, executor: str = FASTEST) -> float:
+    """x real time of ``run``'s graph without its computation (``bench-ros``: the ceiling rclpy sets), on
+    ``executor``: at every step of ``dt`` s, /clock and a message of each EVERY_STEP topic (default-valued,
+    four joints, nine gradient entries) from one node; two sim-time nodes (as the controller and the
+    estimator) subscribed to SENSORS with callbacks that do nothing, and the recorder writing every topic
+    to a bag in ``out`` (removed after), in the lock-step."""
+    ns = NAMESPACE
+    source = Node("simulator", namespace=ns, **LEAN, parameter_overrides=overrides({}, use_sim_time=False))
+    clock = source.create_publisher(Clock, "/clock", CLOCK_QOS)
+    messages = {topic: TOPICS[topic]() for topic in EVERY_STEP}
+    joints = messages["actuator_states"]
+    joints.name, joints.position, joints.velocity, joints.effort = ["joint"] * 4, [0.0] * 4, [0.0] * 4, [0.0] * 4
+    messages["ground_truth/flow_gradient"].data = [0.0] * 9
+    publishers = {topic: source.create_publisher(TOPICS[topic], topic, RELIABLE) for topic in EVERY_STEP}
+    sinks = [Node(name, namespace=ns, **LEAN, parameter_overrides=overrides({}, use_sim_time=True))
+             for name in ("controller", "estimator")]
+    for sink in sinks:
+        for topic in SENSORS:
+            sink.create_subscription(TOPICS[topic], topic, lambda _: None, RELIABLE)
+    recorded = [p for p in source.publishers                 # what run records of them
+                if p.topic_name in RECORDED_GLOBALS or p.topic_name.startswith(ns + "/")]
+    recorder = Recorder({p.topic_name: (p.msg_type, p.qos_profile) for p in recorded}, namespace=ns, **LEAN,
+                        parameter_overrides=overrides({"output": str(out / "plumbing_bag")},
+                                                                   use_sim_time=True))
+    lock = LockStep([source, *sinks, recorder], passive=[source, recorder], executor=executor)
+    n_steps = int(round(duration / dt))
+    wall0 = time.perf_counter()
+    try:
+        for k in range(n_steps + 1):
+            stamp = rc.clock_msg(k * dt)
+            clock.publish(stamp)
+            for topic, msg in messages.items():
+                if hasattr(msg, "header"):
+                    msg.header.stamp = stamp.clock
+                publishers[topic].publish(msg)
+            lock.settle(k * dt)
+        return n_steps * dt / (time.perf_counter() - wall0)
+    finally:
+        recorder.close()
+        lock.close()
+        shutil.rmtree(out / "plumbing_bag")
 
 
 def main(argv=None) -> int:
