@@ -334,8 +334,7 @@ def run_plumbing(duration: float, dt: float, out: Path, executor: str = FASTEST)
     recorded = [p for p in source.publishers                 # what run records of them
                 if p.topic_name in RECORDED_GLOBALS or p.topic_name.startswith(ns + "/")]
     recorder = Recorder({p.topic_name: (p.msg_type, p.qos_profile) for p in recorded}, namespace=ns, **LEAN,
-                        parameter_overrides=overrides({"output": str(out / "plumbing_bag")},
-                                                                   use_sim_time=True))
+                        parameter_overrides=overrides({"output": str(out / "plumbing_bag")}, use_sim_time=True))
     lock = LockStep([source, *sinks, recorder], passive=[source, recorder], executor=executor)
     n_steps = int(round(duration / dt))
     wall0 = time.perf_counter()

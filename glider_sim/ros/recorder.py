@@ -110,13 +110,17 @@ class ReceiveTimes:
     def release(self, first: int | None = None) -> list[tuple[object, int, bytes]]:
         """The held messages, in order, at their own stamps capped at ``first`` (the first time known; None
         at the end of a recording that never knew one: uncapped); none if no time is known at all."""
+        if not self.held:                          # the common case: a callback once the clock runs
+            return []
         stamps = [own for _, _, own in self.held if own is not None]
-        if not self.held or (first is None and not stamps):
+        if first is None and not stamps:
             return []
         cap = first if first is not None else max(stamps)
-        t, out = min(stamps[0], cap) if stamps else cap, []
+        t = min(stamps[0], cap) if stamps else cap    # the unstamped before any stamp: the first one
+        out = []
         for connection, raw, own in self.held:
-            t = max(t, min(own, cap)) if own is not None else t
+            if own is not None:
+                t = max(t, min(own, cap))
             out.append((connection, t, raw))
         self.held = []
         return out
@@ -347,11 +351,13 @@ def _copy_messages(mcap: Path, bag: Path) -> int:
                for c in reader.connections}
         times = ReceiveTimes()
         readers = {c.id: stamp_reader(c.msgtype) for c in reader.connections}
-        for connection, timestamp, raw in reader.messages():
-            for c, t, r in times.stamp(connection.id, timestamp, raw, readers[connection.id]):
-                writer.write(out[c], t, r)
-                count += 1
-        for c, t, r in times.release():
+
+        def entries():                              # each message at its receive time, then what is held
+            for connection, timestamp, raw in reader.messages():
+                yield from times.stamp(connection.id, timestamp, raw, readers[connection.id])
+            yield from times.release()
+
+        for c, t, r in entries():
             writer.write(out[c], t, r)
             count += 1
     return count
