@@ -10,7 +10,7 @@ is built (``NumericalError``) is one line and exit code 1.
 ``rclpy.experimental`` where present (Jazzy), the ``SingleThreadedExecutor`` otherwise; both run one
 callback at a time in the spinning thread. ``bringup`` runs on it. A node on its own spins on
 ``NODE_EXECUTOR``, the SingleThreadedExecutor: on the EventsExecutor a free-running simulator was
-measured to stop stepping after its first beat (one of six runs of test_free_run; its timer never fired
+measured to stop stepping after its first beat (one clean-clone CI run of six; its timer never fired
 again), which the SingleThreadedExecutor has not done in any run (docs/ros.md, "Executors").
 """
 from __future__ import annotations
