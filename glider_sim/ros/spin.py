@@ -8,10 +8,7 @@ is built (``NumericalError``) is one line and exit code 1.
 
 ``make_executor`` gives the fastest executor the installed rclpy offers: the ``EventsExecutor`` of
 ``rclpy.experimental`` where present (Jazzy), the ``SingleThreadedExecutor`` otherwise; both run one
-callback at a time in the spinning thread. ``bringup`` runs on it. A node on its own spins on
-``NODE_EXECUTOR``, the SingleThreadedExecutor: on the EventsExecutor a free-running simulator was
-measured to stop stepping after its first beat (one clean-clone CI run of six; its timer never fired
-again), which the SingleThreadedExecutor has not done in any run (docs/ros.md, "Executors").
+callback at a time in the spinning thread. Every node on its own and ``bringup`` run on it.
 """
 from __future__ import annotations
 
@@ -64,7 +61,6 @@ _KINDS = {"BOOL": "true or false", "INTEGER": "an integer", "DOUBLE": "a number"
 # built and waited on in Python for every callback)
 EXECUTORS = ("events", "wait") if EventsExecutor is not None else ("wait",)
 FASTEST = EXECUTORS[0]
-NODE_EXECUTOR = "wait"        # what a node on its own spins on (module doc)
 
 
 def make_executor(kind: str = FASTEST) -> Executor:
@@ -86,12 +82,12 @@ def ros_session(args: list[str] | None = None):
 
 
 def spin_until_signal(node: Node) -> None:
-    """Spin ``node`` (and a fleet's ``vehicles``, nodes it steps) on NODE_EXECUTOR until SIGINT or
+    """Spin ``node`` (and a fleet's ``vehicles``, nodes it steps) on the FASTEST executor until SIGINT or
     SIGTERM. The signal only sets a flag, so the loop ends between two callbacks: no exception lands in
     the middle of one (of a bag write, say)."""
     stop = []
     previous = {sig: signal.signal(sig, lambda *_: stop.append(True)) for sig in (signal.SIGINT, signal.SIGTERM)}
-    executor = make_executor(NODE_EXECUTOR)
+    executor = make_executor()
     nodes = [node, *getattr(node, "vehicles", ())]
     for n in nodes:
         executor.add_node(n)
