@@ -13,7 +13,7 @@ from __future__ import annotations
 from rclpy.node import Node
 from std_msgs.msg import Header
 
-from glider_sim.ros.spin import HANDLED, HANDLED_QOS, handled_report
+from glider_sim.ros.spin import HANDLED, RELIABLE, handled_report
 
 
 class Followers:
@@ -32,7 +32,7 @@ class Followers:
         self.handled: dict[tuple[str, str], int] = {}  # (follower, topic) -> latest stamp handled (ns)
         self.last_sent: dict[str, int] = {}           # topic -> stamp (ns) of the last message sent
         if self.names:
-            node.create_subscription(Header, HANDLED, self._on_handled, HANDLED_QOS)
+            node.create_subscription(Header, HANDLED, self._on_handled, RELIABLE)
 
     def _on_handled(self, msg: Header) -> None:
         follower, topic = handled_report(msg)

@@ -27,7 +27,7 @@ from rclpy.executors import Executor, SingleThreadedExecutor
 from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.node import Node
 from rclpy.parameter import Parameter
-from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rclpy.signals import SignalHandlerOptions
 from std_msgs.msg import Header
 
@@ -42,10 +42,6 @@ from glider_sim.errors import ConfigError, NumericalError
 # sensors, truth and commands (INTERFACES.md): reliable, keep-last 10
 RELIABLE = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
 HANDLED = "handled"            # topic of report_handled: what a node has handled so far
-# its QoS: transient-local, so that a report sent before DDS has matched the simulator's subscription to
-# the reporting node's publisher still reaches it (a lost report held a free-running simulator forever);
-# the last 10 reports cover the last one of each topic
-HANDLED_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
 REPORT_HANDLED = "report_handled"   # the ROS argument (-p report_handled:=true) that turns it on, any node
 
 # the ROS arguments that take a value (rcl's arguments.c)
@@ -110,7 +106,7 @@ def report_handled(node: Node) -> None:
     """After each callback of a message with a header, publish on ``handled`` (std_msgs/Header, in the
     node's namespace) its stamp, ``frame_id`` the node's full name and the topic (``handled_report``):
     what a free-running simulator (``real_time_factor`` 0, ``wait_for``) waits for (docs/ros.md)."""
-    pub = node.create_publisher(Header, HANDLED, HANDLED_QOS)
+    pub = node.create_publisher(Header, HANDLED, RELIABLE)
     name = node.get_fully_qualified_name()
 
     def reporting(callback, topic):
