@@ -5,8 +5,8 @@ At ``real_time_factor`` 0 a simulator with ``wait_for`` takes its next step only
 has handled, on every topic it has reported on, the last message the simulator sent there: a lock-step
 over DDS, so a follower never holds more than one step of messages, none is dropped however slow it
 is, and no message of a step arrives before the last step's are handled. A listed node counts from the
-start once it subscribes to every ``watched`` topic and DDS has matched those subscriptions to the
-simulator's publishers (its first reports follow the first messages it gets).
+start once it subscribes to the simulator's ``watched`` topic (its first reports follow the first
+messages it gets).
 """
 from __future__ import annotations
 
@@ -19,8 +19,7 @@ from glider_sim.ros.spin import HANDLED, RELIABLE, handled_report
 class Followers:
     """The ``names`` (resolved in ``node``'s namespace) that ``node`` waits for, each subscribed on every
     topic of ``watched`` (DDS matches a node's subscriptions one topic at a time: a follower seen on one
-    topic can still miss the first messages of another), and matched there by ``node``'s publisher (every
-    subscription the graph shows on a watched topic counted among the publisher's matched ones)."""
+    topic can still miss the first messages of another)."""
 
     def __init__(self, node: Node, names: list[str], watched: tuple[str, ...]):
         self.node = node
@@ -54,18 +53,12 @@ class Followers:
     def caught_up(self) -> bool:
         """Every follower has subscribed and handled the last message sent on each topic it reports on."""
         if len(self.subscribed) < len(self.names):
-            infos = [self.node.get_subscriptions_info_by_topic(topic) for topic in self.watched]
-            if all(self._matched(topic) >= len(info) for topic, info in zip(self.watched, infos)):
-                seen = [{f"{i.node_namespace.rstrip('/')}/{i.node_name}" for i in info} for info in infos]
-                self.subscribed = set.intersection(*seen) & self.names
+            seen = [{f"{info.node_namespace.rstrip('/')}/{info.node_name}"
+                     for info in self.node.get_subscriptions_info_by_topic(topic)} for topic in self.watched]
+            self.subscribed = set.intersection(*seen) & self.names
             if len(self.subscribed) < len(self.names):
                 return False
         return all(stamp >= self.last_sent.get(topic, -1) for (_, topic), stamp in self.handled.items())
-
-    def _matched(self, topic: str) -> int:
-        """The subscriptions DDS has matched to ``node``'s publisher on ``topic`` (the graph shows a
-        subscription before the publisher has matched it: a message sent between the two is lost to it)."""
-        return sum(p.get_subscription_count() for p in self.node.publishers if p.topic_name == topic)
 
     def waiting_for(self) -> list[str]:
         """The followers that hold the simulator (for its log)."""
