@@ -54,7 +54,7 @@ from glider_sim.ros import convert as rc
 from glider_sim.ros.fleet_simulator import FleetSimulator
 from glider_sim.ros.parameters import node_parameters
 from glider_sim.ros.recorder import Recorder
-from glider_sim.ros.simulator_node import CLOCK_QOS, TOPICS
+from glider_sim.ros.simulator_node import CLOCK_QOS, TOPICS, other_clock_publishers
 from glider_sim.ros.spin import EXECUTORS, FASTEST, RELIABLE, make_executor, ros_session
 from glider_sim.scenario import Scenario, default_scenario_path
 
@@ -62,6 +62,8 @@ NAMESPACE = "/glider"
 RECORDED_GLOBALS = ("/clock", "/diagnostics")
 SETTLE_TIMEOUT = Duration(seconds=30.0)      # (wall) a reliable message may take to be acknowledged
 MAX_ROUNDS = 1000          # rounds of callbacks one stage may take (a loop between nodes otherwise)
+CLOCK_NAMING = 5.0          # s (wall) at most the names of two /clock publishers may take to be discovered: the
+#                            error names them (one came 1 s and more after its publisher under load, in CI)
 LEAN = {"start_parameter_services": False}   # bringup is a batch run: no parameter services
 # what the default scenario's graph moves at every step besides /clock: the simulator's topics due every
 # step, and the topics the controller and the estimator each subscribe to
@@ -202,11 +204,11 @@ class LockStep:
     def _refuse_other_clocks(self) -> None:
         """ConfigError if /clock has publishers besides this graph's one (another simulator on the same
         ROS_DOMAIN_ID): their times reach the nodes' clocks between the steps."""
-        found = self.nodes[0].get_publishers_info_by_topic("/clock")
-        if len(found) > 1:
-            names = sorted({f"{i.node_namespace.rstrip('/')}/{i.node_name}" for i in found})
+        count = self.nodes[0].count_publishers("/clock")
+        if count > 1:
+            names = other_clock_publishers(self.nodes[0], 0.0, naming_wait=CLOCK_NAMING)
             domain = os.environ.get("ROS_DOMAIN_ID", "0") or "0"
-            raise ConfigError("ROS_DOMAIN_ID", f"{domain}: /clock has {len(found)} publishers on this graph "
+            raise ConfigError("ROS_DOMAIN_ID", f"{domain}: /clock has {count} publishers on this graph "
                               f"({', '.join(names)}), bringup's and another's: bringup needs a graph without "
                               "another simulator; stop it, or run bringup with another ROS_DOMAIN_ID")
 

@@ -59,17 +59,18 @@ CLOCK_DISCOVERY = 4.0   # s (wall) a stand-alone simulator looks for another /cl
 #                         on this host takes 0.1 s or, often, 2.2 to 2.7 s (Fast DDS, measured)
 
 
-def other_clock_publishers(node: Node, wait: float) -> list[str]:
+def other_clock_publishers(node: Node, wait: float, naming_wait: float = 1.0) -> list[str]:
     """The nodes (``/namespace/name``) publishing ``/clock`` on ``node``'s graph, polled until one is
-    found with its name (1 s more at most for the name) or ``wait`` s (wall) have passed; call it before
-    ``node`` has a ``/clock`` publisher of its own. The graph cache fills from DDS discovery without
-    spinning; a publisher can be seen before its node's name is (rmw's placeholder then stands for it)."""
+    found with its name (``naming_wait`` s more at most for the names) or ``wait`` s (wall) have passed;
+    ``node``'s own /clock publisher, if it has one, is among them. The graph cache fills from DDS discovery
+    without spinning; a publisher can be seen before its node's name is (rmw's placeholder then stands
+    for it: ``_NODE_NAMESPACE_UNKNOWN_/_NODE_NAME_UNKNOWN_``)."""
     deadline, naming = time.monotonic() + wait, None
     while True:
         found = sorted({f"{i.node_namespace.rstrip('/')}/{i.node_name}"
                         for i in node.get_publishers_info_by_topic("/clock")})
-        if found and naming is None:          # one more second, at most, for its node's name
-            naming = time.monotonic() + 1.0
+        if found and naming is None:          # a little longer, at most, for the nodes' names
+            naming = time.monotonic() + naming_wait
         now = time.monotonic()
         if found and (not any("_UNKNOWN_" in name for name in found) or now >= naming):
             return found
