@@ -238,9 +238,15 @@ def test_fleet_simulator_publishes_every_vehicle_on_one_clock(tmp_path):
             stamps = np.array([stamp_seconds(m) for m in msgs])
             assert np.allclose(np.diff(stamps), DT), f"{ns}: imu stamps not one step apart: {np.diff(stamps)}"
         firsts = {round(stamp_seconds(msgs[0]) / DT) for msgs in imu.values()}
+        # /clock goes out before a step's data, but the probe may take a step's imu before its /clock:
+        # the clock must reach the vehicles' last stamps soon after (1 s wall: 10 s simulated at 10x)
         lasts = [stamp_seconds(msgs[-1]) for msgs in imu.values()]
-        latest = max(c.clock.sec + c.clock.nanosec * 1e-9 for c in clocks)
-        assert max(lasts) <= latest + 1e-6, f"a vehicle stamps ahead of the fleet's clock: {lasts}, {latest}"
+
+        def latest():
+            return max(c.clock.sec + c.clock.nanosec * 1e-9 for c in clocks)
+
+        spin_until(executor, lambda: latest() >= max(lasts) - 1e-6, 1.0,
+                   f"the fleet's clock to reach the vehicles' stamps {lasts}")
         assert len(firsts) <= len(VEHICLES) and all(k >= 1 for k in firsts)
     finally:
         code = stop(process)
