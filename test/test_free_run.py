@@ -84,8 +84,6 @@ def test_every_node_runs_to_the_end(run):
     assert all(code == 0 for code in codes.values()), f"exit codes {codes}: {logs}"
 
 
-@pytest.mark.xfail(strict=False, reason="known race, issue 13 open: in 2 of 4 clean-clone runs 3-4 imu samples went "
-                   "unpaired at the start of the free-running lock-step (no reset, nothing else dropped)")
 def test_the_estimator_never_resets_and_uses_every_measurement(run):
     seen, _, logs = run
     last = seen["estimator"][-1]

@@ -110,8 +110,8 @@ class FleetSimulator(Node):
         """A step of every vehicle (free-running: once every vehicle's followers have caught up)."""
         held = [v for v in self.vehicles if v.free_running_held()] if self.real_time_factor == 0.0 else []
         if held:
-            if self._timer is not None and all(v.followers.all_subscribed for v in held):
-                self._timer.cancel()              # no spinning on the spot: the next report wakes it
+            if self._timer is not None:
+                self._timer.cancel()              # no spinning on the spot: the next report (or start) wakes it
                 for vehicle in self.vehicles:
                     vehicle.followers.wake = self._timer.reset
             return

@@ -2,24 +2,28 @@
 stamp it has handled on each topic (glider_sim.ros.spin.report_handled; docs/ros.md, "Free-running").
 
 At ``real_time_factor`` 0 a simulator with ``wait_for`` takes its next step only once every listed node
-has handled, on every topic it has reported on, the last message the simulator sent there: a lock-step
+has handled, on every topic it reports on, the last message the simulator sent there: a lock-step
 over DDS, so a follower never holds more than one step of messages, none is dropped however slow it
-is, and no message of a step arrives before the last step's are handled. A listed node counts from the
-start once it subscribes to the simulator's ``watched`` topic (its first reports follow the first
-messages it gets).
+is, and no message of a step arrives before the last step's are handled. The first step waits until
+every listed node is subscribed to every ``watched`` topic and DDS has matched those subscriptions with
+the simulator's publishers on both sides (each side matches on its own: a message sent before both
+have is lost, and was, in about 1 run in 10).
 """
 from __future__ import annotations
 
+from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from std_msgs.msg import Header
 
-from glider_sim.ros.spin import HANDLED, RELIABLE, handled_report
+from glider_sim.ros.spin import HANDLED, HANDLED_QOS, MATCH_POLL, handled_report
 
 
 class Followers:
-    """The ``names`` (resolved in ``node``'s namespace) that ``node`` waits for, each subscribed on every
-    topic of ``watched`` (DDS matches a node's subscriptions one topic at a time: a follower seen on one
-    topic can still miss the first messages of another)."""
+    """The ``names`` (resolved in ``node``'s namespace) that ``node`` waits for. It starts once each is
+    subscribed to every topic of ``watched`` (DDS matches a node's subscriptions one topic at a time: a
+    follower seen on one topic can still miss the first messages of another), ``node``'s publisher there
+    has matched every subscription the graph shows, and each follower has reported its subscription
+    matched to that publisher (the two sides match separately: a message sent before both have is lost)."""
 
     def __init__(self, node: Node, names: list[str], watched: tuple[str, ...]):
         self.node = node
@@ -27,17 +31,26 @@ class Followers:
         ns = node.get_namespace().rstrip("/")
         self.names = {name if name.startswith("/") else f"{ns}/{name}" for name in names}
         self.watched = [node.resolve_topic_name(topic) for topic in watched]
-        self.subscribed: set[str] = set()            # followers seen on every topic of ``watched``
+        self.started = not self.names                 # every follower subscribed and matched both ways
         self.handled: dict[tuple[str, str], int] = {}  # (follower, topic) -> latest stamp handled (ns)
         self.last_sent: dict[str, int] = {}           # topic -> stamp (ns) of the last message sent
         if self.names:
-            node.create_subscription(Header, HANDLED, self._on_handled, RELIABLE)
+            node.create_subscription(Header, HANDLED, self._on_handled, HANDLED_QOS)
+            self._start_poll = node.create_timer(MATCH_POLL, self._poll_start,
+                                                 clock=Clock(clock_type=ClockType.STEADY_TIME))
+
+    def _poll_start(self) -> None:
+        """Until started: look again (DDS matches come without a report), and wake the simulator once."""
+        if self.caught_up():
+            self._start_poll.cancel()
+            if self.wake is not None:
+                self.wake()
 
     def _on_handled(self, msg: Header) -> None:
         follower, topic = handled_report(msg)
         if follower in self.names:
             ns = msg.stamp.sec * 1_000_000_000 + msg.stamp.nanosec
-            self.handled[follower, topic] = max(self.handled.get((follower, topic), -1), ns)
+            self.handled[follower, topic] = max(self.handled.get((follower, topic), ns), ns)
             if self.wake is not None and self.caught_up():
                 self.wake()
 
@@ -46,21 +59,29 @@ class Followers:
         if self.names and hasattr(msg, "header"):
             self.last_sent[topic] = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
 
-    @property
-    def all_subscribed(self) -> bool:
-        return len(self.subscribed) == len(self.names)
-
     def caught_up(self) -> bool:
-        """Every follower has subscribed and handled the last message sent on each topic it reports on."""
-        if len(self.subscribed) < len(self.names):
-            seen = [{f"{info.node_namespace.rstrip('/')}/{info.node_name}"
-                     for info in self.node.get_subscriptions_info_by_topic(topic)} for topic in self.watched]
-            self.subscribed = set.intersection(*seen) & self.names
-            if len(self.subscribed) < len(self.names):
-                return False
-        return all(stamp >= self.last_sent.get(topic, -1) for (_, topic), stamp in self.handled.items())
+        """Started, and every follower has handled the last message sent on each topic it reports on."""
+        if not self.started:
+            self.started = not self._not_ready()
+        return self.started and not self._behind()
+
+    def _not_ready(self) -> list[str]:
+        """What the start still waits for: followers not yet subscribed or matched, topics whose
+        subscriptions ``node``'s publisher has not all matched."""
+        waiting = set()
+        for topic in self.watched:
+            infos = self.node.get_subscriptions_info_by_topic(topic)
+            seen = {f"{i.node_namespace.rstrip('/')}/{i.node_name}" for i in infos}
+            waiting |= {f for f in self.names if f not in seen or (f, topic) not in self.handled}
+            matched = sum(p.get_subscription_count() for p in self.node.publishers if p.topic_name == topic)
+            if matched < len(infos):
+                waiting.add(f"DDS to match {topic} ({matched} of {len(infos)} subscriptions)")
+        return sorted(waiting)
+
+    def _behind(self) -> set[str]:
+        """The followers that have not yet handled the last message sent on a topic they report on."""
+        return {f for (f, topic), stamp in self.handled.items() if stamp < self.last_sent.get(topic, stamp)}
 
     def waiting_for(self) -> list[str]:
-        """The followers that hold the simulator (for its log)."""
-        return sorted({f for f in self.names if f not in self.subscribed} |
-                      {f for (f, topic), stamp in self.handled.items() if stamp < self.last_sent.get(topic, -1)})
+        """The followers (and DDS matches) that hold the simulator (for its log)."""
+        return self._not_ready() if not self.started else sorted(self._behind())

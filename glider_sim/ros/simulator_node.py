@@ -217,8 +217,8 @@ class Simulator(Node):
             if not self.follows_clock and self.free_running_held():
                 self.get_logger().info(f"free-running: waiting for {', '.join(self.followers.waiting_for())}",
                                        throttle_duration_sec=WARN_EVERY)
-                if self.followers.all_subscribed and self._timer is not None:
-                    self._timer.cancel()          # no spinning on the spot: the next report wakes it
+                if self._timer is not None:
+                    self._timer.cancel()          # no spinning on the spot: the next report (or the start) wakes it
                     self.followers.wake = self._timer.reset
                 return
             self.advance()

@@ -22,12 +22,14 @@ from typing import Callable, Sequence
 
 import rclpy
 import yaml
+from builtin_interfaces.msg import Time
 from rclpy.exceptions import NameValidationException, ParameterException
 from rclpy.executors import Executor, SingleThreadedExecutor
+from rclpy.clock import Clock, ClockType
 from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.node import Node
 from rclpy.parameter import Parameter
-from rclpy.qos import QoSProfile, ReliabilityPolicy
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.signals import SignalHandlerOptions
 from std_msgs.msg import Header
 
@@ -42,6 +44,14 @@ from glider_sim.errors import ConfigError, NumericalError
 # sensors, truth and commands (INTERFACES.md): reliable, keep-last 10
 RELIABLE = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
 HANDLED = "handled"            # topic of report_handled: what a node has handled so far
+# its QoS: transient-local, so that a report sent before DDS has matched the simulator's subscription to
+# the reporting node's publisher still reaches it (the simulator would wait for it forever); the last 10
+# reports hold the latest of each topic a node reports on
+# the stamp of a report "this subscription is matched to a publisher, nothing handled yet": DDS matches a
+# subscription to a publisher on each side separately, and a message sent before both sides have is lost
+MATCHED = Time(sec=-1)
+MATCH_POLL = 0.02              # s (steady) between two looks for DDS matches not yet made (free-running start)
+HANDLED_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
 REPORT_HANDLED = "report_handled"   # the ROS argument (-p report_handled:=true) that turns it on, any node
 
 # the ROS arguments that take a value (rcl's arguments.c)
@@ -103,10 +113,11 @@ def spin_until_signal(node: Node) -> None:
 
 
 def report_handled(node: Node) -> None:
-    """After each callback of a message with a header, publish on ``handled`` (std_msgs/Header, in the
-    node's namespace) its stamp, ``frame_id`` the node's full name and the topic (``handled_report``):
-    what a free-running simulator (``real_time_factor`` 0, ``wait_for``) waits for (docs/ros.md)."""
-    pub = node.create_publisher(Header, HANDLED, RELIABLE)
+    """Publish on ``handled`` (std_msgs/Header, in the node's namespace; ``frame_id`` the node's full name
+    and the topic, ``handled_report``) what a free-running simulator (``real_time_factor`` 0,
+    ``wait_for``) waits for (docs/ros.md): for each subscription, once DDS has matched it to a publisher,
+    a report stamped MATCHED; after each callback of a message with a header, that message's stamp."""
+    pub = node.create_publisher(Header, HANDLED, HANDLED_QOS)
     name = node.get_fully_qualified_name()
 
     def reporting(callback, topic):
@@ -117,9 +128,18 @@ def report_handled(node: Node) -> None:
                 pub.publish(Header(stamp=header.stamp, frame_id=f"{name} {topic}"))
         return run
 
-    for sub in node.subscriptions:
-        if sub.topic_name != "/clock" and not sub.raw:
-            sub.callback = reporting(sub.callback, sub.topic_name)
+    unmatched = [sub for sub in node.subscriptions if sub.topic_name != "/clock" and not sub.raw]
+    for sub in unmatched:
+        sub.callback = reporting(sub.callback, sub.topic_name)
+
+    def announce_matched() -> None:
+        for sub in [sub for sub in unmatched if sub.get_publisher_count() > 0]:
+            unmatched.remove(sub)
+            pub.publish(Header(stamp=MATCHED, frame_id=f"{name} {sub.topic_name}"))
+        if not unmatched:
+            timer.cancel()
+
+    timer = node.create_timer(MATCH_POLL, announce_matched, clock=Clock(clock_type=ClockType.STEADY_TIME))
 
 
 def handled_report(msg: Header) -> tuple[str, str]:
