@@ -8,6 +8,7 @@ dropped, refused, unpaired or skipped), and every controller flies its dive with
 """
 import time
 
+import numpy as np
 import pytest
 import rclpy
 import yaml
@@ -126,3 +127,71 @@ def test_every_controller_flies_without_abort(run):
     _, seen, _, _ = run
     for ns, states in seen["states"].items():
         assert states and "ABORT" not in states, f"{ns}: {states[-20:]}"
+
+
+# ------------------------------------------------------------------ pause, reset and pace while held
+
+
+def test_pause_reset_and_pace_changes_keep_the_lock_step():
+    """One process, the fastest executor: a free-running simulator and a follower (report_handled) on
+    imu, pressure and actuator_states. Paused, re-paced and reset while the lock-step holds it, the
+    simulator resumes each time (a pause or a pace change makes it a new timer: the followers wake that
+    one) and the follower gets every message it sent, one step apart (two across the reset, whose new
+    initial state is not published, as no initial state is)."""
+    from rclpy.parameter import Parameter
+    from sensor_msgs.msg import FluidPressure, Imu, JointState
+    from std_srvs.srv import SetBool, Trigger
+
+    from glider_sim.ros.simulator_node import Simulator
+    from glider_sim.ros.spin import make_executor, report_handled
+    from ros_helpers import spin_for, stamp_seconds
+
+    context = rclpy.Context()
+    rclpy.init(context=context)
+    sim = Simulator(namespace="/held", context=context, parameter_overrides=[
+        Parameter("real_time_factor", value=0.0), Parameter("wait_for", value=["follower"])])
+    follower = rclpy.create_node("follower", namespace="/held", context=context)
+    stamps = {topic: [] for topic in ("imu", "pressure", "actuator_states")}
+    for topic, kind in (("imu", Imu), ("pressure", FluidPressure), ("actuator_states", JointState)):
+        # each message's stamp, with what the simulator had last sent there and its pace when it arrives
+        follower.create_subscription(kind, topic, lambda m, topic=topic: stamps[topic].append(
+            (stamp_seconds(m), sim.followers.last_sent[f"/held/{topic}"] * 1e-9, sim.config.real_time_factor)),
+            RELIABLE)
+    report_handled(follower)
+    executor = make_executor(context=context)
+    executor.add_node(sim)
+    executor.add_node(follower)
+    steps = []
+
+    def phase(seconds, change=None):
+        if change is not None:
+            change()
+        spin_for(executor, seconds)
+        steps.append(sim.step_index())
+
+    try:
+        phase(1.0)                                                         # the start, then the lock-step
+        phase(0.5, lambda: sim._on_pause(SetBool.Request(data=True), SetBool.Response()))
+        phase(1.0, lambda: sim._on_pause(SetBool.Request(data=False), SetBool.Response()))
+        phase(0.5, lambda: sim.set_parameters([Parameter("real_time_factor", value=20.0)]))
+        phase(1.0, lambda: sim.set_parameters([Parameter("real_time_factor", value=0.0)]))
+        reset_at = sim.now()
+        phase(1.0, lambda: sim._on_reset(Trigger.Request(), Trigger.Response()))
+    finally:
+        executor.shutdown()
+        sim.destroy_node()
+        follower.destroy_node()
+        rclpy.shutdown(context=context)
+    assert steps[0] > 10 and steps[1] == steps[0], f"steps at the end of each phase: {steps}"   # paused: none
+    assert steps[2] > steps[1] + 10 and steps[3] > 0 and steps[4] > 10 and steps[5] > 10, steps
+    dt = sim.sim.dt
+    for topic, got in stamps.items():
+        stamp, last_sent, rtf = np.array(got).T
+        gaps = np.diff(stamp)
+        odd = np.abs(gaps - dt) > 1e-9
+        assert np.allclose(gaps[odd], 2 * dt) and np.sum(odd) == 1, \
+            f"{topic}: stamps not one step apart (two across the reset at {reset_at:.1f} s): {gaps[odd]}"
+        # free-running, nothing more was sent before the follower had handled this message
+        held = rtf == 0.0
+        assert np.sum(held) > 30 and np.allclose(last_sent[held], stamp[held], rtol=0, atol=1e-9), \
+            f"{topic}: sent ahead of the follower: {(last_sent - stamp)[held].max():.3f} s"

@@ -28,6 +28,7 @@ from glider_sim.checks import as_float
 from glider_sim.errors import ConfigError
 from glider_sim.fleet import Fleet, load_fleet
 from glider_sim.ros import convert as rc
+from glider_sim.ros.followers import resume
 from glider_sim.ros.parameters import check_real_time_factor
 from glider_sim.ros.simulator_node import CLOCK_DISCOVERY, CLOCK_QOS, Simulator, clock_refusal, other_clock_publishers
 from glider_sim.ros.spin import spin
@@ -72,6 +73,8 @@ class FleetSimulator(Node):
         self.vehicles = [Simulator(paced=False, scenario=v.scenario, own_clock=False, namespace=v.namespace,
                                    parameter_overrides=overrides, use_global_arguments=False, **extra)
                          for v in fleet.vehicles]
+        for vehicle in self.vehicles:                 # a vehicle's followers caught up resume the fleet's timer
+            vehicle.followers.wake = lambda: resume(self._timer)
         self.steps = 0
         self._clock_pub = self.create_publisher(ClockMsg, "/clock", CLOCK_QOS) if self.publish_clock_enabled else None
         self._timer = None
@@ -112,8 +115,6 @@ class FleetSimulator(Node):
         if held:
             if self._timer is not None:
                 self._timer.cancel()              # no spinning on the spot: the next report (or start) wakes it
-                for vehicle in self.vehicles:
-                    vehicle.followers.wake = self._timer.reset
             return
         self.advance()
         self.publish_clock()

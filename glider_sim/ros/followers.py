@@ -27,7 +27,7 @@ class Followers:
 
     def __init__(self, node: Node, names: list[str], watched: tuple[str, ...]):
         self.node = node
-        self.wake = None                              # called when the followers have caught up (a resume)
+        self.wake = None                              # called when the followers have caught up (``resume``)
         ns = node.get_namespace().rstrip("/")
         self.names = {name if name.startswith("/") else f"{ns}/{name}" for name in names}
         self.watched = [node.resolve_topic_name(topic) for topic in watched]
@@ -47,12 +47,16 @@ class Followers:
                 self.wake()
 
     def _on_handled(self, msg: Header) -> None:
+        """Note a report. Ignored: a match on a topic the start does not wait for (such a topic joins the
+        lock-step at its first report of a message), and a message this simulator has not sent (a former
+        simulator's, from the transient-local history)."""
         follower, topic = handled_report(msg)
-        if follower in self.names:
-            ns = msg.stamp.sec * 1_000_000_000 + msg.stamp.nanosec
-            self.handled[follower, topic] = max(self.handled.get((follower, topic), ns), ns)
-            if self.wake is not None and self.caught_up():
-                self.wake()
+        ns = msg.stamp.sec * 1_000_000_000 + msg.stamp.nanosec
+        if follower not in self.names or (ns < 0 and topic not in self.watched) or ns > self.last_sent.get(topic, -1):
+            return
+        self.handled[follower, topic] = max(self.handled.get((follower, topic), ns), ns)
+        if self.wake is not None and self.caught_up():
+            self.wake()
 
     def sent(self, topic: str, msg) -> None:
         """Note a message sent on ``topic`` (full name); one without a header is not reported on."""
@@ -85,3 +89,10 @@ class Followers:
     def waiting_for(self) -> list[str]:
         """The followers (and DDS matches) that hold the simulator (for its log)."""
         return self._not_ready() if not self.started else sorted(self._behind())
+
+
+def resume(timer) -> None:
+    """Restart a held simulator's pacing ``timer`` (its timer of the moment: a pause, a reset or a change
+    of pace makes a new one), if held (cancelled)."""
+    if timer is not None and timer.is_canceled():
+        timer.reset()

@@ -43,7 +43,7 @@ from glider_sim.headless import check_physical, flow_relative_velocity
 from glider_sim.model import ENERGY, POS
 from glider_sim.ros import convert as rc
 from glider_sim.ros import parameters as sp
-from glider_sim.ros.followers import Followers
+from glider_sim.ros.followers import Followers, resume
 from glider_sim.ros.spin import RELIABLE, spin
 from glider_sim.scenario import Scenario, load_scenario
 from glider_sim.sensors import geodetic_from_local
@@ -136,6 +136,7 @@ class Simulator(Node):
                         "(docs/ros.md, free-running)",
             read_only=True)).value
         self.followers = Followers(self, [n for n in wait_for if n], ("imu", "pressure", "actuator_states"))
+        self.followers.wake = lambda: resume(self._timer)
         self.create_service(Trigger, "~/reset", self._on_reset)
         self.create_service(SetBool, "~/pause", self._on_pause)
         self.add_on_set_parameters_callback(self._check_parameters)
@@ -219,7 +220,6 @@ class Simulator(Node):
                                        throttle_duration_sec=WARN_EVERY)
                 if self._timer is not None:
                     self._timer.cancel()          # no spinning on the spot: the next report (or the start) wakes it
-                    self.followers.wake = self._timer.reset
                 return
             self.advance()
         self.publish()
@@ -256,8 +256,11 @@ class Simulator(Node):
             self._set_pace()
 
     def publish(self) -> None:
-        """Publish /clock and every topic due, once per step; paused or stopped, diagnostics at 1 Hz wall."""
-        if self.failure is None and self.step_index() != self._published_step:
+        """Publish /clock and every topic due, once per step (free-running with ``wait_for``: once the
+        followers are matched, lest a message go to a subscription not yet matched); paused or stopped,
+        diagnostics at 1 Hz wall."""
+        if self.failure is None and self.step_index() != self._published_step and \
+                (self.followers.started or self.config.real_time_factor > 0.0):
             self.publish_clock()
             self.publish_outputs()
         elif time.monotonic() - self._diag_wall[0] >= 1.0:

@@ -73,11 +73,11 @@ EXECUTORS = ("events", "wait") if EventsExecutor is not None else ("wait",)
 FASTEST = EXECUTORS[0]
 
 
-def make_executor(kind: str = FASTEST) -> Executor:
-    """A single-threaded executor of ``kind`` (one of EXECUTORS)."""
+def make_executor(kind: str = FASTEST, context: rclpy.Context | None = None) -> Executor:
+    """A single-threaded executor of ``kind`` (one of EXECUTORS) on ``context`` (rclpy's default if None)."""
     if kind not in EXECUTORS:
         raise ValueError(f"executor must be one of {', '.join(EXECUTORS)} with this rclpy, got {kind!r}")
-    return EventsExecutor() if kind == "events" else SingleThreadedExecutor()
+    return EventsExecutor(context=context) if kind == "events" else SingleThreadedExecutor(context=context)
 
 
 @contextlib.contextmanager
