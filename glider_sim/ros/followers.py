@@ -7,7 +7,7 @@ over DDS, so a follower never holds more than one step of messages, none is drop
 is, and no message of a step arrives before the last step's are handled. The first step waits until
 every listed node is subscribed to every ``watched`` topic and DDS has matched those subscriptions with
 the simulator's publishers on both sides (each side matches on its own: a message sent before both
-have is lost, and was, in about 1 run in 10).
+have is lost, and was, in 4 of about 50 runs).
 """
 from __future__ import annotations
 
