@@ -247,7 +247,9 @@ def test_fleet_simulator_publishes_every_vehicle_on_one_clock(tmp_path):
 
         spin_until(executor, lambda: latest() >= max(lasts) - 1e-6, 1.0,
                    f"the fleet's clock to reach the vehicles' stamps {lasts}")
-        assert len(firsts) <= len(VEHICLES) and all(k >= 1 for k in firsts)
+        # on the fleet's time grid from its t = 0 (the initial states go out first)
+        steps = {ns: np.array([stamp_seconds(m) for m in msgs]) / DT for ns, msgs in imu.items()}
+        assert min(firsts) >= 0 and all(np.allclose(k, np.round(k), atol=1e-6) for k in steps.values()), firsts
     finally:
         code = stop(process)
         executor.remove_node(node)

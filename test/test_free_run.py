@@ -136,8 +136,8 @@ def test_pause_reset_and_pace_changes_keep_the_lock_step():
     """One process, the fastest executor: a free-running simulator and a follower (report_handled) on
     imu, pressure and actuator_states. Paused, re-paced and reset while the lock-step holds it, the
     simulator resumes each time (a pause or a pace change makes it a new timer: the followers wake that
-    one) and the follower gets every message it sent, one step apart (two across the reset, whose new
-    initial state is not published, as no initial state is)."""
+    one) and the follower gets every message it sent, from t = 0, one step apart (across the reset too:
+    the new initial state goes out one step after the last one)."""
     from rclpy.parameter import Parameter
     from sensor_msgs.msg import FluidPressure, Imu, JointState
     from std_srvs.srv import SetBool, Trigger
@@ -188,9 +188,8 @@ def test_pause_reset_and_pace_changes_keep_the_lock_step():
     for topic, got in stamps.items():
         stamp, last_sent, rtf = np.array(got).T
         gaps = np.diff(stamp)
-        odd = np.abs(gaps - dt) > 1e-9
-        assert np.allclose(gaps[odd], 2 * dt) and np.sum(odd) == 1, \
-            f"{topic}: stamps not one step apart (two across the reset at {reset_at:.1f} s): {gaps[odd]}"
+        assert stamp[0] == 0.0 and np.allclose(gaps, dt, rtol=0, atol=1e-9), \
+            f"{topic}: first stamp {stamp[0]} s, gaps not one step (reset at {reset_at:.1f} s): {gaps[np.abs(gaps - dt) > 1e-9]}"
         # free-running, nothing more was sent before the follower had handled this message
         held = rtf == 0.0
         assert np.sum(held) > 30 and np.allclose(last_sent[held], stamp[held], rtol=0, atol=1e-9), \

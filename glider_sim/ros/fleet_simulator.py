@@ -76,6 +76,7 @@ class FleetSimulator(Node):
         for vehicle in self.vehicles:                 # a vehicle's followers caught up resume the fleet's timer
             vehicle.followers.wake = lambda: resume(self._timer)
         self.steps = 0
+        self._published = -1             # the fleet's step last published
         self._clock_pub = self.create_publisher(ClockMsg, "/clock", CLOCK_QOS) if self.publish_clock_enabled else None
         self._timer = None
         self.add_on_set_parameters_callback(self._check_parameters)
@@ -110,15 +111,18 @@ class FleetSimulator(Node):
                                         clock=Clock(clock_type=ClockType.STEADY_TIME))
 
     def tick(self) -> None:
-        """A step of every vehicle (free-running: once every vehicle's followers have caught up)."""
+        """A step of every vehicle (free-running: once every vehicle's followers have caught up), none at
+        the first beat (the initial states go out first, as bringup's t = 0); then what is due."""
         held = [v for v in self.vehicles if v.free_running_held()] if self.real_time_factor == 0.0 else []
         if held:
             if self._timer is not None:
                 self._timer.cancel()              # no spinning on the spot: the next report (or start) wakes it
             return
-        self.advance()
+        if self._published == self.steps:
+            self.advance()
         self.publish_clock()
         self.publish_outputs()
+        self._published = self.steps
 
     def advance(self) -> None:
         """One physics step of every running vehicle; every vehicle's time set to the fleet's."""

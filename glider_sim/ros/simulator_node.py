@@ -212,8 +212,9 @@ class Simulator(Node):
         return self.config.real_time_factor == 0.0 and not self.followers.caught_up()
 
     def tick(self) -> None:
-        """One beat of the timer: a physics step when running (free-running: once the followers have
-        caught up), then whatever is due."""
+        """One beat of the timer: when running (free-running: once the followers have caught up), a physics
+        step, or none if the current state is not yet out (the initial one, as bringup's t = 0); then
+        whatever is due."""
         if self.running:
             if not self.follows_clock and self.free_running_held():
                 self.get_logger().info(f"free-running: waiting for {', '.join(self.followers.waiting_for())}",
@@ -221,7 +222,8 @@ class Simulator(Node):
                 if self._timer is not None:
                     self._timer.cancel()          # no spinning on the spot: the next report (or the start) wakes it
                 return
-            self.advance()
+            if self._published_step == self.step_index():
+                self.advance()
         self.publish()
 
     def follow(self) -> None:
