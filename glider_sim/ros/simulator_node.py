@@ -53,7 +53,7 @@ CLOCK_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.BEST_EFFORT)
 TOPICS = {"imu": Imu, "pressure": FluidPressure, "actuator_states": JointState, "gps": NavSatFix,
           "battery": BatteryState, "ground_truth/odom": Odometry, "ground_truth/current": TwistStamped,
           "ground_truth/flow_gradient": Float64MultiArray}
-WARN_EVERY = 5.0   # s (wall) between two warnings about actuator_cmd
+WARN_EVERY = 5.0   # s (wall) between two warnings about actuator_cmd (and two "waiting for" lines)
 MAX_CATCH_UP = 1000    # steps a follower of another /clock takes at one beat to catch up with it
 CLOCK_DISCOVERY = 4.0   # s (wall) a stand-alone simulator looks for another /clock publisher: DDS discovery
 #                         on this host takes 0.1 s or, often, 2.2 to 2.7 s (Fast DDS, measured)
@@ -142,6 +142,7 @@ class Simulator(Node):
         self.add_on_set_parameters_callback(self._check_parameters)
         self._steady = Clock(clock_type=ClockType.STEADY_TIME)
         self._timer = None
+        self._next_wait_log = 0.0            # monotonic s: when "waiting for" may be logged again
         self.paused = False
         self.failure = None                  # why stepping stopped (a non-finite state)
         self._start(t_origin=0.0)
@@ -217,8 +218,9 @@ class Simulator(Node):
         whatever is due."""
         if self.running:
             if not self.follows_clock and self.free_running_held():
-                self.get_logger().info(f"free-running: waiting for {', '.join(self.followers.waiting_for())}",
-                                       throttle_duration_sec=WARN_EVERY)
+                if time.monotonic() >= self._next_wait_log:     # the log line only when due: held every step
+                    self._next_wait_log = time.monotonic() + WARN_EVERY
+                    self.get_logger().info(f"free-running: waiting for {', '.join(self.followers.waiting_for())}")
                 if self._timer is not None:
                     self._timer.cancel()          # no spinning on the spot: the next report (or the start) wakes it
                 return
