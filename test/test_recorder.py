@@ -59,16 +59,24 @@ def read(bag):
     return out
 
 
+def own_time(msg) -> float | None:
+    """A message's own sim time (s): its header stamp, a /clock message's clock; None if it has neither."""
+    stamp = msg.header.stamp if hasattr(msg, "header") else getattr(msg, "clock", None)
+    return None if stamp is None else stamp.sec + 1e-9 * stamp.nanosec
+
+
 def check_bag(topics):
-    """Every topic, none missing a message between its first and last, stamps in sim time; no receive time
-    is 0, and every one is within the recording's sim-time interval (issue 13)."""
+    """Every topic, none missing a message between its first and last, stamps in sim time; a receive time
+    is 0 only while the simulation is at t = 0 (never a clock not yet started), and every one is within the
+    recording's sim-time interval (issue 13)."""
     assert set(topics) - {f"{NS}/gps"} == EXPECTED, set(topics) ^ EXPECTED   # gps: only near the surface
-    sim_end = max(m.clock.sec + 1e-9 * m.clock.nanosec for m in topics["/clock"][1])
-    sim_start = min(min(m.clock.sec + 1e-9 * m.clock.nanosec for m in topics["/clock"][1]),
-                    *(topics[t][1][0].header.stamp.sec + 1e-9 * topics[t][1][0].header.stamp.nanosec
-                      for t in RATES))
-    for topic, (bag_times, _) in topics.items():
-        assert min(bag_times) > 0.0, f"{topic}: a receive time of 0"
+    sim_end = max(own_time(m) for m in topics["/clock"][1])
+    sim_start = min(own_time(m) for t in (*RATES, "/clock") for m in topics[t][1][:1])
+    for topic, (bag_times, msgs) in topics.items():
+        for bag_time, msg in zip(bag_times, msgs):       # the simulator publishes its initial state at t = 0
+            if bag_time == 0.0:
+                assert own_time(msg) in (0.0, None) and sim_start == 0.0, \
+                    f"{topic}: a receive time of 0 for a message of t = {own_time(msg)} s"
         assert sim_start - 1.0 <= min(bag_times) and max(bag_times) <= sim_end + 1.0, \
             f"{topic}: receive times {min(bag_times):.3f}-{max(bag_times):.3f} s outside the recording's " \
             f"sim time {sim_start:.3f}-{sim_end:.3f} s"
@@ -188,3 +196,7 @@ def test_receive_times_never_go_back_across_topics():
     for connection, raw, reader in (("flow_gradient", b"k", None), ("imu", b"l", header(7)), ("imu", b"m", header(6))):
         assert never.stamp(connection, 0, raw, reader) == []
     assert [t for _, t, _ in never.release()] == [7, 7, 7]
+    at_start = ReceiveTimes()                        # the simulation at t = 0 (its initial state): 0 is a time
+    assert at_start.stamp("imu", 0, b"n", header(0)) == []
+    assert [t for _, t, _ in at_start.stamp("/clock", 0, b"o", clock(0))] == [0, 0]
+    assert [t for _, t, _ in at_start.stamp("flow_gradient", 0, b"p")] == [0]
