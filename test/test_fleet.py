@@ -237,7 +237,6 @@ def test_fleet_simulator_publishes_every_vehicle_on_one_clock(tmp_path):
         for ns, msgs in imu.items():
             stamps = np.array([stamp_seconds(m) for m in msgs])
             assert np.allclose(np.diff(stamps), DT), f"{ns}: imu stamps not one step apart: {np.diff(stamps)}"
-        firsts = {round(stamp_seconds(msgs[0]) / DT) for msgs in imu.values()}
         # /clock goes out before a step's data, but the probe may take a step's imu before its /clock:
         # the clock must reach the vehicles' last stamps soon after (1 s wall: 10 s simulated at 10x)
         lasts = [stamp_seconds(msgs[-1]) for msgs in imu.values()]
@@ -247,12 +246,66 @@ def test_fleet_simulator_publishes_every_vehicle_on_one_clock(tmp_path):
 
         spin_until(executor, lambda: latest() >= max(lasts) - 1e-6, 1.0,
                    f"the fleet's clock to reach the vehicles' stamps {lasts}")
-        # on the fleet's time grid from its t = 0 (the initial states go out first)
+        # on the fleet's time grid (the probe may join after the initial states of t = 0 went out)
         steps = {ns: np.array([stamp_seconds(m) for m in msgs]) / DT for ns, msgs in imu.items()}
-        assert min(firsts) >= 0 and all(np.allclose(k, np.round(k), atol=1e-6) for k in steps.values()), firsts
+        assert all(np.allclose(k, np.round(k), atol=1e-6) for k in steps.values()), steps
     finally:
         code = stop(process)
         executor.remove_node(node)
         node.destroy_node()
         rclpy.shutdown(context=context)
     assert code == 0, log.read_text()
+
+
+def test_a_reset_vehicle_publishes_its_initial_state_first_the_others_fly_on(tmp_path):
+    """A fleet vehicle reset by ``~/reset`` publishes its initial state at the fleet's next step and then
+    flies the same trajectory again, as a lone simulator does (it used to take a step first, so its new
+    initial state never went out); the other vehicle flies on. In one process, ticked by hand."""
+    import rclpy
+    from rclpy.executors import SingleThreadedExecutor
+    from nav_msgs.msg import Odometry
+    from std_srvs.srv import Trigger
+
+    from glider_sim.ros.fleet_simulator import FleetSimulator
+    from glider_sim.ros.spin import RELIABLE
+    from ros_helpers import spin_until, stamp_seconds
+
+    path = tmp_path / "fleet.yaml"
+    path.write_text(yaml.safe_dump(fleet_doc(("/glider1", "/glider2"))))
+    context = rclpy.Context()
+    rclpy.init(context=context)
+    fleet = FleetSimulator(load_fleet(path), paced=False, context=context, vehicle_kwargs={"context": context})
+    probe = rclpy.create_node("reset_probe", context=context)
+    odom = {ns: [] for ns in ("/glider1", "/glider2")}
+    for ns, msgs in odom.items():
+        probe.create_subscription(Odometry, f"{ns}/ground_truth/odom", msgs.append, RELIABLE)
+    executor = SingleThreadedExecutor(context=context)
+    for node in (fleet, *fleet.vehicles, probe):
+        executor.add_node(node)
+    before, after = 25, 20                           # steps before the reset, steps after it (fewer)
+    try:
+        publishers = [p for v in fleet.vehicles for p in v.publishers if p.topic_name.endswith("/ground_truth/odom")]
+        spin_until(executor, lambda: all(p.get_subscription_count() for p in publishers)
+                   and all(s.get_publisher_count() for s in probe.subscriptions),
+                   10.0, "DDS to match the odometry both ways")      # a message sent before is lost
+        for k in range(before + 1 + after):
+            if k == before + 1:
+                fleet.vehicles[0]._on_reset(Trigger.Request(), Trigger.Response())
+            fleet.tick()
+            spin_until(executor, lambda: all(len(msgs) == k + 1 for msgs in odom.values()), 10.0,
+                       f"the odometry of step {k}")
+    finally:
+        executor.shutdown()
+        for node in (fleet, probe):
+            node.destroy_node()
+        rclpy.shutdown(context=context)
+
+    def positions(msgs):
+        return np.array([[m.pose.pose.position.x, m.pose.pose.position.y, m.pose.pose.position.z] for m in msgs])
+
+    for msgs in odom.values():                       # the fleet's grid, one step apart, from its t = 0
+        assert np.allclose(np.array([stamp_seconds(m) for m in msgs]), DT * np.arange(len(msgs)), rtol=0, atol=1e-9)
+    reset, other = positions(odom["/glider1"]), positions(odom["/glider2"])
+    # from the reset on, the first vehicle's ground truth is its flight from t = 0 again
+    assert np.array_equal(reset[before + 1:], reset[:after]), np.abs(reset[before + 1:] - reset[:after]).max()
+    assert np.linalg.norm(other[-1] - other[0]) > np.linalg.norm(reset[-1] - reset[0]) + 0.1

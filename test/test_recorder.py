@@ -174,7 +174,8 @@ def test_receive_times_never_go_back_across_topics():
     """Before the first time known (the recorder's sim-time clock still at 0) messages wait; then a header
     stamp counts up to that first time, one of another clock far ahead is capped at it, an unstamped one
     takes the latest stamp before it, and the times written stay in order across topics (an unindexed
-    MCAP, what a killed recorder leaves, is recovered only in time order). A /clock message is a time."""
+    MCAP, what a killed recorder leaves, is recovered only in time order). A /clock message is a time; one
+    of t = 0 is written at 0, and what comes at 0 after it waits for a later time (it may be the next step's)."""
     header = lambda ns: ((lambda raw: ns), False)       # noqa: E731 - a header stamp reader
     clock = lambda ns: ((lambda raw: ns), True)         # noqa: E731 - a /clock message's time
     times = ReceiveTimes()
@@ -199,4 +200,11 @@ def test_receive_times_never_go_back_across_topics():
     at_start = ReceiveTimes()                        # the simulation at t = 0 (its initial state): 0 is a time
     assert at_start.stamp("imu", 0, b"n", header(0)) == []
     assert [t for _, t, _ in at_start.stamp("/clock", 0, b"o", clock(0))] == [0, 0]
-    assert [t for _, t, _ in at_start.stamp("flow_gradient", 0, b"p")] == [0]
+    assert at_start.stamp("flow_gradient", 0, b"p") == []          # held: the clock still reads 0
+    assert at_start.stamp("imu", 0, b"q", header(100_000_000)) == []   # the next step, the clock not yet
+    assert [t for _, t, _ in at_start.stamp("/clock", 0, b"r", clock(100_000_000))] == \
+        [0, 100_000_000, 100_000_000]
+    paused_at_start = ReceiveTimes()                 # ended at t = 0: what is held goes out at 0
+    assert [t for _, t, _ in paused_at_start.stamp("/clock", 0, b"s", clock(0))] == [0]
+    assert paused_at_start.stamp("flow_gradient", 0, b"t") == []
+    assert [t for _, t, _ in paused_at_start.release()] == [0]

@@ -125,12 +125,13 @@ class FleetSimulator(Node):
         self._published = self.steps
 
     def advance(self) -> None:
-        """One physics step of every running vehicle; every vehicle's time set to the fleet's."""
+        """One physics step of every running vehicle whose current state is out (one just reset first
+        publishes its initial state, as a lone simulator does); every vehicle's time set to the fleet's."""
         self.steps += 1
         t = self.now()
         for vehicle in self.vehicles:
             if vehicle.running:
-                vehicle.advance()
+                vehicle.advance_if_published()
             vehicle.t_origin = t - vehicle.sim.t
 
     def publish_clock(self) -> None:

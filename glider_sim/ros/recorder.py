@@ -83,13 +83,14 @@ def stamp_reader(msgtype: str):
 class ReceiveTimes:
     """Receive times from a clock that reads 0 until it starts (a sim-time clock before the first /clock).
 
-    Until a time is known (a clock reading, or a /clock message's own time) the messages are held; then
-    each held one is written at its header stamp capped at that first time (a stamp of another clock, far
-    ahead, cannot carry the bag with it), one without a header at the latest stamp before it (the first
-    stamp, for those before any). Times never go back, across all topics: an unindexed MCAP (what a killed
-    recorder leaves) is recovered only in time order, and on the events executor a message can be handled
-    before the /clock sent ahead of it. A message received at 0 once a time is known (a simulation reset
-    to 0) gets the latest time."""
+    Until a time after 0 is known (a clock reading, or a /clock message's own time) the messages received
+    at 0 are held (a /clock of t = 0 is written at 0, but the clock may still read 0 when the next step's
+    messages come); then each held one is written at its header stamp capped at that first time (a stamp
+    of another clock, far ahead, cannot carry the bag with it), one without a header at the latest stamp
+    before it (the first stamp, for those before any). Times never go back, across all topics: an
+    unindexed MCAP (what a killed recorder leaves) is recovered only in time order, and on the events
+    executor a message can be handled before the /clock sent ahead of it. A message received at 0 once a
+    time after 0 is known (a simulation reset to 0) gets the latest time."""
 
     def __init__(self):
         self.latest: int | None = None                           # the latest time given (ns)
@@ -98,25 +99,29 @@ class ReceiveTimes:
     def stamp(self, connection, now: int, raw: bytes, reader=None) -> list[tuple[object, int, bytes]]:
         """The (connection, time, raw) to write now for a message received at ``now`` (ns); ``reader`` its
         type's stamp_reader."""
-        if now <= 0 and self.latest is None:
+        if now <= 0 and not self.latest:             # no time after 0 known yet
             own = reader[0](raw) if reader is not None else None
             if own is None or not reader[1]:
                 self.held.append((connection, raw, own))
                 return []
             now = own                              # a /clock message: its time is the time
-        t = self.latest = now if self.latest is None else max(self.latest, now)
-        return self.release(t) + [(connection, t, raw)]
+        t = now if self.latest is None else max(self.latest, now)
+        held = self.release(t)
+        self.latest = t
+        return held + [(connection, t, raw)]
 
     def release(self, first: int | None = None) -> list[tuple[object, int, bytes]]:
-        """The held messages, in order, at their own stamps capped at ``first`` (the first time known; None
-        at the end of a recording that never knew one: uncapped); none if no time is known at all."""
+        """The held messages, in order, at their own stamps capped at ``first`` (the first time after 0
+        known; None at the end of a recording that never knew one: uncapped), none before the latest time
+        given (a /clock of t = 0 before them); none if no time is known at all."""
         if not self.held:                          # the common case: a callback once the clock runs
             return []
         stamps = [own for _, _, own in self.held if own is not None]
-        if first is None and not stamps:
+        cap = first if first is not None else max(stamps, default=self.latest)   # at the end: uncapped
+        if cap is None:
             return []
-        cap = first if first is not None else max(stamps)
-        t = min(stamps[0], cap) if stamps else cap    # the unstamped before any stamp: the first one
+        # the unstamped before any stamp: at the time known before them, else at the first stamp
+        t = self.latest if self.latest is not None else min(stamps[0], cap) if stamps else cap
         out = []
         for connection, raw, own in self.held:
             if own is not None:

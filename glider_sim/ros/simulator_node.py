@@ -224,9 +224,14 @@ class Simulator(Node):
                 if self._timer is not None:
                     self._timer.cancel()          # no spinning on the spot: the next report (or the start) wakes it
                 return
-            if self._published_step == self.step_index():
-                self.advance()
+            self.advance_if_published()
         self.publish()
+
+    def advance_if_published(self) -> None:
+        """A physics step, if the current state is out (the initial one after a start or ~/reset is
+        published before the first step from it)."""
+        if self._published_step == self.step_index():
+            self.advance()
 
     def follow(self) -> None:
         """A follower's beat: as many steps as keep its time within one step behind the graph's /clock
