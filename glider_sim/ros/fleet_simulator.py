@@ -113,8 +113,7 @@ class FleetSimulator(Node):
     def tick(self) -> None:
         """A step of every vehicle (free-running: once every vehicle's followers have caught up), none at
         the first beat (the initial states go out first, as bringup's t = 0); then what is due."""
-        held = [v for v in self.vehicles if v.free_running_held()] if self.real_time_factor == 0.0 else []
-        if held:
+        if self.real_time_factor == 0.0 and any(v.free_running_held() for v in self.vehicles):
             if self._timer is not None:
                 self._timer.cancel()              # no spinning on the spot: the next report (or start) wakes it
             return

@@ -47,11 +47,11 @@ HANDLED = "handled"            # topic of report_handled: what a node has handle
 # its QoS: transient-local, so that a report sent before DDS has matched the simulator's subscription to
 # the reporting node's publisher still reaches it (the simulator would wait for it forever); the last 10
 # reports hold the latest of each topic a node reports on
+HANDLED_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
 # the stamp of a report "this subscription is matched to a publisher, nothing handled yet": DDS matches a
 # subscription to a publisher on each side separately, and a message sent before both sides have is lost
 MATCHED = Time(sec=-1)
 MATCH_POLL = 0.02              # s (steady) between two looks for DDS matches not yet made (free-running start)
-HANDLED_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
 REPORT_HANDLED = "report_handled"   # the ROS argument (-p report_handled:=true) that turns it on, any node
 
 # the ROS arguments that take a value (rcl's arguments.c)
