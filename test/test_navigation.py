@@ -212,3 +212,36 @@ def test_an_uncertain_estimator_current_is_not_used():
         assert np.allclose(controller.navigator.current(), 0.0)        # still the (unmeasured) surfacing's
     controller.on_current(0.0, [0.1, 0.2, 0.0], G, np.eye(3) * (0.9 * CURRENT_STD_MAX) ** 2)
     assert np.allclose(controller.navigator.current(), [0.1, 0.2])
+
+
+def test_a_leg_flown_before_any_fix_drifts_by_the_current_it_could_not_know(tmp_path):
+    """Before its first surfacing a glider knows no current (a uniform one leaves no trace in attitude, depth
+    or actuators, T2): on a 1 km leg north in a 0.1 m/s current to the east, no surfacing before the switch,
+    the glider switches where its own estimate is within the radius and its true position is then off that
+    estimate by the drift V t (288 m here, to within its dead reckoning's own error over the leg: 10 m, as in
+    the cross-current flight above; measured 0.9 m); after the fix at the waypoint it measures the current
+    (the bench-nav box's first switch, docs/controller.md)."""
+    path = tmp_path / "blind.yaml"
+    path.write_text("""
+vehicle: config/glider.yaml
+flow: {type: uniform, V: [0.0, 0.10, 0.0]}
+initial: {position: [0.0, 0.0, 1.0], euler_deg: [0.0, -20.0, 0.0], velocity: [0.3, 0.0, 0.0],
+          velocity_frame: relative_to_flow, actuators: {r_px: 0.0103, mu: 0.0, m_b: 1.25}}
+actuators: {mode: controller}
+mission: {glide_angle_deg: 25, speed: 0.35, dive_depth: 60, climb_depth: 5, cycles: 0,
+          waypoints: [1000.0, 0.0], arrival_radius: 100, surface_at_waypoint: true, gps_wait: 30}
+duration: 6000
+dt: 0.1
+output_rate: 1.0
+control_rate: 1.0
+""")
+    scn = load_scenario(path)
+    controller = scenario_controller(scn)
+    result = run_scenario(scn, controller=controller)
+    (t, k, estimate), = controller.navigator.route.achieved
+    true = result.states[np.searchsorted(result.times, t), :2]
+    assert np.hypot(*(estimate - [1000.0, 0.0])) < 100.0
+    assert np.hypot(*(true - estimate - np.array([0.0, 0.10]) * t)) < 10.0, (t, true, estimate)
+    assert np.hypot(*(true - [1000.0, 0.0])) > 250.0                # the miss: no correction could have known
+    (_, _, current), = controller.navigator.dead_reckoning.measured
+    assert np.hypot(*(current - [0.0, 0.10])) < 0.005

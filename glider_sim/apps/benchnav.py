@@ -1,5 +1,5 @@
-"""``glider-sim bench-nav [--flows F,...] [--corrections C,...] [--workers N] [--json FILE]``: the navigation
-benchmark (docs/controller.md, "Navigation benchmark").
+"""``glider-sim bench-nav [--flows F,...] [--corrections C,...] [--surface-every S,...] [--workers N] [--json FILE]``:
+the navigation benchmark (docs/controller.md, "Navigation benchmark").
 
 A box of four waypoints 2 km apart (north, east, south, west: (2000, 0), (2000, 2000), (0, 2000), (0, 0) m of
 the start) flown by the default vehicle in 5-90 m yos over a 100 m floor, surfacing at each waypoint (60 s
@@ -7,7 +7,9 @@ after the first fix), arrival radius 100 m; in four waters -- ``still``, ``cross
 current to the east: across the north and south legs, along the others), ``tidal`` (an M2 current of 0.3
 m/s amplitude to the east, 12.42 h) and ``eddy`` (the shipped gridded eddy, config/flows/eddy_grid.yaml) --
 each with the three current corrections: ``none``, ``surface`` (the last surfacing's depth-averaged current)
-and ``estimator`` (the flow estimator's current profile over the yo, N6). Per run, from the truth: the time
+and ``estimator`` (the flow estimator's current profile over the yo, N6); each with two surfacing plans, at
+the waypoints only (``0``) and on an hourly timer as well (``3600``, the timed surfacing every Slocum mission
+has). Per run, from the truth: the time
 to complete the box (the last switch), the distance flown over the ground, the true miss distance at each
 waypoint switch, the largest cross-track error (the true track from the segment between the waypoints it
 flew from and to). Side by side in one run, printed and written to JSON.
@@ -36,6 +38,7 @@ FLOWS = {"still": {"type": "uniform", "V": [0.0, 0.0, 0.0]},
                    "phase": 0.0},
          "eddy": "eddy_grid"}
 CORRECTIONS = ("none", "surface", "estimator")
+PLANS = (0.0, 3600.0)     # s between timed surfacings (0: at the waypoints only)
 DURATION = 64800.0       # s (18 h): a box not done by then is reported as not complete
 
 
@@ -70,7 +73,7 @@ def fly(job: tuple[str, str, float]) -> dict:
     if correction == "estimator":
         config = EstimatorConfig.from_file(share_dir() / "config" / "estimator.yaml", scn.estimator or {})
         estimator = FlowEstimator(scn.model_params, config, water=scn.water)
-    out = {"flow": flow, "correction": correction}
+    out = {"flow": flow, "correction": correction, "surface_every_s": surface_every}
     try:
         result = run_scenario(scn, controller, estimator, until=lambda: controller.state == "ABORT" or (
             controller.navigator.route.done and controller.state == "SURFACE"))
@@ -102,13 +105,13 @@ def fly(job: tuple[str, str, float]) -> dict:
 
 def table(rows: list[dict]) -> str:
     """The runs side by side, one line each."""
-    lines = [f"{'water':<7}{'correction':<11}{'done':>5}{'time h':>8}{'km':>7}{'max XTE m':>10}  miss at each switch (m)"]
+    lines = [f"{'water':<7}{'correction':<11}{'timer s':>8}{'done':>5}{'time h':>8}{'km':>7}{'max XTE m':>10}  miss at each switch (m)"]
     for r in rows:
         if "error" in r:
-            lines.append(f"{r['flow']:<7}{r['correction']:<11}  stopped: {r['error']}")
+            lines.append(f"{r['flow']:<7}{r['correction']:<11}{r['surface_every_s']:8.0f}  stopped: {r['error']}")
             continue
         misses = " ".join(f"{s['miss_m']:.0f}" for s in r["switches"]) or "-"
-        lines.append(f"{r['flow']:<7}{r['correction']:<11}{'yes' if r['complete'] else 'no':>5}{r['time_h']:8.2f}"
+        lines.append(f"{r['flow']:<7}{r['correction']:<11}{r['surface_every_s']:8.0f}{'yes' if r['complete'] else 'no':>5}{r['time_h']:8.2f}"
                      f"{r['distance_km']:7.2f}{r['max_cross_track_m']:10.0f}  {misses}")
     return "\n".join(lines)
 
@@ -125,14 +128,25 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--flows", default=",".join(FLOWS), help=f"waters to fly (default all: {', '.join(FLOWS)})")
     parser.add_argument("--corrections", default=",".join(CORRECTIONS),
                         help=f"current corrections (default all: {', '.join(CORRECTIONS)})")
-    parser.add_argument("--surface-every", type=float, default=0.0,
-                        help="s: surface on a timer too (default 0: only at the waypoints, the benchmark's box)")
+    parser.add_argument("--surface-every", default=",".join(f"{s:g}" for s in PLANS),
+                        help="s between timed surfacings, comma-separated, 0: at the waypoints only "
+                             f"(default {','.join(f'{s:g}' for s in PLANS)}: both plans)")
     parser.add_argument("--workers", type=int, default=2, help="runs in parallel (processes; default 2)")
     parser.add_argument("--json", help="also write the figures to this JSON file")
 
 
+def _plans(text: str) -> list[float]:
+    try:
+        plans = [float(s) for s in text.split(",") if s]
+    except ValueError:
+        plans = []
+    if not plans or not all(p == 0.0 or 60.0 <= p <= DURATION for p in plans):
+        raise ConfigError("--surface-every", f"must be a comma-separated list of 0 or [60, {DURATION:g}] s", text)
+    return plans
+
+
 def main(args) -> int:
-    jobs = [(f, c, args.surface_every) for f in _names(args.flows, FLOWS, "--flows")
+    jobs = [(f, c, s) for s in _plans(args.surface_every) for f in _names(args.flows, FLOWS, "--flows")
             for c in _names(args.corrections, CORRECTIONS, "--corrections")]
     if args.workers < 1:
         raise ConfigError("--workers", "must be at least 1", args.workers)
@@ -140,6 +154,5 @@ def main(args) -> int:
         rows = run(fly, jobs)
     print(table(rows))
     if args.json:
-        write_json(args.json, {"box_north_east_m": BOX, "duration_s": DURATION, "surface_every_s": args.surface_every,
-                               "runs": rows})
+        write_json(args.json, {"box_north_east_m": BOX, "duration_s": DURATION, "runs": rows})
     return 0
