@@ -59,7 +59,7 @@ _RANGES = {"glide_angle_deg": (5.0, 60.0), "speed": (0.05, 1.5), "heading_deg": 
            "control_rate": (0.1, 100.0), "arrival_radius": (1.0, 1e5), "surface_every": (0.0, 1e7),
            "gps_wait": (0.0, 86400.0), "dive_altitude": (0.0, 1000.0), "climb_altitude": (0.0, 1000.0),
            "hover_for": (0.0, 1e7), "overtime": (0.0, 1e8), "samedepth_for": (0.0, 1e7), "stall_for": (0.0, 1e7),
-           "abort_stalled_for": (0.0, 1e7),
+           "abort_stalled_for": (0.0, 1e7), "surfaced_ago": (0.0, 1e7),
            "max_waypoint_distance": (0.0, MAX_RANGE), "fin_deg": (-90.0, 90.0), "roll_deg": (-90.0, 90.0),
            **{f"{leg}_pitch_value": (-1e3, 1e3) for leg in ("dive", "climb", "surface")},
            **{f"{leg}_bpump_value": (-1e4, 1e4) for leg in ("dive", "climb", "surface")}}
@@ -71,6 +71,7 @@ USE_PITCH = {0: "trim (native)", 1: "battery position (in)", 2: "pitch set once 
 # hold the roll at roll_deg by the roll drive
 HEADING_MODES = ("heading", "fin", "battery_roll", "roll")
 LATLON_FORM = "[lat_0, lon_0, lat_1, ...] (deg)"
+STATE_KEYS = ("initial_waypoint",)     # a mission file's keys that may be given beside it: its state at the start
 
 
 @dataclass(frozen=True)
@@ -120,6 +121,8 @@ class MissionConfig:
     samedepth_for: float = 0.0          # s: a dive or climb whose depth stays within HOVER_BAND this long aborts
     abort_stalled_for: float = 0.0      # s: slower than STALL_SPEED this long in a dive or climb aborts; 0: not
     max_waypoint_distance: float = 0.0  # m: further than this from the waypoint (its own estimate) aborts; 0: not
+    surfaced_ago: float = 0.0           # s since the last surfacing began, at the start: the timer's head start
+    initial_current: tuple[float, ...] = ()   # [north, east] m/s: the depth-averaged current known at the start
     file: str = ""                      # a Slocum mission (.mi) read into the keys above (glider_control.missionfile)
     origin: tuple[float, ...] = ()      # [latitude, longitude] deg of north = east = 0 (a mission file's positions)
 
@@ -160,6 +163,10 @@ class MissionConfig:
         if origin is None or len(origin) not in (0, 2) or origin and not (abs(origin[0]) < 90 and abs(origin[1]) <= 360):
             raise ConfigError("mission.origin", "must be [] or [latitude, longitude] (deg)", self.origin)
         object.__setattr__(self, "origin", origin)
+        current = flat_pairs("mission.initial_current", self.initial_current, "[north, east] (m/s)")
+        if len(current) not in (0, 2) or not all(abs(v) <= 5.0 for v in current):
+            raise ConfigError("mission.initial_current", "must be [] or [north, east] within 5 m/s", current, fmt="")
+        object.__setattr__(self, "initial_current", current)
         if not isinstance(self.file, str):
             raise ConfigError("mission.file", "must be the path of a Slocum mission file (.mi)", self.file)
         if self.heading_mode not in HEADING_MODES:
@@ -193,6 +200,8 @@ class MissionConfig:
             if not values.get(source):
                 continue
             for key, value in compile_keys().items():
+                if key in values and key in STATE_KEYS:
+                    continue                        # the mission's state at its start (a forecast from logs)
                 if key in values and not _same(values[key], fields[key]) and not _same(values[key], value):
                     raise ConfigError(f"mission.{key}", advice, values[key])
                 values[key] = value
@@ -302,8 +311,13 @@ class Mission:
         if self.config.surface_every <= 0.0 or self.state not in (MissionState.DIVE, MissionState.CLIMB):
             return None
         start = self._t0 if self._t_surfacing is None else self._t_surfacing
-        elapsed = 0.0 if start is None else t - start          # since the last surfacing began (the start)
+        elapsed = self._since(t, t if start is None else start)
         return max(0.0, self.config.surface_every - elapsed)
+
+    def _since(self, t: float, start: float) -> float:
+        """s since the last surfacing began: from ``start`` (that surfacing, or the mission start, which counts
+        surfaced_ago already)."""
+        return t - start + (self.config.surfaced_ago if self._t_surfacing is None else 0.0)
 
     def surfaced(self, t: float) -> None:
         """A GPS fix at time t (s): on a stop at the surface the first one starts the gps_wait."""
@@ -326,7 +340,7 @@ class Mission:
             return self.state
         if self.state in (MissionState.SURFACE, MissionState.ABORT):
             return self.state
-        since = t - (self._t0 if self._t_surfacing is None else self._t_surfacing)
+        since = self._since(t, self._t0 if self._t_surfacing is None else self._t_surfacing)
         self._still, self._still_leg = (ref if ref is not None and abs(depth - ref[1]) <= HOVER_BAND else (t, depth)
                                         for ref in (self._still, self._still_leg))
         still, still_leg = t - self._still[0], t - self._still_leg[0]

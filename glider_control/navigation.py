@@ -132,6 +132,8 @@ class Navigator:
     def __init__(self, config, launch_fix: tuple[float, float] | None = None):
         self.config = config
         self.dead_reckoning = DeadReckoning()
+        if config.initial_current:
+            self.dead_reckoning.current = np.array(config.initial_current)
         self.route = Route(config.waypoints, config.arrival_radius, config.loop, config.legs,
                            config.initial_waypoint) if config.waypoints else None
         self._fix: tuple[float, float, float] | None = None     # a GPS fix (t, north, east) not yet taken

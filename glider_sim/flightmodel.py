@@ -62,9 +62,16 @@ def water_column(record: FlightRecord, g: float) -> Water:
     """The water table of the log's CTD (module docstring): in-situ density (kg/m^3) and temperature
     (deg C) on depths 0, BIN, 2 BIN, ... m, steady and horizontally uniform."""
     ctd = record.ctd
-    p = np.maximum(np.interp(ctd.t, record.t, record.pressure), 0.0)     # the flight computer's (module docstring)
+    p = np.interp(ctd.t, record.t, record.pressure)     # the flight computer's (module docstring)
+    return ctd_water(p, ctd.density, ctd.temperature, g)
+
+
+def ctd_water(pressure: np.ndarray, density: np.ndarray, temperature: np.ndarray, g: float) -> Water:
+    """The water table of CTD samples (gauge pressure Pa, in-situ density kg/m^3, temperature deg C): density
+    and temperature on depths 0, BIN, 2 BIN, ... m (to DEEPER times the deepest sample), steady and uniform."""
+    p = np.maximum(pressure, 0.0)
     order = np.argsort(p)
-    p, rho, T = p[order], ctd.density[order], ctd.temperature[order]
+    p, rho, T = p[order], density[order], temperature[order]
     # W2 inverted along the samples: dzeta = dp / (rho g), from the surface at the first sample's density
     inv = 1.0 / (rho * g)
     zeta = np.r_[0.0, np.cumsum(0.5 * (inv[1:] + inv[:-1]) * np.diff(p))] + p[0] * inv[0]

@@ -78,6 +78,8 @@ SENSOR_RANGES = {"m_present_time": (3.15e8, 2.0 ** 32),                 # s, UNI
                  "m_gps_lat": (-9000.0, 9000.0), "m_gps_lon": (-18000.0, 18000.0),             # DDMM.mmm
                  "m_water_vx": (-10.0, 10.0), "m_water_vy": (-10.0, 10.0),                     # m/s
                  "m_battery": (0.0, 100.0),                                                    # V
+                 "m_depth": (-5.0, 12000.0), "m_water_depth": (0.0, 12000.0),                 # m (-1: no echo)
+                 "c_wpt_lat": (-9000.0, 9000.0), "c_wpt_lon": (-18000.0, 18000.0),             # DDMM.mmm
                  "sci_water_cond": (0.0, 10.0), "m_water_cond": (0.0, 10.0),                   # S/m
                  "sci_water_temp": (-5.0, 50.0), "m_water_temp": (-5.0, 50.0)}                 # deg C
 
@@ -184,6 +186,41 @@ class FlightRecord:
             if leg.kind == kind:
                 mask[leg.start:leg.stop] = True
         return mask
+
+
+@dataclass(frozen=True)
+class Surfacing:
+    """One surfacing of a glider's logs (UNIX s, deg): its climb to the surface began at ``t_begin``; its GPS
+    fixes run from the first (``t_first``, ``lat_first``, ``lon_first``) to the last before the next dive."""
+    t_begin: float
+    t_first: float
+    lat_first: float
+    lon_first: float
+    t_last: float
+    lat_last: float
+    lon_last: float
+
+
+@dataclass(frozen=True)
+class SurfaceLog:
+    """What a glider's logs say about where it surfaced and what it knew (``read_surfacings``): UNIX s, m, deg,
+    m/s; NED (north, east) currents."""
+    files: tuple[str, ...]
+    glider: str | None
+    t: np.ndarray                  # s, the depth record (m_depth, else m_pressure)
+    depth: np.ndarray              # m
+    fix_t: np.ndarray              # s, every GPS fix
+    fix_lat: np.ndarray            # deg
+    fix_lon: np.ndarray            # deg
+    surfacings: tuple[Surfacing, ...]
+    current_t: np.ndarray          # s, the glider's own depth-averaged current (m_water_vx/vy) updates
+    current_ned: np.ndarray        # (n, 2) m/s, (north, east)
+    waypoint_t: np.ndarray         # s, the waypoint steered to (c_wpt_lat/lon; none if not logged)
+    waypoint_lat: np.ndarray       # deg
+    waypoint_lon: np.ndarray       # deg
+    water_depth_t: np.ndarray      # s, the altimeter's water depth (m_water_depth; none if not logged)
+    water_depth: np.ndarray        # m
+    ctd: CTDSamples | None         # t in UNIX s; None if the logs have no CTD
 
 
 # ------------------------------------------------------------------ reading
@@ -579,3 +616,84 @@ def _read(paths: list[str], cache: Path | None, private: str) -> FlightRecord:
         gps_t=gps_te - epoch0, gps_lat=gps_lat, gps_lon=gps_lon,
         current_t=cur_t - epoch0, current_ned=np.column_stack([vy, vx]), ctd=ctd, glider=log.glider,
         battery_t=battery_t - epoch0, battery_voltage=battery_voltage, file_spans=tuple((stem, a - epoch0, b - epoch0) for stem, a, b in spans))
+
+
+FIX_GAP = 60.0               # s; fixes further apart belong to different visits to the surface
+SURFACING_MIN = 60.0         # s of fixes, at least, of a surfacing (a climb that breaks the surface has seconds)
+
+
+def surfacings(t: np.ndarray, depth: np.ndarray, fix_t: np.ndarray, fix_lat: np.ndarray,
+               fix_lon: np.ndarray) -> tuple[Surfacing, ...]:
+    """The surfacings of a depth record (``t`` s, ``depth`` m) and its GPS fixes: runs of fixes (gaps under
+    FIX_GAP) that begin at the surface (shallower than SURFACE_DEPTH) and span SURFACING_MIN; runs with no
+    dive of LEG_MIN_EXCURSION between them are one surfacing; ``t_begin``: the start of the climb to it (the
+    depth's last turning point before it, from ``segment``)."""
+    if len(fix_t) == 0:
+        return ()
+    cuts = np.flatnonzero(np.diff(fix_t) > FIX_GAP) + 1
+    runs = [(a, b) for a, b in zip(np.r_[0, cuts], np.r_[cuts, len(fix_t)])
+            if fix_t[b - 1] - fix_t[a] >= SURFACING_MIN and np.interp(fix_t[a], t, depth) < SURFACE_DEPTH]
+    merged: list[list[int]] = []
+    for a, b in runs:
+        between = (t > fix_t[merged[-1][1] - 1]) & (t < fix_t[a]) if merged else np.zeros(t.shape, dtype=bool)
+        if merged and not (depth[between] >= LEG_MIN_EXCURSION).any():
+            merged[-1][1] = b
+        else:
+            merged.append([a, b])
+    climbs = [leg.t0 for leg in segment(t, depth) if leg.kind == "climb"]
+    out = []
+    for a, b in merged:
+        before = [c for c in climbs if c < fix_t[a]]
+        out.append(Surfacing(float(before[-1] if before else fix_t[a]), float(fix_t[a]), float(fix_lat[a]),
+                             float(fix_lon[a]), float(fix_t[b - 1]), float(fix_lat[b - 1]), float(fix_lon[b - 1])))
+    return tuple(out)
+
+
+def read_surfacings(paths: Sequence[str | Path], cache_dir: str | Path | None = None) -> SurfaceLog:
+    """Where and when the glider of one or several Slocum files surfaced, its depth-averaged currents, the
+    waypoints it steered to, the water depth under it and its CTD (``SurfaceLog``): any files, also the
+    subsets (.sbd/.tbd) a glider sends home, that hold a depth and GPS positions; ConfigError on bad input."""
+    paths = [str(p) for p in paths]
+    if not paths:
+        raise ConfigError("log", "no Slocum file given")
+    cache = _cache_folder(cache_dir)
+    with tempfile.TemporaryDirectory(prefix="glider_sim-cache-") as private:
+        log = _Log(paths, cache, private)
+        try:
+            if log.has("m_depth"):
+                t, depth = log.series("m_depth")
+            else:
+                t, p = log.series("m_pressure", "depth (m_depth or m_pressure)")
+                depth = None
+            fix_t, lat = log.series("m_gps_lat", "GPS position")
+            lat, lon = ddmm_to_degrees(lat), ddmm_to_degrees(log.on(fix_t, "m_gps_lon", "GPS position"))
+            if depth is None:
+                depth = -gsw.z_from_p(pa_to_dbar(bar_to_pa(p)), np.interp(t, fix_t, lat))
+            cur_t, vx = log.series("m_water_vx")
+            vy = log.on(cur_t, "m_water_vy") if len(cur_t) else cur_t
+            wpt_t, wpt_lat = log.series("c_wpt_lat")
+            wpt_lon = log.on(wpt_t, "c_wpt_lon") if len(wpt_t) else wpt_t
+            wd_t, wd = log.series("m_water_depth")
+            has_ctd = any(log.has(names[0]) for names in CTD_SENSORS.values())
+            ctd = _ctd(log, fix_t, lat, lon, 0.0) if has_ctd else None
+        finally:
+            log.close()
+    return SurfaceLog(tuple(paths), log.glider, t, depth, fix_t, lat, lon, surfacings(t, depth, fix_t, lat, lon), cur_t,
+                      np.column_stack([vy, vx]), wpt_t, ddmm_to_degrees(wpt_lat), ddmm_to_degrees(wpt_lon),
+                      wd_t, wd, ctd)
+
+
+def read_sensors(paths: Sequence[str | Path], cache_dir: str | Path | None, names: Sequence[str]) -> tuple:
+    """(t, *values): the UNIX times of the first of ``names``'s samples and every sensor of ``names`` on them
+    (linear in time, a heading unwrapped first), in Slocum's units; all empty if one has no data."""
+    with tempfile.TemporaryDirectory(prefix="glider_sim-cache-") as private:
+        log = _Log([str(p) for p in paths], _cache_folder(cache_dir), private)
+        try:
+            series = [log.series(name) for name in names]
+        finally:
+            log.close()
+    if any(len(t) == 0 for t, _ in series):
+        return tuple(np.zeros(0) for _ in range(len(names) + 1))
+    t = series[0][0]
+    return (t, *(np.interp(t, ts, np.unwrap(v) if name == "m_heading" else v)
+                 for name, (ts, v) in zip(names, series)))

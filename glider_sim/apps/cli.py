@@ -14,6 +14,9 @@
                                                         (a Slocum flight through the model)
     glider-sim identify LOG... [--cache-dir DIR] [--vehicle BASE.yaml] [--fit LEGS] [--fit-on open-loop|restarted]
                        --out V.yaml [--report DIR]
+    glider-sim forecast LOG... --mission M.mi [--start TIME] [--hours H] [--current dac|history|FLOW] [--members N]
+                       --out DIR                        (where a deployed glider will surface)
+    glider-sim bench-forecast [LOG...] [--members N] [--json FILE]    (the forecast's hindcasts and speed)
     glider-sim log2bag LOG... [--cache-dir DIR] [--vehicle V.yaml] [--storage mcap|sqlite3] --out BAGDIR
 
 Every command checks the whole scenario at start-up (glider_sim.apps.scenarios: also its mission and
@@ -35,7 +38,7 @@ from glider_sim.apps.scenarios import scenario_controller
 from glider_sim.checks import ArgumentParser, check_output
 from glider_sim.errors import ConfigError, NonFiniteOutput, NumericalError, OutsideDomain
 from glider_sim.bathymetry import flat
-from glider_sim.apps import benchnav, compare, estimate, flightbench, identify, log2bag, replay, sweep
+from glider_sim.apps import benchforecast, benchnav, compare, estimate, flightbench, forecast, identify, log2bag, replay, sweep
 from glider_sim.apps.scenarios import load_checked
 from glider_sim.apps.particle import run_particle
 from glider_sim.output import write_json
@@ -180,8 +183,8 @@ def main(argv=None) -> int:
 
 # where each command writes: (option attribute, a folder?)
 _OUTPUTS = {"run": ("out", False), "estimate": ("out", False), "compare": ("out", True), "sweep": ("out", False),
-            "bench": ("json", False), "bench-flight": ("json", False), "bench-nav": ("json", False), "replay": ("out", True),
-            "identify": ("out", False)}
+            "bench": ("json", False), "bench-flight": ("json", False), "bench-nav": ("json", False), "bench-forecast": ("json", False), "replay": ("out", True),
+            "identify": ("out", False), "forecast": ("out", True)}
 
 
 def check_options(args) -> None:
@@ -219,6 +222,13 @@ def _add_external(sub) -> None:
                                          "corrections")
     benchnav.add_arguments(p)
     p.set_defaults(func=benchnav.main)
+    p = sub.add_parser("bench-forecast", help="the forecast's hindcasts on Slocum logs, beside dead reckoning, and its speed")
+    benchforecast.add_arguments(p)
+    p.set_defaults(func=benchforecast.main)
+    p = sub.add_parser("forecast", help="where a deployed glider will surface: its mission from its last fix",
+                       description=forecast.__doc__.split("\n\n")[0])
+    forecast.add_arguments(p)
+    p.set_defaults(func=forecast.main)
     p = sub.add_parser("bench-flight", help="gliderflight's flight model and this project's replay on a Slocum log")
     flightbench.add_arguments(p)
     p.set_defaults(func=flightbench.main)

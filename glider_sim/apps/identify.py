@@ -29,6 +29,7 @@ import re
 from pathlib import Path
 
 import numpy as np
+import yaml
 
 from glider_control.feedback import linearise
 from glider_control.trim import TrimInfeasible, glide_trim
@@ -90,6 +91,23 @@ def vehicle_text(base_text: str, params: GliderParams, result: flightmodel.Ident
         else:
             lines.append(f"    {key}: {value!r}  {comment}")
     return header + "\n".join(lines) + "\n"
+
+
+IDENTIFIED = re.compile(r"^\s+(\w+):\s*(\S.*?)\s+# identified: (\S+) \+- (\S+) \(glider-sim identify\)")
+
+
+def identified(text: str) -> dict[str, tuple[float, float]]:
+    """The fitted parameters of a vehicle file ``vehicle_text`` wrote: name (FITTABLE: a component's own name)
+    -> (value, standard error)."""
+    out = {}
+    for line in text.splitlines():
+        if (m := IDENTIFIED.match(line)) is None:
+            continue
+        key, value, std = m.group(1), float(m.group(3)), float(m.group(4))
+        names = [n for n, (k, _) in flightmodel.COMPONENTS.items() if k == key]
+        out[key if not names else min(names, key=lambda n: abs(
+            yaml.safe_load(m.group(2))[flightmodel.COMPONENTS[n][1]] - value))] = (value, std)
+    return out
 
 
 def add_arguments(parser) -> None:

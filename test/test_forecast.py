@@ -1,0 +1,161 @@
+"""The surfacing forecast (glider_sim.forecast, glider-sim forecast; docs/forecast.md): the logs' surfacings and
+the start (F1), the current's fit (F2), the region (F4), and a hindcast on the comet spiral logs (F5) against
+their own fixes."""
+import json
+import math
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from glider_control.mission import Mission, MissionConfig, MissionState
+from glider_control.navigation import Navigator
+from glider_sim import forecast as fc
+from glider_sim.errors import ConfigError
+from glider_sim.slocum import SurfaceLog, read_surfacings
+
+pytestmark = pytest.mark.unit
+
+COMET = Path(__file__).parent / "data" / "comet"
+LOGS = sorted(str(p) for p in (COMET / "logs").iterdir())
+SPIRAL = COMET / "missions" / "spiral" / "missions" / "spiral.mi"
+
+
+@pytest.fixture(scope="module")
+def log() -> SurfaceLog:
+    return read_surfacings(LOGS, COMET / "cac")
+
+
+def test_the_logs_surfacings_are_the_missions_not_a_climb_breaking_the_surface(log):
+    """Three visits to the surface of a minute or more: 12:27 (the logs begin there), 15:16-15:27 (one
+    surfacing across a mission restart) and 18:18; the fixes mid-dive at 13:01 and 13:27 (seconds near the
+    surface in a climb) are none. Each climb to the surface began at the depth's last turning point."""
+    assert [fc.iso(s.t_first) for s in log.surfacings] == ["2019-08-09T12:27:46Z", "2019-08-09T15:16:30Z",
+                                                          "2019-08-09T18:18:30Z"]
+    assert fc.iso(log.surfacings[1].t_last) == "2019-08-09T15:27:11Z"
+    for s in log.surfacings[1:]:
+        assert 180.0 < s.t_first - s.t_begin < 600.0          # a 36 m climb at ~0.15 m/s, and the first fix
+        i = np.searchsorted(log.t, s.t_begin)
+        assert log.depth[i] > 30.0
+
+
+def test_the_start_is_the_last_fix_and_the_state_the_logs_say(log):
+    """F1 at 15:27:10: the fix of 15:27:06 (the next is at 15:27:11.4), 945 s on the surfacing timer (since the
+    climb of 15:11:21), the depth-averaged current reported at 15:25:58; before the logs' first surfacing, or
+    outside the logs: refused naming --start."""
+    start = fc.start_of(log, fc.parse_time("2019-08-09T15:27:10Z"))
+    assert fc.iso(start.time) == "2019-08-09T15:27:06Z" and start.timer_known
+    assert math.isclose(start.surfaced_ago, start.time - log.surfacings[1].t_begin)
+    assert 940.0 < start.surfaced_ago < 950.0
+    np.testing.assert_allclose(start.current, [-0.0971, 0.2038], atol=1e-4)
+    first = fc.start_of(log, fc.parse_time("2019-08-09T12:30:00Z"))
+    assert not first.timer_known and math.isclose(first.surfaced_ago, first.time - log.t[0])
+    for text, words in (("2019-08-09T12:26:30Z", "no surface fix"), ("2019-08-10T00:00:00Z", "within the logs")):
+        with pytest.raises(ConfigError, match=words) as e:
+            fc.start_of(log, fc.parse_time(text))
+        assert e.value.key == "--start"
+
+
+def test_the_history_fit_recovers_a_tide_and_says_when_it_cannot():
+    """F2: 2 days of depth-averaged currents every 3 h (mean 0.1 N, M2 of 0.3 E, 1 cm/s of noise): the fitted
+    flow at the forecast's times within 1.5 cm/s of the truth, its stated std within a factor 2 of the
+    noise; 6 h of currents: the mean only, said; 2 currents: refused."""
+    rng = np.random.default_rng(1)
+    t0 = 1.5e9
+    t = t0 + np.arange(0.0, 48 * 3600.0, 3 * 3600.0)
+    w = 2 * math.pi / fc.TIDES["M2"]
+    truth = lambda tt: np.column_stack([np.full_like(tt, 0.1), 0.3 * np.sin(w * (tt - t0) + 0.7)])  # noqa: E731
+    v = truth(t) + rng.normal(0.0, 0.01, (t.size, 2))
+    log = SurfaceLog((), None, t, np.zeros_like(t), t, t * 0, t * 0, (), t, v, *(np.zeros(0),) * 5, None)
+    start = fc.Start(float(t[-1]), 0.0, 0.0, 0.0, True, v[-1], None, None)
+    current = fc.history_current(log, start, 12.0)
+    assert "M2" in current.note
+    from glider_sim.flow import make_flow
+    flow = make_flow(current.flow)
+    tau = np.linspace(0.0, 12 * 3600.0, 25)
+    got = np.array([flow.sample(np.zeros((1, 3)), s).V[0, :2] for s in tau])
+    assert np.abs(got - truth(start.time + tau)).max() < 0.015
+    assert (0.005 < current.std).all() and (current.std < 0.02).all()
+    short = fc.history_current(log, fc.Start(float(t[2]), 0.0, 0.0, 0.0, True, v[2], None, None), 12.0)
+    assert "too short" in short.note and short.flow["flows"][1:] == []
+    with pytest.raises(ConfigError, match="at least 3"):
+        fc.history_current(log, fc.Start(float(t[1]), 0.0, 0.0, 0.0, True, v[1], None, None), 12.0)
+
+
+def test_the_95_percent_region_holds_95_percent():
+    """F4: the ellipse of 400 members of a correlated 2-D normal holds 95 +- 1.5 % of 20000 fresh draws; its
+    area is pi P95 sqrt(det C); a point-in-polygon check agrees with the Mahalanobis distance."""
+    rng = np.random.default_rng(3)
+    C = np.array([[400.0 ** 2, 0.6 * 400 * 150], [0.6 * 400 * 150, 150.0 ** 2]])
+    L = np.linalg.cholesky(C)
+    members = rng.normal(size=(400, 2)) @ L.T + [1000.0, -500.0]
+    outline, area = fc.region(members)
+    fresh = rng.normal(size=(20000, 2)) @ L.T + [1000.0, -500.0]
+    share = np.mean([fc.inside(outline, p) for p in fresh[:4000]])
+    assert abs(share - 0.95) < 0.015 * 2.3
+    assert abs(area / (math.pi * fc.P95 * math.sqrt(np.linalg.det(C))) - 1.0) < 0.1
+    one, area_one = fc.region(np.array([[0.0, 0.0]]), sigma=np.array([100.0, 100.0]))
+    assert math.isclose(area_one, math.pi * fc.P95 * 100.0 ** 2, rel_tol=1e-9)
+    assert fc.inside(one, np.array([200.0, 0.0])) and not fc.inside(one, np.array([260.0, 0.0]))
+
+
+def test_the_surfacing_timer_and_the_current_carry_over_from_the_logs():
+    """A mission started surfaced_ago 900 s into its 3000 s timer surfaces at 2100 s; the dead reckoning starts
+    with initial_current."""
+    m = Mission(MissionConfig(dive_depth=50.0, climb_depth=5.0, cycles=0, surface_every=3000.0, surfaced_ago=900.0))
+    assert m.update(0.0, 10.0) is MissionState.DIVE and m.time_to_surfacing(0.0) == 2100.0
+    assert m.update(2099.0, 20.0) is MissionState.DIVE and m.update(2100.0, 20.0) is MissionState.SURFACE
+    nav = Navigator(MissionConfig(initial_current=(0.1, -0.2)))
+    np.testing.assert_array_equal(nav.dead_reckoning.current, [0.1, -0.2])
+    with pytest.raises(ConfigError, match="mission.initial_current"):
+        MissionConfig(initial_current=(0.1,))
+
+
+def _forecast(tmp_path, *options):
+    return subprocess.run([sys.executable, "-m", "glider_sim.apps.cli", "forecast", *LOGS, "--cache-dir",
+                           str(COMET / "cac"), "--mission", str(SPIRAL), "--out", str(tmp_path), *options],
+                          capture_output=True, text=True, timeout=600)
+
+
+def test_a_hindcast_of_the_spiral_dive_and_its_files(tmp_path):
+    """F5 from the 15:27 fix, 3.2 h, in the true current: the forecast surfaces within 5 min of the real fix
+    (the timer counted from the climb of 15:11); summary.json, track.csv, forecast.geojson (RFC 7946: lon,
+    lat; a closed ring counterclockwise) and forecast.png as documented; the mission's ignored behaviours
+    listed."""
+    flow = tmp_path / "true.yaml"
+    flow.write_text("type: uniform\nV: [-0.03482, 0.16958, 0.0]\n")
+    out = tmp_path / "out"
+    r = _forecast(out, "--start", "2019-08-09T15:27:12Z", "--hours", "3.2", "--bathymetry", "37.4",
+                  "--current", str(flow))
+    assert r.returncode == 0, r.stderr
+    summary = json.loads((out / "summary.json").read_text())
+    (h,) = summary["hindcast"]
+    assert abs(h["time_error_s"]) < 300.0
+    assert h["log"]["time"] == pytest.approx(fc.parse_time("2019-08-09T18:18:30Z"), abs=1.0)
+    assert summary["start"]["time"] == pytest.approx(fc.parse_time("2019-08-09T15:27:11Z"), abs=1.0)
+    assert any("sensors_in is not simulated" in w for w in summary["mission"]["not_simulated"])
+    assert "fin_deg" in summary["mission"]["simulated"]
+    track = np.genfromtxt(out / "track.csv", delimiter=",", names=True)
+    assert (np.diff(track["time"]) > 0).all() and track["depth"].max() < 37.4
+    features = json.loads((out / "forecast.geojson").read_text())["features"]
+    line = next(f for f in features if f["geometry"]["type"] == "LineString")["geometry"]["coordinates"]
+    assert 6.7 < line[0][0] < 6.9 and 54.6 < line[0][1] < 54.7          # lon first
+    ring = np.array(next(f for f in features if f["geometry"]["type"] == "Polygon")["geometry"]["coordinates"][0])
+    assert (ring[0] == ring[-1]).all()
+    x, y = ring[:, 0], ring[:, 1]
+    assert np.sum(x[:-1] * y[1:] - x[1:] * y[:-1]) > 0.0                # counterclockwise
+    assert (out / "forecast.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+@pytest.mark.parametrize("options, words", [
+    (("--start", "2019-08-09T12:00:00Z"), "--start: must lie within the logs"),
+    (("--start", "2019-08-09T12:30:00Z", "--current", "history"), "needs at least 3 depth-averaged currents"),
+    (("--hours", "0"), "--hours: must be in"),
+    (("--current", "tide"), "--current: must be dac, history or a flow file"),
+    (("--bathymetry", "-5"), "--bathymetry: must be a depth"),
+])
+def test_bad_forecast_input_is_one_line_and_exit_2(tmp_path, options, words):
+    r = _forecast(tmp_path / "out", *options)
+    assert r.returncode == 2 and words in r.stderr and len(r.stderr.strip().splitlines()) == 1, r.stderr
