@@ -7,7 +7,7 @@ VENV := .venv
 STAMP := $(VENV)/.bootstrap-stamp
 ARGS ?=
 
-.PHONY: venv test check lint run bench bench-ros bench-flight bench-nav clean
+.PHONY: venv test check lint run bench bench-ros bench-flight bench-nav bench-forecast clean
 
 venv: $(STAMP)
 
@@ -67,6 +67,11 @@ bench-flight: venv
 	  --cache-dir test/data/dbd-cache --dynamic --json out/bench_flight_amadeus.json
 	$(VENV)/bin/glider-sim bench-flight test/data/comet/logs/comet-2019-218-00-034.dbd \
 	  test/data/comet/logs/comet-2019-218-00-034.ebd --cache-dir test/data/comet/cac --json out/bench_flight_comet.json
+
+# the surfacing forecast's hindcasts on the comet spiral logs, dead reckoning beside, and a 12-hour 50-member run
+bench-forecast: venv
+	mkdir -p out
+	$(VENV)/bin/glider-sim bench-forecast --json out/bench_forecast.json
 
 clean:
 	rm -rf $(VENV) .venv-colcon .venv-colcon.lock build install log *.egg-info

@@ -16,8 +16,6 @@ from glider_sim import forecast as fc
 from glider_sim.errors import ConfigError
 from glider_sim.slocum import SurfaceLog, read_surfacings
 
-pytestmark = pytest.mark.unit
-
 COMET = Path(__file__).parent / "data" / "comet"
 LOGS = sorted(str(p) for p in (COMET / "logs").iterdir())
 SPIRAL = COMET / "missions" / "spiral" / "missions" / "spiral.mi"
@@ -28,6 +26,7 @@ def log() -> SurfaceLog:
     return read_surfacings(LOGS, COMET / "cac")
 
 
+@pytest.mark.unit
 def test_the_logs_surfacings_are_the_missions_not_a_climb_breaking_the_surface(log):
     """Three visits to the surface of a minute or more: 12:27 (the logs begin there), 15:16-15:27 (one
     surfacing across a mission restart) and 18:18; the fixes mid-dive at 13:01 and 13:27 (seconds near the
@@ -41,6 +40,7 @@ def test_the_logs_surfacings_are_the_missions_not_a_climb_breaking_the_surface(l
         assert log.depth[i] > 30.0
 
 
+@pytest.mark.unit
 def test_the_start_is_the_last_fix_and_the_state_the_logs_say(log):
     """F1 at 15:27:10: the fix of 15:27:06 (the next is at 15:27:11.4), 945 s on the surfacing timer (since the
     climb of 15:11:21), the depth-averaged current reported at 15:25:58; before the logs' first surfacing, or
@@ -58,6 +58,7 @@ def test_the_start_is_the_last_fix_and_the_state_the_logs_say(log):
         assert e.value.key == "--start"
 
 
+@pytest.mark.unit
 def test_the_history_fit_recovers_a_tide_and_says_when_it_cannot():
     """F2: 2 days of depth-averaged currents every 3 h (mean 0.1 N, M2 of 0.3 E, 1 cm/s of noise): the fitted
     flow at the forecast's times within 1.5 cm/s of the truth, its stated std within a factor 2 of the
@@ -84,6 +85,7 @@ def test_the_history_fit_recovers_a_tide_and_says_when_it_cannot():
         fc.history_current(log, fc.Start(float(t[1]), 0.0, 0.0, 0.0, True, v[1], None, None), 12.0)
 
 
+@pytest.mark.unit
 def test_the_95_percent_region_holds_95_percent():
     """F4: the ellipse of 400 members of a correlated 2-D normal holds 95 +- 1.5 % of 20000 fresh draws; its
     area is pi P95 sqrt(det C); a point-in-polygon check agrees with the Mahalanobis distance."""
@@ -101,6 +103,7 @@ def test_the_95_percent_region_holds_95_percent():
     assert fc.inside(one, np.array([200.0, 0.0])) and not fc.inside(one, np.array([260.0, 0.0]))
 
 
+@pytest.mark.unit
 def test_the_surfacing_timer_and_the_current_carry_over_from_the_logs():
     """A mission started surfaced_ago 900 s into its 3000 s timer surfaces at 2100 s; the dead reckoning starts
     with initial_current."""
@@ -119,6 +122,7 @@ def _forecast(tmp_path, *options):
                           capture_output=True, text=True, timeout=600)
 
 
+@pytest.mark.system
 def test_a_hindcast_of_the_spiral_dive_and_its_files(tmp_path):
     """F5 from the 15:27 fix, 3.2 h, in the true current: the forecast surfaces within 5 min of the real fix
     (the timer counted from the climb of 15:11); summary.json, track.csv, forecast.geojson (RFC 7946: lon,
@@ -149,6 +153,7 @@ def test_a_hindcast_of_the_spiral_dive_and_its_files(tmp_path):
     assert (out / "forecast.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
+@pytest.mark.system
 @pytest.mark.parametrize("options, words", [
     (("--start", "2019-08-09T12:00:00Z"), "--start: must lie within the logs"),
     (("--start", "2019-08-09T12:30:00Z", "--current", "history"), "needs at least 3 depth-averaged currents"),
