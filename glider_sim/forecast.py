@@ -23,6 +23,8 @@ from .slocum import SurfaceLog, Surfacing
 # tidal constituents, s, in the order of their usual strength (the history's fit takes them in this order)
 TIDES = {"M2": 12.4206012 * 3600.0, "S2": 12.0 * 3600.0, "K1": 23.9344696 * 3600.0, "O1": 25.8193417 * 3600.0}
 DAC_STD = 0.05           # m/s per component: how far the next hours' mean current is from the last one (F2)
+PRIOR_WEIGHT = 2.0       # ... counted as this many observed changes beside those the logs hold
+DIVE_LAG = 1800.0        # s: two depth-averaged currents this far apart are from different dives
 HISTORY_MIN = 3          # depth-averaged currents, at least, for the history's fit
 WATER_DEPTH_WINDOW = 3600.0   # s before the start whose altimeter water depths give the sea floor
 P95 = float(chi2.ppf(0.95, 2))   # the 95 % ellipse of a 2-D normal: d^2 <= P95 (Mahalanobis)
@@ -88,11 +90,20 @@ class Current:
     note: str
 
 
-def dac_current(start: Start) -> Current:
-    """The last depth-averaged current the glider reported (F2 dac), held for the whole forecast."""
+def dac_current(log: SurfaceLog, start: Start) -> Current:
+    """The last depth-averaged current the glider reported, held for the whole forecast (F2 dac), with the
+    spread of its change from one surfacing to the next in the logs before the start (pairs at least
+    DIVE_LAG apart), pooled with DAC_STD as PRIOR_WEIGHT samples."""
     n, e = start.current
-    return Current({"type": "uniform", "V": [float(n), float(e), 0.0]}, np.full(2, DAC_STD),
-                   f"the last depth-averaged current ({n:+.3f} N, {e:+.3f} E m/s), +- {DAC_STD:g} m/s")
+    before = log.current_t <= start.time
+    t, v = log.current_t[before], log.current_ned[before]
+    changes = [v[j] - v[i] for i, j in zip(range(len(t)), range(1, len(t))) if t[j] - t[i] >= DIVE_LAG]
+    squares = np.sum(np.square(changes), axis=0) if changes else np.zeros(2)
+    std = np.sqrt((squares + PRIOR_WEIGHT * DAC_STD ** 2) / (len(changes) + PRIOR_WEIGHT))
+    return Current({"type": "uniform", "V": [float(n), float(e), 0.0]}, std,
+                   f"the last depth-averaged current ({n:+.3f} N, {e:+.3f} E m/s), +- {std[0]:.3f} N, {std[1]:.3f} "
+                   f"E m/s (its change over {len(changes)} dive(s) in the logs, and {DAC_STD:g} m/s as "
+                   f"{PRIOR_WEIGHT:g})")
 
 
 def tides_resolved(span: float, count: int) -> list[str]:

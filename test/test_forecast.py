@@ -43,13 +43,15 @@ def test_the_logs_surfacings_are_the_missions_not_a_climb_breaking_the_surface(l
 @pytest.mark.unit
 def test_the_start_is_the_last_fix_and_the_state_the_logs_say(log):
     """F1 at 15:27:10: the fix of 15:27:06 (the next is at 15:27:11.4), 945 s on the surfacing timer (since the
-    climb of 15:11:21), the depth-averaged current reported at 15:25:58; before the logs' first surfacing, or
-    outside the logs: refused naming --start."""
+    climb of 15:11:21), the depth-averaged current reported at 15:25:58, its spread from the one dive's change
+    in the logs before (F2a); before the logs' first surfacing, or outside the logs: refused naming --start."""
     start = fc.start_of(log, fc.parse_time("2019-08-09T15:27:10Z"))
     assert fc.iso(start.time) == "2019-08-09T15:27:06Z" and start.timer_known
     assert math.isclose(start.surfaced_ago, start.time - log.surfacings[1].t_begin)
     assert 940.0 < start.surfaced_ago < 950.0
     np.testing.assert_allclose(start.current, [-0.0971, 0.2038], atol=1e-4)
+    change = log.current_ned[1] - log.current_ned[0]            # 12:27 -> 15:16; 15:16 -> 15:25 is one surfacing
+    np.testing.assert_allclose(fc.dac_current(log, start).std, np.sqrt((change ** 2 + 2 * fc.DAC_STD ** 2) / 3))
     first = fc.start_of(log, fc.parse_time("2019-08-09T12:30:00Z"))
     assert not first.timer_known and math.isclose(first.surfaced_ago, first.time - log.t[0])
     for text, words in (("2019-08-09T12:26:30Z", "no surface fix"), ("2019-08-10T00:00:00Z", "within the logs")):

@@ -89,7 +89,7 @@ def bathymetry_of(text: str | None, start: fc.Start) -> tuple[dict | str | None,
 def current_of(kind: str, log: SurfaceLog, start: fc.Start, hours: float) -> fc.Current:
     """The current ``--current`` names (F2): dac, history, or a flow file (any flow a scenario takes)."""
     if kind == "dac":
-        return fc.dac_current(start)
+        return fc.dac_current(log, start)
     if kind == "history":
         return fc.history_current(log, start, hours)
     if not Path(kind).is_file():
