@@ -1,6 +1,7 @@
 """The surfacing forecast (glider_sim.forecast, glider-sim forecast; docs/forecast.md): the logs' surfacings and
 the start (F1), the current's fit (F2), the region (F4), and a hindcast on the comet spiral logs (F5) against
 their own fixes."""
+import dataclasses
 import json
 import math
 import subprocess
@@ -166,3 +167,23 @@ def test_a_hindcast_of_the_spiral_dive_and_its_files(tmp_path):
 def test_bad_forecast_input_is_one_line_and_exit_2(tmp_path, options, words):
     r = _forecast(tmp_path / "out", *options)
     assert r.returncode == 2 and words in r.stderr and len(r.stderr.strip().splitlines()) == 1, r.stderr
+
+
+@pytest.mark.unit
+def test_the_sea_floor_and_the_waypoint_come_from_the_options_or_the_logs(tmp_path):
+    """The floor: a depth, a YAML mapping (its files relative to it), else the logs' water depth, else none, each
+    said; the waypoint: the mission's nearest to the logged c_wpt, else the mission's own initial choice."""
+    from glider_sim.apps.forecast import bathymetry_of, waypoint_index
+    start = fc.Start(0.0, 54.0, 7.0, 0.0, True, np.zeros(2), (54.0, 7.0 + 1000.0 / 65500.0), 42.0)
+    assert bathymetry_of("30", start)[0] == {"type": "constant", "depth": 30.0}
+    assert bathymetry_of(None, start) == ({"type": "constant", "depth": 42.0},
+                                          "flat at 42.0 m (the altimeter's water depth before the start)")
+    assert bathymetry_of(None, dataclasses.replace(start, water_depth=None))[0] is None
+    (tmp_path / "floor.yaml").write_text("type: csv\nfile: line.csv\nbearing_deg: 90\n")
+    spec, words = bathymetry_of(str(tmp_path / "floor.yaml"), start)
+    assert spec["file"] == str(tmp_path / "line.csv") and "floor.yaml" in words
+    with pytest.raises(ConfigError, match="--bathymetry"):
+        bathymetry_of("deep", start)
+    keys = {"waypoints": [0.0, 0.0, 0.0, 1000.0, 500.0, 500.0], "initial_waypoint": -1}
+    assert waypoint_index(start, keys) == 1
+    assert waypoint_index(dataclasses.replace(start, waypoint=None), keys) == -1

@@ -25,7 +25,7 @@ from glider_sim import forecast as fc
 from glider_sim.apps.identify import identified
 from glider_sim.apps.scenarios import check_scenario, scenario_controller
 from glider_sim.apps.sweep import open_executor
-from glider_sim.checks import check_output
+from glider_sim.checks import check_output, read_yaml
 from glider_sim.errors import ConfigError, NumericalError, OutsideDomain
 from glider_sim.flightmodel import ctd_water
 from glider_sim.headless import run_scenario
@@ -69,20 +69,32 @@ def water_of(log: SurfaceLog, start: fc.Start, g: float):
     return ctd_water(ctd.pressure[before], ctd.density[before], ctd.temperature[before], g)
 
 
-def bathymetry_of(text: str | None, start: fc.Start) -> tuple[dict | str | None, str]:
-    """The sea floor: ``--bathymetry`` (a depth in m, or a file as the scenario key takes), else the logs'
-    altimeter water depth before the start, else none (the dives go to their depth); and that in words."""
+def bathymetry_of(text: str | None, start: fc.Start) -> tuple[dict | None, str]:
+    """The sea floor: ``--bathymetry`` (a depth in m; a YAML file holding a mapping as the scenario key
+    ``bathymetry`` takes, its files relative to it; a CF NetCDF grid of GEBCO's form: ``elevation``, positive
+    up, on latitude/longitude), else the logs' altimeter water depth before the start, else none (the dives
+    go to their depth); and that in words."""
     if text is None:
         if start.water_depth is None:
             return None, "no sea floor: neither --bathymetry nor an altimeter water depth in the logs before the start"
         return ({"type": "constant", "depth": start.water_depth},
                 f"flat at {start.water_depth:.1f} m (the altimeter's water depth before the start)")
+    path = Path(text)
+    if path.suffix in (".yaml", ".yml"):
+        spec = dict(read_yaml(path, "bathymetry file", "--bathymetry"))
+        if "file" in spec:
+            spec["file"] = str((path.parent / str(spec["file"])).resolve())
+        return spec, f"the file {text}"
+    if path.suffix == ".nc":
+        return ({"type": "netcdf", "file": str(path.resolve()), "variable": "elevation", "positive": "up"},
+                f"the grid {text} (GEBCO's form: elevation, positive up)")
     try:
         depth = float(text)
     except ValueError:
-        return text, f"the file {text}"
+        raise ConfigError("--bathymetry", "must be a depth (m), a bathymetry YAML file or a NetCDF grid", text) from None
     if not 1.0 <= depth <= 11000.0:
-        raise ConfigError("--bathymetry", "must be a depth in [1, 11000] m or a bathymetry file", text)
+        raise ConfigError("--bathymetry", "must be a depth in [1, 11000] m, a bathymetry YAML file or a NetCDF grid",
+                          text)
     return {"type": "constant", "depth": depth}, f"flat at {depth:g} m (--bathymetry)"
 
 
