@@ -13,11 +13,12 @@ from rclpy.executors import SingleThreadedExecutor
 from rclpy.parameter import Parameter
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
-from sensor_msgs.msg import BatteryState, FluidPressure, Imu, JointState, NavSatFix, Range
+from sensor_msgs.msg import BatteryState, FluidPressure, Imu, JointState, NavSatFix, NavSatStatus, Range
 from std_msgs.msg import Float64MultiArray
 from std_srvs.srv import SetBool, Trigger
 
 from glider_sim import frames
+from glider_sim.geodesy import local_from_geodetic
 from glider_sim.ros import convert as rc
 from glider_sim.model import N_STATE, OMEGA, POS, QUAT, VEL
 from glider_sim.ros.simulator_node import Simulator
@@ -38,6 +39,7 @@ TOPICS = {  # topic: (type, Hz in sim time, header frame_id)
     "ground_truth/odom": (Odometry, 10.0, "map"),
     "ground_truth/current": (TwistStamped, 10.0, "map"),
     "ground_truth/flow_gradient": (Float64MultiArray, 10.0, None),
+    "ground_truth/fix": (NavSatFix, 10.0, "base_link"),
     "/diagnostics": (DiagnosticArray, 1.0, None),
     "/clock": (Clock, 10.0, None),
 }
@@ -137,6 +139,21 @@ def test_every_topic_has_its_type_rate_and_frame(live):
     gradients, odoms = live["msgs"]["ground_truth/flow_gradient"], live["msgs"]["ground_truth/odom"]
     assert abs(len(gradients) - len(odoms)) <= 2
     assert [(d.label, d.size, d.stride) for d in gradients[0].layout.dim] == [("row", 3, 9), ("col", 3, 3)]
+
+
+@pytest.mark.system
+def test_the_true_fix_is_the_true_position(live):
+    """ground_truth/fix (REP-145 consumers read it): the odometry's position (map, ENU) as latitude, longitude
+    of the GPS origin and altitude -depth, to a millimetre, exact (covariance 0, known)."""
+    odoms = {stamp_seconds(m): m for m in live["msgs"]["ground_truth/odom"]}
+    fixes = live["msgs"]["ground_truth/fix"]
+    assert len(fixes) > 100
+    for fix in fixes:
+        p = odoms[stamp_seconds(fix)].pose.pose.position
+        north, east = local_from_geodetic(fix.latitude, fix.longitude, 0.0, 0.0)
+        assert abs(north - p.y) < 1e-3 and abs(east - p.x) < 1e-3 and abs(fix.altitude - p.z) < 1e-9
+        assert fix.status.status == NavSatStatus.STATUS_FIX and list(fix.position_covariance) == [0.0] * 9
+        assert fix.position_covariance_type == NavSatFix.COVARIANCE_TYPE_DIAGONAL_KNOWN
 
 
 @pytest.mark.system

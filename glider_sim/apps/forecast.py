@@ -15,6 +15,7 @@ import dataclasses
 import json
 import math
 import os
+import textwrap
 import time
 from pathlib import Path
 
@@ -250,7 +251,7 @@ def figure(path: Path, summary: dict, latlon: np.ndarray, real: list, waypoints)
     ax.set_aspect(1.0 / np.cos(lat0))
     ax.set_xlabel("longitude (deg E)")
     ax.set_ylabel("latitude (deg N)")
-    ax.set_title(f"forecast from {fc.iso(start['time'])}: {summary['current']}", fontsize=8)
+    ax.set_title(textwrap.fill(f"forecast from {fc.iso(start['time'])}: {summary['current']}", 100), fontsize=8)
     ax.legend(fontsize=8)
     ax.grid(alpha=0.3)
     fig.tight_layout()

@@ -131,15 +131,24 @@ def actuator_state_msg(t: float, position: np.ndarray, velocity: np.ndarray, eff
 
 
 def navsat_msg(t: float, lat: float, lon: float, variance: float, convention: FrameConvention,
-               msg: NavSatFix | None = None) -> NavSatFix:
-    """A GPS fix (deg) at the sea surface (altitude 0 m), diagonal covariance (m^2, ENU order)."""
+               msg: NavSatFix | None = None, altitude: float = 0.0) -> NavSatFix:
+    """A GPS fix (deg) at ``altitude`` m above the sea surface (a fix: 0), diagonal covariance (m^2, ENU
+    order)."""
     msg = _header(NavSatFix() if msg is None else msg, t, frame_ids(convention)[1])
     msg.status.status = NavSatStatus.STATUS_FIX
     msg.status.service = NavSatStatus.SERVICE_GPS
-    msg.latitude, msg.longitude, msg.altitude = float(lat), float(lon), 0.0
+    msg.latitude, msg.longitude, msg.altitude = float(lat), float(lon), float(altitude)
     msg.position_covariance = np.diag([variance, variance, variance]).reshape(9)
     msg.position_covariance_type = NavSatFix.COVARIANCE_TYPE_DIAGONAL_KNOWN
     return msg
+
+
+def truth_fix_msg(t: float, x: np.ndarray, origin: tuple[float, float], convention: FrameConvention,
+                  msg: NavSatFix | None = None) -> NavSatFix:
+    """The true position of state ``x`` (NED of the GPS origin ``origin``, lat lon deg) as a fix: latitude,
+    longitude, altitude = -depth (m), covariance 0 (exact)."""
+    lat, lon = geodetic_from_local(x[0], x[1], *origin)
+    return navsat_msg(t, lat, lon, 0.0, convention, msg=msg, altitude=-float(x[2]))
 
 
 def battery_msg(t: float, energy: float, power: float, voltage: float, capacity: float,
@@ -321,7 +330,7 @@ def clamp_report(requested: np.ndarray, applied: np.ndarray, params) -> list[str
 # the simulator's topics (relative names) and their types, in publishing order
 SIM_TOPICS = {"imu": Imu, "pressure": FluidPressure, "actuator_states": JointState, "gps": NavSatFix, "altimeter": Range,
               "battery": BatteryState, "ground_truth/odom": Odometry, "ground_truth/current": TwistStamped,
-              "ground_truth/flow_gradient": Float64MultiArray}
+              "ground_truth/flow_gradient": Float64MultiArray, "ground_truth/fix": NavSatFix}
 
 
 def sample_messages(s: Sample, sim, config) -> list[tuple[str, Callable, tuple]]:
@@ -348,7 +357,8 @@ def sample_messages(s: Sample, sim, config) -> list[tuple[str, Callable, tuple]]
     if due["ground_truth"]:
         out += [("ground_truth/odom", odometry_msg, (t, x, c.convention)),
                 ("ground_truth/current", current_msg, (t, fs.V[0], fs.G[0], c.convention)),
-                ("ground_truth/flow_gradient", gradient_msg, (fs.G[0], c.convention))]
+                ("ground_truth/flow_gradient", gradient_msg, (fs.G[0], c.convention)),
+                ("ground_truth/fix", truth_fix_msg, (t, x, c.gps_origin, c.convention))]
     return out
 
 
