@@ -32,6 +32,7 @@ class DeadReckoning:
 
     def __init__(self, north: float = 0.0, east: float = 0.0):
         self.position = np.array([north, east], dtype=float)     # m, its own estimate
+        self.odom = self.position.copy()                        # m, the same never reset by a fix (REP-105 odom)
         self.current = np.zeros(2)                              # m/s, the depth-averaged current it uses
         self.measured: list[tuple[float, float, np.ndarray]] = []   # (t0, t1 s, current m/s): each one measured
         self.last_fix: tuple[float, np.ndarray] | None = None   # (t s, (north, east) m) of the latest fix
@@ -50,7 +51,9 @@ class DeadReckoning:
         if not underwater:
             return
         u_h = np.asarray(u_h, dtype=float)
-        self.position += (u_h + (self.current if current is None else current)) * dt
+        step = (u_h + (self.current if current is None else current)) * dt
+        self.position += step
+        self.odom += step
         self._through_water += u_h * dt
         self._underwater += dt
 

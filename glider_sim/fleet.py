@@ -59,6 +59,10 @@ class Fleet:
     def duration(self) -> float:
         return self.vehicles[0].scenario.duration
 
+    def frame_prefix(self, vehicle: FleetVehicle) -> str:
+        """The prefix of a vehicle's TF frames: its namespace (``glider1/``) in a fleet of several, none alone."""
+        return vehicle.namespace.strip("/") + "/" if len(self.vehicles) > 1 else ""
+
     @property
     def dt(self) -> float:
         return self.vehicles[0].scenario.dt

@@ -21,6 +21,39 @@ import yaml
 from glider_sim.ros.spin import RELIABLE
 
 REPO = Path(__file__).resolve().parent.parent
+# the stock ROS 2 CLI, launch and tf2_msgs of Jazzy, prebuilt (not on PyPI), where CI provides them
+BUNDLE = REPO.parent / "shared" / "ros-cli"
+
+
+def install_bundle() -> bool:
+    """The bundle installed into this venv (``install.sh``) unless it is there already (installing again would
+    overwrite the libraries this process has loaded); False where the bundle is absent."""
+    if not (BUNDLE / "install.sh").is_file():
+        return False
+    from glider_sim.ros.tf import tf_message
+    if tf_message() is not None and (Path(sys.prefix) / "bin" / "ros2").is_file():
+        return True
+    r = subprocess.run(["bash", str(BUNDLE / "install.sh"), sys.prefix], capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr.strip().splitlines()[-1:]
+    import importlib
+    importlib.invalidate_caches()
+    return True
+
+
+def tf_tree(messages) -> dict[str, str]:
+    """child -> parent of every transform in tf2_msgs/TFMessage ``messages``; AssertionError for a frame with
+    two parents or a loop."""
+    parents: dict[str, str] = {}
+    for msg in messages:
+        for tr in msg.transforms:
+            child, parent = tr.child_frame_id, tr.header.frame_id
+            assert parents.setdefault(child, parent) == parent, f"{child}: parents {parents[child]} and {parent}"
+    for frame in parents:
+        seen = [frame]
+        while seen[-1] in parents:
+            seen.append(parents[seen[-1]])
+            assert seen.count(seen[-1]) == 1, f"a loop: {' -> '.join(seen)}"
+    return parents
 
 
 def ros_env() -> dict[str, str]:

@@ -20,7 +20,8 @@ from glider_sim.geodesy import geodetic_from_local
 from glider_sim.params import GliderParams
 from glider_sim.ros import convert as rc
 from glider_sim.simulation import Simulation
-from ros_helpers import SensorFeed, all_finite, in_own_context, spin_until
+from glider_sim.ros.tf import TF_QOS, tf_message
+from ros_helpers import SensorFeed, all_finite, in_own_context, install_bundle, spin_until, stamp_seconds, tf_tree
 
 ORIGIN = (54.2, 7.9)
 
@@ -44,9 +45,11 @@ class Harness(SensorFeed):
             Parameter("gps_origin_lon", value=ORIGIN[1]), Parameter("dive_depth", value=60.0)])
         super().__init__(context, sim, self.controller, extra_publishers=(
             ("gps", NavSatFix), ("altimeter", Range), ("waypoints", Path), ("goal_pose", PoseStamped)))
-        self.status, self.odom = [], []
+        self.status, self.odom, self.tf = [], [], []
         self.node.create_subscription(DiagnosticStatus, "mission/status", self.status.append, RELIABLE)
         self.node.create_subscription(Odometry, "navigation/odom", self.odom.append, RELIABLE)
+        if tf_message() is not None:
+            self.node.create_subscription(tf_message(), "/tf", self.tf.append, TF_QOS)
         self.services = {name: self.node.create_client(Trigger, f"controller/{name}") for name in ("surface", "resume")}
         self.wait_for_discovery()
         spin_until(self.executor, lambda: all(c.service_is_ready() for c in self.services.values()), 20.0,
@@ -72,7 +75,9 @@ class Harness(SensorFeed):
 
 @pytest.fixture(scope="module")
 def commanded():
-    """One flight: garbage commands, a route, a goal, GPS and altimeter, surface and resume."""
+    """One flight: garbage commands, a route, a goal, GPS and altimeter, surface and resume (TF too where the
+    ros-cli bundle gives tf2_msgs)."""
+    install_bundle()
     context = in_own_context(Harness)
     h = next(context)
     core, record = h.controller.core, {}
@@ -113,6 +118,7 @@ def commanded():
         record["status_all_finite"] = all(math.isfinite(float(kv.value)) for s in h.status for kv in s.values
                                           if kv.key not in ("behaviour", "reason"))
         record["odom_all_finite"] = all(all_finite(m) for m in h.odom)
+        record["tf"], record["all_odom"] = list(h.tf), list(h.odom)
     finally:
         context.close()
     return record
@@ -156,6 +162,42 @@ def test_the_own_position_grows_uncertain_underwater_and_a_fix_resets_it(command
     assert np.allclose(commanded["fix"]["position"], [250.0, -40.0], atol=1.0)     # then dead-reckoned 3 s
     assert 9.0 < commanded["fix"]["altitude"] < 12.0                               # the beam tilted, pitched
     assert commanded["status_all_finite"] and commanded["odom_all_finite"]
+
+
+@pytest.mark.ros
+def test_tf_is_the_dead_reckoning_continuous_in_odom_corrected_in_map(commanded):
+    """REP-105 on /tf: map -> odom -> base_link, one parent each; odom -> base_link continuous (never more
+    than 1 m per report at 0.35 m/s), map -> odom the fixes' correction (a jump at the fix, level, no
+    rotation); their composition is navigation/odom's pose at the same stamp; quaternions normalised."""
+    if not commanded["tf"]:
+        pytest.skip("tf2_msgs does not import here (no ros-cli bundle beside the repository)")
+    assert tf_tree(commanded["tf"]) == {"odom": "map", "base_link": "odom"}
+    by_stamp = {}
+    for msg in commanded["tf"]:
+        for tr in msg.transforms:
+            by_stamp.setdefault(stamp_seconds(tr), {})[tr.child_frame_id] = tr.transform
+    odoms = {stamp_seconds(m): m for m in commanded["all_odom"]}
+    assert len(by_stamp) >= 10 and set(by_stamp) <= set(odoms)
+    steps, jumps = [], []
+    previous = None
+    for t in sorted(by_stamp):
+        frames = by_stamp[t]
+        m, b = frames["odom"], frames["base_link"]
+        assert (m.rotation.x, m.rotation.y, m.rotation.z, m.rotation.w) == (0.0, 0.0, 0.0, 1.0) and m.translation.z == 0
+        q = b.rotation
+        assert math.isclose(q.x ** 2 + q.y ** 2 + q.z ** 2 + q.w ** 2, 1.0, rel_tol=1e-12)
+        p = odoms[t].pose.pose.position
+        assert math.isclose(m.translation.x + b.translation.x, p.x, abs_tol=1e-9)
+        assert math.isclose(m.translation.y + b.translation.y, p.y, abs_tol=1e-9)
+        assert math.isclose(b.translation.z, p.z, abs_tol=1e-9)
+        o = odoms[t].pose.pose.orientation
+        assert np.allclose([q.x, q.y, q.z, q.w], [o.x, o.y, o.z, o.w], atol=1e-12)
+        if previous is not None:
+            steps.append(math.hypot(b.translation.x - previous[1].translation.x, b.translation.y - previous[1].translation.y))
+            jumps.append(math.hypot(m.translation.x - previous[0].translation.x, m.translation.y - previous[0].translation.y))
+        previous = (m, b)
+    assert max(steps) < 1.0
+    assert max(jumps) > 200.0 and sorted(jumps)[-2] < 1e-9          # one correction: the fix at (250, -40) m
 
 
 @pytest.mark.ros

@@ -24,7 +24,8 @@ from glider_sim.model import N_STATE, OMEGA, POS, QUAT, VEL
 from glider_sim.ros.simulator_node import Simulator
 from glider_sim.errors import ConfigError
 from glider_sim.params import GliderParams
-from ros_helpers import all_finite, ros_args, spin_for, spin_until, stamp_seconds, start, stop, write_scenario
+from glider_sim.ros.tf import TF_QOS, tf_message
+from ros_helpers import install_bundle, tf_tree, all_finite, ros_args, spin_for, spin_until, stamp_seconds, start, stop, write_scenario
 
 NS = "/sim_test"
 RELIABLE = QoSProfile(depth=200, reliability=ReliabilityPolicy.RELIABLE)
@@ -70,6 +71,9 @@ class Probe:
             name = topic if topic.startswith("/") else f"{NS}/{topic}"
             node.create_subscription(kind, name, lambda m, t=topic: self.msgs[t].append(m), qos)
         self.cmd = node.create_publisher(JointState, f"{NS}/actuator_cmd", RELIABLE)
+        self.tf = []
+        if tf_message() is not None:
+            node.create_subscription(tf_message(), "/tf", self.tf.append, TF_QOS)
 
     def count(self, topic):
         return len(self.msgs[topic])
@@ -88,6 +92,7 @@ def live(ros, tmp_path_factory):
     GPS fixes down to 50 m, so that the dive gives a steady 1 Hz of them; a sea floor at 25 m for the
     altimeter (no dropouts: a steady 1 Hz of ranges)."""
     tmp = tmp_path_factory.mktemp("sim")
+    install_bundle()                 # tf2_msgs where the ros-cli bundle is beside the repository
     scenario = write_scenario(tmp / "scenario.yaml", bathymetry={"type": "constant", "depth": 25.0},
                               vehicle_overrides={"altimeter_dropout": 0.0})
     process = start("glider_sim.ros.simulator_node", *ros_args(NS, scenario=str(scenario), real_time_factor=10.0,
@@ -111,7 +116,7 @@ def live(ros, tmp_path_factory):
         back_at = probe.count("actuator_states")
         spin_until(executor, lambda: probe.count("actuator_states") > back_at + 120, 30.0, "12 s after the last command")
         exit_code = stop(process)
-        yield {"msgs": probe.msgs, "commanded_at": commanded_at, "fuzzed_at": fuzzed_at, "back_at": back_at,
+        yield {"msgs": probe.msgs, "tf": probe.tf, "commanded_at": commanded_at, "fuzzed_at": fuzzed_at, "back_at": back_at,
                "exit_code": exit_code, "log": (tmp / "simulator.log")}
     finally:
         stop(process)
@@ -154,6 +159,25 @@ def test_the_true_fix_is_the_true_position(live):
         assert abs(north - p.y) < 1e-3 and abs(east - p.x) < 1e-3 and abs(fix.altitude - p.z) < 1e-9
         assert fix.status.status == NavSatStatus.STATUS_FIX and list(fix.position_covariance) == [0.0] * 9
         assert fix.position_covariance_type == NavSatFix.COVARIANCE_TYPE_DIAGONAL_KNOWN
+
+
+@pytest.mark.system
+def test_tf_holds_the_true_pose_beside_the_dead_reckoning(live):
+    """/tf: map -> base_link_truth (beside the controller's map -> odom -> base_link, REP-105), at the truth
+    rate, the pose of ground_truth/odom at the same stamp, quaternions normalised."""
+    if not live["tf"]:
+        pytest.skip("tf2_msgs does not import here (no ros-cli bundle beside the repository)")
+    assert tf_tree(live["tf"]) == {"base_link_truth": "map"}
+    odoms = {stamp_seconds(m): m.pose.pose for m in live["msgs"]["ground_truth/odom"]}
+    transforms = [tr for msg in live["tf"] for tr in msg.transforms]
+    assert len(transforms) > 100
+    for tr in transforms:
+        pose, q = odoms[stamp_seconds(tr)], tr.transform.rotation
+        assert (tr.transform.translation.x, tr.transform.translation.y, tr.transform.translation.z) == \
+            (pose.position.x, pose.position.y, pose.position.z)
+        assert math.isclose(q.x ** 2 + q.y ** 2 + q.z ** 2 + q.w ** 2, 1.0, rel_tol=1e-12)
+        assert np.allclose([q.x, q.y, q.z, q.w], [pose.orientation.x, pose.orientation.y, pose.orientation.z,
+                                                  pose.orientation.w], atol=1e-12)
 
 
 @pytest.mark.system

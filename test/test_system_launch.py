@@ -21,12 +21,12 @@ from pathlib import Path
 import pytest
 import rclpy
 import yaml
-from build_helpers import REPO, colcon_build, run
+from build_helpers import colcon_build
 from nav_msgs.msg import Odometry
 from rclpy.context import Context
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.qos import QoSProfile, ReliabilityPolicy
-from ros_helpers import ros_env, stamp_seconds
+from ros_helpers import BUNDLE, install_bundle, ros_env, stamp_seconds
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import BatteryState, FluidPressure, Imu, JointState
 from std_msgs.msg import String
@@ -35,7 +35,6 @@ from glider_sim.ros.clock import CLOCK_QOS
 
 pytestmark = [pytest.mark.system, pytest.mark.colcon]
 
-BUNDLE = REPO.parent / "shared" / "ros-cli"
 # the probe's subscriptions: reliable, and a history that holds every message while the CLI runs
 DEEP = QoSProfile(depth=10000, reliability=ReliabilityPolicy.RELIABLE)
 LAUNCH_SECONDS = 15.0        # wall s each launch runs before it is stopped (10 s of steady rates)
@@ -52,9 +51,8 @@ SIMULATED = ("imu", "pressure", "actuator_states", "ground_truth/odom", "battery
 def stock(tmp_path_factory):
     """(environment, workspace, a working folder outside the repository) with the stock CLI installed
     into this venv and the package built by colcon with this venv's interpreter."""
-    if not (BUNDLE / "install.sh").is_file():
+    if not install_bundle():
         pytest.skip(f"the stock ROS 2 CLI (ros2 launch, launch_ros) is not on PyPI and {BUNDLE} is absent")
-    run(["bash", str(BUNDLE / "install.sh"), sys.prefix], timeout=300)
     workspace = tmp_path_factory.mktemp("ws")
     colcon_build(workspace, python=sys.executable)
     env = ros_env()

@@ -43,6 +43,7 @@ from glider_sim.errors import ConfigError, NumericalError
 from glider_sim.params import GliderParams
 from glider_sim.ros.declare import declare
 from glider_sim.ros.parameters import WATER_DESCRIPTION, gps_origin, water_of
+from glider_sim.ros.tf import Broadcaster, dead_reckoning
 from glider_sim.ros.spin import PUBLISHED, RELIABLE, spin
 
 from glider_control import commands
@@ -55,11 +56,12 @@ VEHICLE_FIELDS = tuple(GliderParams().flat())
 # the mission's keys as parameters; its file and origin under their node names
 MISSION_FIELDS = tuple(f.name for f in dataclasses.fields(MissionConfig) if f.name not in ("file", "origin"))
 NODE_DEFAULTS = {"frame_convention": "enu", "water": "", "mission_file": "", "gps_origin_lat": 0.0,
-                 "gps_origin_lon": 0.0}
+                 "gps_origin_lon": 0.0, "frame_prefix": ""}
 DESCRIPTIONS = {"frame_convention": "frame convention of the received messages: enu or ned",
                 "mission_file": "a Slocum mission file (.mi, its .ma files in mafiles/): the mission keys it sets",
                 "gps_origin_lat": "deg, latitude of the local frame's origin (GPS fixes, a mission file's waypoints)",
-                "gps_origin_lon": "deg, longitude of the local frame's origin"}
+                "gps_origin_lon": "deg, longitude of the local frame's origin",
+                "frame_prefix": "prefix of its TF frames odom, base_link (a fleet's vehicle: glider1/); map is shared"}
 
 
 class ControllerNode(GliderNode):
@@ -105,6 +107,7 @@ class ControllerNode(GliderNode):
             response, commands.resume, "diving again"))
         self._status_pub = self.create_publisher(DiagnosticStatus, "mission/status", PUBLISHED)
         self._odom_pub = self.create_publisher(Odometry, "navigation/odom", PUBLISHED)
+        self._tf = Broadcaster(self, values["frame_prefix"])
         self.create_timer(1.0 / self.core.config.control_rate, self._on_control)
         self.create_timer(1.0, self._on_report)
         self.add_on_set_parameters_callback(self._on_set_parameters)
@@ -200,9 +203,12 @@ class ControllerNode(GliderNode):
                                                       f"{status['behaviour']}: {status['reason']}", status,
                                                       self.get_namespace()))
         if self.core.observer.q is not None and self.core.pressure.value is not None:
+            position = np.array([status["north"], status["east"], self.core.pressure.value[0]])
             self._odom_pub.publish(rc.navigation_odom_msg(
-                t, [status["north"], status["east"], self.core.pressure.value[0]],
-                (status["position_std"], self.params.sensors.depth_noise), self.core.observer.q, self.convention))
+                t, position, (status["position_std"], self.params.sensors.depth_noise), self.core.observer.q,
+                self.convention))
+            self._tf.send(dead_reckoning(t, position, self.core.navigator.dead_reckoning.odom, self.core.observer.q,
+                                         self.convention, self._tf.frame))
         status = self.core.status()
         level = "ERROR" if status["state"] == "ABORT" else "WARN" if status["saturated"] else "OK"
         self._diag_pub.publish(rc.diagnostics_msg(self._now(), "controller", level,

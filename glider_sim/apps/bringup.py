@@ -260,7 +260,7 @@ def run(scn: Scenario | Fleet, out: Path, duration: float, storage: str = "mcap"
     schedules = []
     for vehicle in fleet.vehicles:
         vehicle_scn, ns = vehicle.scenario, vehicle.namespace
-        params = node_parameters(vehicle_scn)
+        params = node_parameters(vehicle_scn, frame_prefix=fleet.frame_prefix(vehicle))
         if vehicle_scn.actuator_mode == "controller":
             nodes.append(graph_node(ControllerNode, params["controller"], ns))
         else:

@@ -95,7 +95,8 @@ def fleet_plan(args: Mapping[str, str]) -> list[tuple[str, str, dict]]:
     simulator = _simulator({"scenario": str(fleet.path)}, args, _followers(fleet.vehicles[0].scenario))
     plan = [("fleet_simulator", "/", simulator)]
     for vehicle in fleet.vehicles:
-        plan += _vehicle_nodes(vehicle.scenario, vehicle.namespace, node_parameters(vehicle.scenario),
+        plan += _vehicle_nodes(vehicle.scenario, vehicle.namespace,
+                               node_parameters(vehicle.scenario, frame_prefix=fleet.frame_prefix(vehicle)),
                                "wait_for" in simulator)
     if flag(args["record"]):
         plan.append(("recorder", "/", {"output": args["bag"], **SIM_TIME}))

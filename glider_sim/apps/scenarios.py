@@ -57,16 +57,17 @@ def scenario_controller(scn: Scenario) -> Controller | None:
     return Controller(scn.model_params, mission_config(scn), scn.water, launch_fix=(float(scn.x0[0]), float(scn.x0[1])))
 
 
-def node_parameters(scn: Scenario, flow: str = "") -> dict[str, dict[str, object]]:
+def node_parameters(scn: Scenario, flow: str = "", frame_prefix: str = "") -> dict[str, dict[str, object]]:
     """ROS parameters of the simulator, controller and estimator for a scenario: the simulator reads the
     scenario itself; the other two get the nominal vehicle (``model_params``), the mission (its file as
     ``mission_file``) or the estimator settings, the scenario's origin as their GPS origin, and their
-    rates."""
+    rates; the controller its TF frames' prefix (a fleet's vehicle's, ``Fleet.frame_prefix``)."""
     nominal = {**scn.model_params.flat(), "water": "" if scn.water_spec is None else json.dumps(scn.water_spec)}
     origin = {} if scn.origin is None else {"gps_origin_lat": scn.origin[0], "gps_origin_lon": scn.origin[1]}
     mission = {k: v for k, v in scn.mission.items() if k != "file"}
     if "file" in scn.mission:
         mission["mission_file"] = scn.mission["file"]
     return {"simulator": {"scenario": str(scn.path), "flow": flow},
-            "controller": {**nominal, **mission, **origin, "control_rate": scn.control_rate},
+            "controller": {**nominal, **mission, **origin, "control_rate": scn.control_rate,
+                           **({"frame_prefix": frame_prefix} if frame_prefix else {})},
             "estimator": {**nominal, **(scn.estimator or {}), **origin, "estimator_rate": scn.estimator_rate}}

@@ -318,6 +318,15 @@ def actuators_from_joint_state(msg: JointState, m_b0: float) -> tuple[np.ndarray
     return from_joint_positions(positions, m_b0), rates
 
 
+def apply_actuator_cmd(msg: JointState, sim) -> list[str]:
+    """An ``actuator_cmd`` held by the Simulation ``sim`` (any subset of the joints; a malformed one refused,
+    out-of-range entries clamped): what was wrong with it, one line each."""
+    setpoint, problems = setpoint_from_joint_state(msg, sim.setpoint, sim.params.vehicle.m_b0)
+    if setpoint is not None:
+        problems += clamp_report(setpoint, sim.set_setpoint(setpoint), sim.params)
+    return problems
+
+
 def clamp_report(requested: np.ndarray, applied: np.ndarray, params) -> list[str]:
     """One line per set-point entry clamped to the travel limits of ``params`` (GliderParams), in the
     joint names and units."""

@@ -71,8 +71,9 @@ class FleetSimulator(GliderNode):
         overrides = [Parameter("real_time_factor", value=0.0), Parameter("publish_clock", value=False),
                      Parameter("wait_for", value=list(wait_for)), *extra.pop("parameter_overrides", [])]
         self.vehicles = [Simulator(paced=False, scenario=v.scenario, own_clock=False, wake=self.pace.resume,
-                                   namespace=v.namespace, parameter_overrides=overrides, use_global_arguments=False,
-                                   **extra) for v in fleet.vehicles]
+                                   frame_prefix=fleet.frame_prefix(v), namespace=v.namespace,
+                                   parameter_overrides=overrides, use_global_arguments=False, **extra)
+                         for v in fleet.vehicles]
         self.steps = 0
         self._published = -1             # the fleet's step last published
         self._clock_pub = self.create_publisher(ClockMsg, "/clock", CLOCK_QOS) if self.publish_clock_enabled else None

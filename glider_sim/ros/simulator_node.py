@@ -26,6 +26,7 @@ from glider_sim.ros.glider_node import GliderNode
 from glider_sim.ros.pacing import Pace
 from glider_sim.ros.parameters import READ_ONLY, describe, parameter_defaults, scenario_of, sim_config
 from glider_sim.ros.spin import PUBLISHED, RELIABLE, spin
+from glider_sim.ros.tf import Broadcaster
 from glider_sim.scenario import Scenario
 from glider_sim.simulation import Simulation
 from glider_sim.stepper import Stepper
@@ -37,7 +38,7 @@ class Simulator(GliderNode):
     """The simulated glider on the ROS graph; ``paced=False`` leaves the stepping to the caller."""
 
     def __init__(self, paced: bool = True, clock_discovery: float = 0.0, scenario: Scenario | None = None,
-                 own_clock: bool = True, wake=None, **kwargs):
+                 own_clock: bool = True, wake=None, frame_prefix: str = "", **kwargs):
         """``clock_discovery`` > 0: refuse a second /clock (``glider_sim.ros.clock``). A fleet's vehicle:
         ``scenario`` instead of the parameter's file, ``own_clock`` False (never a /clock publisher),
         ``wake`` what its followers call once caught up (the fleet's pace; default its own)."""
@@ -57,6 +58,7 @@ class Simulator(GliderNode):
         # a /clock publisher only with publish_clock true (read-only), never a fleet's vehicle's
         self._clock_pub = self.create_publisher(ClockMsg, "/clock", CLOCK_QOS) if self.config.publish_clock and own_clock else None
         self._diag_pub = self.create_publisher(DiagnosticArray, "/diagnostics", PUBLISHED)
+        self._tf = Broadcaster(self, frame_prefix)
         self.create_subscription(JointState, "actuator_cmd", self._on_actuator_cmd, RELIABLE)
         self.pace = Pace(self, self.config.dt, self)          # its timer only if paced
         self.followers = Followers(self, [n for n in wait_for if n], ("imu", "pressure", "actuator_states"),
@@ -135,9 +137,8 @@ class Simulator(GliderNode):
             self.pace.set(self.config.real_time_factor, self.stepper.running)
 
     def publish(self) -> None:
-        """/clock (with ``publish_clock`` true) and every topic due, once per step (free-running with
-        ``wait_for``: once the followers are matched, lest a message go to a subscription not yet
-        matched); paused or stopped, diagnostics at 1 Hz wall."""
+        """/clock (with ``publish_clock`` true) and every topic due, once per step (free-running with ``wait_for``:
+        once the followers are matched, none lost to them); paused or stopped, diagnostics at 1 Hz wall."""
         if self.failure is None and not self.stepper.out() and \
                 (self.followers.started or self.config.real_time_factor > 0.0):
             if self._clock_pub is not None:
@@ -155,6 +156,7 @@ class Simulator(GliderNode):
         for topic, build, args in rc.sample_messages(sample, self.sim, self.config):
             msg = self._last[topic] = build(*args, msg=self._last.get(topic))
             self._pub[topic].publish(msg)
+            self._tf.published(topic, msg)
             self.followers.sent(self._pub[topic].topic_name, msg)     # for a free-running step's wait
         if sample.due["diagnostics"]:
             self._publish_diagnostics()
@@ -170,9 +172,7 @@ class Simulator(GliderNode):
 
     def _on_actuator_cmd(self, msg: JointState) -> None:
         """Hold the commanded set-points (any subset); refuse malformed, clamp out-of-range ones."""
-        setpoint, problems = rc.setpoint_from_joint_state(msg, self.sim.setpoint, self.sim.params.vehicle.m_b0)
-        if setpoint is not None:
-            problems += rc.clamp_report(setpoint, self.sim.set_setpoint(setpoint), self.sim.params)
+        problems = rc.apply_actuator_cmd(msg, self.sim)
         if problems:
             self._cmd_problems += problems
             self.get_logger().warning("actuator_cmd: " + "; ".join(problems), throttle_duration_sec=WARN_EVERY)

@@ -1,0 +1,91 @@
+"""TF (REP-105) from the nodes, wherever ``tf2_msgs`` imports (every ROS 2 install has it; the pip route does
+not: ``../shared/ros-cli``'s build, or one's own, adds it). Frames (docs/ros.md, "TF"):
+
+    map -> odom -> base_link        the controller: odom -> base_link its own dead reckoning (continuous),
+                                     map -> odom the correction its GPS fixes make
+    map -> base_link_truth          the simulator: the true pose
+
+each prefixed by the node's ``frame_prefix`` (a fleet's vehicle: its namespace), ``map`` shared. Without
+tf2_msgs a node says so in one line at start-up and publishes no TF.
+"""
+from __future__ import annotations
+
+import numpy as np
+from geometry_msgs.msg import TransformStamped
+from nav_msgs.msg import Odometry
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+
+from glider_sim.frames import FrameConvention, frame_ids, quat_to_ros, world_vector_to_ros
+from glider_sim.ros.convert import stamp
+
+def tf_message():
+    """tf2_msgs' TFMessage, None where it does not import (the pip route without a tf2_msgs build)."""
+    try:
+        from tf2_msgs.msg import TFMessage
+    except ImportError:
+        return None
+    return TFMessage
+
+
+TF_QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)      # tf2's for /tf
+
+
+def transform(t: float, parent: str, child: str, translation, rotation_xyzw) -> TransformStamped:
+    """``parent`` -> ``child`` at sim time ``t``: translation (m, parent axes), rotation (x, y, z, w) normalised."""
+    msg = TransformStamped()
+    msg.header.stamp = stamp(t)
+    msg.header.frame_id, msg.child_frame_id = parent, child
+    msg.transform.translation.x, msg.transform.translation.y, msg.transform.translation.z = map(float, translation)
+    q = np.asarray(rotation_xyzw, dtype=float)
+    q = q / np.linalg.norm(q)
+    r = msg.transform.rotation
+    r.x, r.y, r.z, r.w = map(float, q)
+    return msg
+
+
+def truth(odom: Odometry, frame) -> TransformStamped:
+    """map -> base_link_truth: the pose of a ground_truth/odom message (its frames and stamp), ``frame``
+    naming a vehicle's frame (``Broadcaster.frame``)."""
+    p, o = odom.pose.pose.position, odom.pose.pose.orientation
+    msg = transform(0.0, odom.header.frame_id, frame(odom.child_frame_id + "_truth"), (p.x, p.y, p.z),
+                    (o.x, o.y, o.z, o.w))
+    msg.header.stamp = odom.header.stamp
+    return msg
+
+
+def dead_reckoning(t: float, position: np.ndarray, odom: np.ndarray, q: np.ndarray, convention: FrameConvention,
+                   frame) -> list[TransformStamped]:
+    """map -> odom (the fixes' correction: ``position`` minus ``odom``, horizontal) and odom -> base_link (the
+    continuous dead reckoning ``odom`` (north, east m) at the measured depth ``position[2]``, attitude ``q``:
+    NED <- FRD) in the published convention; ``frame`` names a vehicle's frame (``Broadcaster.frame``)."""
+    world, body = frame_ids(convention)
+    odom_frame = frame("odom" if world == "map" else "odom_ned")
+    correction = world_vector_to_ros(np.r_[np.asarray(position[:2], float) - odom, 0.0], convention)
+    w, x, y, z = quat_to_ros(q, convention)                 # scalar first
+    return [transform(t, world, odom_frame, correction, (0.0, 0.0, 0.0, 1.0)),
+            transform(t, odom_frame, frame(body), world_vector_to_ros(np.r_[odom, position[2]], convention),
+                      (x, y, z, w))]
+
+
+class Broadcaster:
+    """/tf from ``node`` (None without tf2_msgs: said once, in one line)."""
+
+    def __init__(self, node, prefix: str = ""):
+        self.prefix = prefix
+        self._message = tf_message()
+        self._pub = None if self._message is None else node.create_publisher(self._message, "/tf", TF_QOS)
+        if self._pub is None:
+            node.get_logger().info("TF off: tf2_msgs does not import (not on PyPI: docs/ros.md, \"TF\")")
+
+    def frame(self, name: str) -> str:
+        """A frame of this node's vehicle (``map`` is everyone's)."""
+        return name if name.startswith("map") else self.prefix + name
+
+    def send(self, transforms: list[TransformStamped]) -> None:
+        if self._pub is not None:
+            self._pub.publish(self._message(transforms=transforms))
+
+    def published(self, topic: str, msg) -> None:
+        """A simulator's message just sent (``topic`` relative): the true pose (ground_truth/odom) on /tf too."""
+        if topic == "ground_truth/odom":
+            self.send([truth(msg, self.frame)])
