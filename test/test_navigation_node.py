@@ -45,7 +45,8 @@ class Harness(SensorFeed):
             Parameter("gps_origin_lon", value=ORIGIN[1]), Parameter("dive_depth", value=60.0)])
         super().__init__(context, sim, self.controller, extra_publishers=(
             ("gps", NavSatFix), ("altimeter", Range), ("waypoints", Path), ("goal_pose", PoseStamped)))
-        self.status, self.odom, self.tf = [], [], []
+        self.status, self.odom, self.tf, self.path = [], [], [], []
+        self.node.create_subscription(Path, "navigation/path", self.path.append, RELIABLE)
         self.node.create_subscription(DiagnosticStatus, "mission/status", self.status.append, RELIABLE)
         self.node.create_subscription(Odometry, "navigation/odom", self.odom.append, RELIABLE)
         if tf_message() is not None:
@@ -118,7 +119,7 @@ def commanded():
         record["status_all_finite"] = all(math.isfinite(float(kv.value)) for s in h.status for kv in s.values
                                           if kv.key not in ("behaviour", "reason"))
         record["odom_all_finite"] = all(all_finite(m) for m in h.odom)
-        record["tf"], record["all_odom"] = list(h.tf), list(h.odom)
+        record["tf"], record["all_odom"], record["path"] = list(h.tf), list(h.odom), list(h.path)
     finally:
         context.close()
     return record
@@ -201,6 +202,16 @@ def test_tf_is_the_dead_reckoning_continuous_in_odom_corrected_in_map(commanded)
 
 
 @pytest.mark.ros
+def test_the_own_track_is_a_path_of_the_own_positions(commanded):
+    """navigation/path: every 10 s the pose of navigation/odom at that stamp (the fix's jump in it), in map."""
+    odoms = {stamp_seconds(m): m.pose.pose for m in commanded["all_odom"]}
+    last = commanded["path"][-1]
+    assert len(last.poses) == len(commanded["path"]) >= 2 and last.header.frame_id == "map"
+    assert np.allclose(np.diff([stamp_seconds(p) for p in last.poses]), 10.0)
+    assert all(p.pose == odoms[stamp_seconds(p)] for p in last.poses)
+
+
+@pytest.mark.ros
 def test_surface_and_resume_are_served_with_their_reasons(commanded):
     """~/resume underway is refused; ~/surface goes to SURFACE (a second one refused, already there);
     ~/resume dives again."""
@@ -232,3 +243,26 @@ def test_a_scenarios_mission_file_and_origin_reach_the_controller_node():
         node.destroy_node()
     finally:
         rclpy.shutdown(context=context)
+
+
+@pytest.mark.unit
+def test_a_long_track_stays_whole_in_a_bounded_path():
+    """Track: a pose every 10 s; past 1000 poses every other one dropped and the spacing doubled, so a 7 h
+    track (2520 offers at 10 s) is at most 1000 poses, 40 s apart, from its start to its end."""
+    from glider_sim.ros.track import MAX_POSES, Track
+
+    class Node:
+        def create_publisher(self, *args):
+            self.sent = []
+            return type("Publisher", (), {"publish": lambda _, m: self.sent.append(len(m.poses))})()
+
+    node = Node()
+    track = Track(node, "path")
+    for k in range(2521):
+        odom = Odometry()
+        odom.header.stamp.sec = 10 * k
+        track.offer(odom)
+    poses = track._msg.poses
+    stamps = [p.header.stamp.sec for p in poses]
+    assert len(poses) <= MAX_POSES and track.every == 40.0 and stamps[0] == 0 and stamps[-1] >= 25200 - 40
+    assert set(np.diff(stamps[:-1])) == {40} and max(node.sent) <= MAX_POSES + 1

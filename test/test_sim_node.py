@@ -8,7 +8,7 @@ import pytest
 import rclpy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import TwistStamped
-from nav_msgs.msg import Odometry
+from nav_msgs.msg import Odometry, Path
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.parameter import Parameter
 from rclpy.qos import QoSProfile, ReliabilityPolicy
@@ -41,6 +41,7 @@ TOPICS = {  # topic: (type, Hz in sim time, header frame_id)
     "ground_truth/current": (TwistStamped, 10.0, "map"),
     "ground_truth/flow_gradient": (Float64MultiArray, 10.0, None),
     "ground_truth/fix": (NavSatFix, 10.0, "base_link"),
+    "ground_truth/path": (Path, 0.1, "map"),
     "/diagnostics": (DiagnosticArray, 1.0, None),
     "/clock": (Clock, 10.0, None),
 }
@@ -178,6 +179,20 @@ def test_tf_holds_the_true_pose_beside_the_dead_reckoning(live):
         assert math.isclose(q.x ** 2 + q.y ** 2 + q.z ** 2 + q.w ** 2, 1.0, rel_tol=1e-12)
         assert np.allclose([q.x, q.y, q.z, q.w], [pose.orientation.x, pose.orientation.y, pose.orientation.z,
                                                   pose.orientation.w], atol=1e-12)
+
+
+@pytest.mark.system
+def test_the_true_track_is_a_path_of_the_true_poses(live):
+    """ground_truth/path: every 10 s of sim time the pose of ground_truth/odom at that stamp appended, the
+    whole track so far in each message (frame map)."""
+    odoms = {stamp_seconds(m): m.pose.pose for m in live["msgs"]["ground_truth/odom"]}
+    paths = live["msgs"]["ground_truth/path"]
+    assert len(paths) >= 4
+    last = paths[-1]
+    times = [stamp_seconds(p) for p in last.poses]
+    assert len(last.poses) == len(paths) and np.allclose(np.diff(times), 10.0)
+    for p in last.poses:
+        assert p.pose == odoms[stamp_seconds(p)] and p.header.frame_id == "map"
 
 
 @pytest.mark.system

@@ -44,6 +44,7 @@ from glider_sim.params import GliderParams
 from glider_sim.ros.declare import declare
 from glider_sim.ros.parameters import WATER_DESCRIPTION, gps_origin, water_of
 from glider_sim.ros.tf import Broadcaster, dead_reckoning
+from glider_sim.ros.track import Track
 from glider_sim.ros.spin import PUBLISHED, RELIABLE, spin
 
 from glider_control import commands
@@ -108,6 +109,7 @@ class ControllerNode(GliderNode):
         self._status_pub = self.create_publisher(DiagnosticStatus, "mission/status", PUBLISHED)
         self._odom_pub = self.create_publisher(Odometry, "navigation/odom", PUBLISHED)
         self._tf = Broadcaster(self, values["frame_prefix"])
+        self._path = Track(self, "navigation/path")
         self.create_timer(1.0 / self.core.config.control_rate, self._on_control)
         self.create_timer(1.0, self._on_report)
         self.add_on_set_parameters_callback(self._on_set_parameters)
@@ -204,9 +206,10 @@ class ControllerNode(GliderNode):
                                                       self.get_namespace()))
         if self.core.observer.q is not None and self.core.pressure.value is not None:
             position = np.array([status["north"], status["east"], self.core.pressure.value[0]])
-            self._odom_pub.publish(rc.navigation_odom_msg(
-                t, position, (status["position_std"], self.params.sensors.depth_noise), self.core.observer.q,
-                self.convention))
+            odom = rc.navigation_odom_msg(t, position, (status["position_std"], self.params.sensors.depth_noise),
+                                          self.core.observer.q, self.convention)
+            self._odom_pub.publish(odom)
+            self._path.offer(odom)
             self._tf.send(dead_reckoning(t, position, self.core.navigator.dead_reckoning.odom, self.core.observer.q,
                                          self.convention, self._tf.frame))
         status = self.core.status()

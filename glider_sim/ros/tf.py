@@ -84,8 +84,3 @@ class Broadcaster:
     def send(self, transforms: list[TransformStamped]) -> None:
         if self._pub is not None:
             self._pub.publish(self._message(transforms=transforms))
-
-    def published(self, topic: str, msg) -> None:
-        """A simulator's message just sent (``topic`` relative): the true pose (ground_truth/odom) on /tf too."""
-        if topic == "ground_truth/odom":
-            self.send([truth(msg, self.frame)])
