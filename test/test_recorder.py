@@ -16,7 +16,8 @@ from rosbags.highlevel import AnyReader
 from rosbags.typesys import Stores, get_typestore
 
 from glider_sim.ros.recorder import ReceiveTimes
-from ros_helpers import REPO, ros_args, ros_env, start, stop, write_scenario
+from glider_sim.ros.tf import tf_message
+from ros_helpers import REPO, install_bundle, ros_args, ros_env, start, stop, write_scenario
 
 NS = "/rec_test"
 TYPESTORE = get_typestore(Stores.ROS2_JAZZY)
@@ -25,12 +26,20 @@ RECEIPT_LAG = 0.5      # wall s: how late a loaded machine's recorder may take a
 RATES = {f"{NS}/imu": 10.0, f"{NS}/pressure": 10.0, f"{NS}/actuator_states": 10.0, f"{NS}/battery": 1.0,
          f"{NS}/ground_truth/odom": 10.0, f"{NS}/ground_truth/current": 10.0, "/diagnostics": 1.0}
 UNSTAMPED = (f"{NS}/ground_truth/flow_gradient", "/clock")
-EXPECTED = set(RATES) | set(UNSTAMPED)
+# once each (transient-local), and the tracks every 10 s; TF where tf2_msgs imports (the ros-cli bundle)
+OTHERS = {f"{NS}/robot_description", f"{NS}/ground_truth/fix", f"{NS}/ground_truth/path"}
+TF = {"/tf", "/tf_static"}
+
+
+def recorded_topics() -> set[str]:
+    """The topics a recording holds (besides gps); TF where tf2_msgs imports in this venv (the simulator's)."""
+    return set(RATES) | set(UNSTAMPED) | OTHERS | (TF if tf_message() is not None else set())
 
 
 @pytest.fixture(scope="module")
 def simulator(tmp_path_factory):
     tmp = tmp_path_factory.mktemp("recsim")
+    install_bundle()
     process = start("glider_sim.ros.simulator_node", *ros_args(NS, scenario=str(write_scenario(tmp / "s.yaml")),
                                                  real_time_factor=RTF), log=tmp / "simulator.log")
     yield process
@@ -73,7 +82,7 @@ def record(graph, bag, seconds: float, sig: int, storage: str = "mcap", stall: f
     log = bag.parent / f"{bag.name}.log"
     process = start("glider_sim.ros.recorder", *ros_args(NS, output=str(bag), storage=storage, use_sim_time=True),
                     log=log)
-    topics = EXPECTED | {f"{NS}/gps"}
+    topics = recorded_topics() | {f"{NS}/gps"}
     deadline = time.monotonic() + 60.0
     while (subscribed := recorder_subscriptions(graph, topics)) is None:
         assert process.poll() is None, log.read_text()
@@ -119,7 +128,7 @@ def check_bag(topics, log: str = ""):
     DDS lost (a loaded machine), stamps in sim time; a receive time is 0 only while the simulation is at t =
     0 (never a clock not yet started), and every one is within the recording's sim-time interval (issue 13)."""
     lost = logged_losses(log)
-    assert set(topics) - {f"{NS}/gps"} == EXPECTED, set(topics) ^ EXPECTED   # gps: only near the surface
+    assert set(topics) - {f"{NS}/gps"} == recorded_topics(), set(topics) ^ recorded_topics()   # gps: only near the surface
     sim_end = max(own_time(m) for m in topics["/clock"][1])
     sim_start = min(own_time(m) for t in (*RATES, "/clock") for m in topics[t][1][:1])
     for topic, (bag_times, msgs) in topics.items():

@@ -14,7 +14,7 @@ from rclpy.parameter import Parameter
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import BatteryState, FluidPressure, Imu, JointState, NavSatFix, NavSatStatus, Range
-from std_msgs.msg import Float64MultiArray
+from std_msgs.msg import Float64MultiArray, String
 from std_srvs.srv import SetBool, Trigger
 
 from glider_sim import frames
@@ -24,7 +24,8 @@ from glider_sim.model import N_STATE, OMEGA, POS, QUAT, VEL
 from glider_sim.ros.simulator_node import Simulator
 from glider_sim.errors import ConfigError
 from glider_sim.params import GliderParams
-from glider_sim.ros.tf import TF_QOS, tf_message
+from glider_sim.ros.robot import LATCHED
+from glider_sim.ros.tf import TF_QOS, TF_STATIC_QOS, tf_message
 from ros_helpers import install_bundle, tf_tree, all_finite, ros_args, spin_for, spin_until, stamp_seconds, start, stop, write_scenario
 
 NS = "/sim_test"
@@ -116,8 +117,15 @@ def live(ros, tmp_path_factory):
         probe.cmd.publish(JointState(name=["moving_mass_roll"], position=[0.0]))   # a good command still works
         back_at = probe.count("actuator_states")
         spin_until(executor, lambda: probe.count("actuator_states") > back_at + 120, 30.0, "12 s after the last command")
+        late = {"robot_description": [], "tf_static": []}          # subscribed after the fact: transient-local
+        node.create_subscription(String, f"{NS}/robot_description", late["robot_description"].append, LATCHED)
+        if tf_message() is not None:
+            node.create_subscription(tf_message(), "/tf_static", late["tf_static"].append, TF_STATIC_QOS)
+        spin_until(executor, lambda: late["robot_description"] and (tf_message() is None or late["tf_static"]),
+                   20.0, "robot_description and /tf_static")
         exit_code = stop(process)
-        yield {"msgs": probe.msgs, "tf": probe.tf, "commanded_at": commanded_at, "fuzzed_at": fuzzed_at, "back_at": back_at,
+        yield {"msgs": probe.msgs, "tf": probe.tf, "tf_static": late["tf_static"],
+               "robot_description": late["robot_description"][0].data, "commanded_at": commanded_at, "fuzzed_at": fuzzed_at, "back_at": back_at,
                "exit_code": exit_code, "log": (tmp / "simulator.log")}
     finally:
         stop(process)
@@ -168,9 +176,12 @@ def test_tf_holds_the_true_pose_beside_the_dead_reckoning(live):
     rate, the pose of ground_truth/odom at the same stamp, quaternions normalised."""
     if not live["tf"]:
         pytest.skip("tf2_msgs does not import here (no ros-cli bundle beside the repository)")
-    assert tf_tree(live["tf"]) == {"base_link_truth": "map"}
+    assert tf_tree(live["tf"] + live["tf_static"]) == {
+        "base_link_truth": "map", "moving_mass_carriage": "base_link", "moving_mass": "moving_mass_carriage",
+        "rudder": "base_link", "imu_link": "base_link", "pressure_link": "base_link", "gps_link": "base_link",
+        "altimeter_link": "base_link"}
     odoms = {stamp_seconds(m): m.pose.pose for m in live["msgs"]["ground_truth/odom"]}
-    transforms = [tr for msg in live["tf"] for tr in msg.transforms]
+    transforms = [tr for msg in live["tf"] for tr in msg.transforms if tr.child_frame_id == "base_link_truth"]
     assert len(transforms) > 100
     for tr in transforms:
         pose, q = odoms[stamp_seconds(tr)], tr.transform.rotation
@@ -179,6 +190,37 @@ def test_tf_holds_the_true_pose_beside_the_dead_reckoning(live):
         assert math.isclose(q.x ** 2 + q.y ** 2 + q.z ** 2 + q.w ** 2, 1.0, rel_tol=1e-12)
         assert np.allclose([q.x, q.y, q.z, q.w], [pose.orientation.x, pose.orientation.y, pose.orientation.z,
                                                   pose.orientation.w], atol=1e-12)
+
+
+@pytest.mark.system
+def test_the_robot_description_and_its_joints_on_tf(live):
+    """robot_description (transient-local: a subscriber after the fact gets it): a URDF whose joints are
+    actuator_states' names with the vehicle's travel as limits (the default vehicle has no rudder: a fixed
+    joint); /tf_static the sensor frames (transient-local too); /tf the moving mass where actuator_states
+    says it is, at its stamps."""
+    import xml.etree.ElementTree as ET
+    if not live["tf"]:
+        pytest.skip("tf2_msgs does not import here (no ros-cli bundle beside the repository)")
+    robot = ET.fromstring(live["robot_description"])
+    joints = {j.get("name"): j for j in robot.iter("joint")}
+    assert joints["moving_mass_position"].get("type") == "prismatic"
+    limit = joints["moving_mass_position"].find("limit")
+    assert (float(limit.get("lower")), float(limit.get("upper"))) == pytest.approx((P.actuators.r_px_min,
+                                                                                    P.actuators.r_px_max))
+    assert joints["moving_mass_roll"].get("type") == "revolute" and joints["rudder_angle"].get("type") == "fixed"
+    assert set(rc.JOINT_NAMES) - set(joints) == {"ballast_mass"}             # a mass, not a joint
+    links = {link.get("name") for link in robot.iter("link")}
+    assert {"base_link", "imu_link", "pressure_link", "gps_link", "altimeter_link", "moving_mass"} <= links
+    children = {j.find("child").get("link") for j in joints.values()}
+    assert all(j.find("parent").get("link") in links and j.find("child").get("link") in links for j in joints.values())
+    assert links - children == {"base_link"} and len(children) == len(joints)       # a tree rooted at base_link
+    assert {tr.child_frame_id for m in live["tf_static"] for tr in m.transforms} == \
+        {"imu_link", "pressure_link", "gps_link", "altimeter_link"}
+    states = {stamp_seconds(m): m.position for m in live["msgs"]["actuator_states"]}
+    carriage = [tr for m in live["tf"] for tr in m.transforms if tr.child_frame_id == "moving_mass_carriage"]
+    assert len(carriage) > 100
+    for tr in carriage:
+        assert tr.transform.translation.x == states[stamp_seconds(tr)][0]
 
 
 @pytest.mark.system

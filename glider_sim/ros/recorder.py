@@ -3,8 +3,8 @@
 For machines without ``ros2 bag``. The bag (MCAP by default, sqlite3 on request)
 reads in ``ros2 bag info``/``play``, Foxglove and PlotJuggler. Subscriptions are
 raw (the CDR bytes go to the bag unparsed), with the reliability the publishers
-offer. Default topics: everything under the node's namespace plus ``/clock``
-and ``/diagnostics``, discovered every ``discovery_period`` s (wall: a steady-clock timer), or the explicit
+offer (and transient-local where they all offer it: ``robot_description``, ``/tf_static``). Default topics:
+everything under the node's namespace plus ``/clock``, ``/diagnostics``, ``/tf`` and ``/tf_static``, discovered every ``discovery_period`` s (wall: a steady-clock timer), or the explicit
 ``topics`` list. Each message is stamped with the recorder's clock at receipt
 (sim time with ``use_sim_time``), as ``ros2 bag record --use-sim-time`` does.
 Before the first ``/clock`` reaches a sim-time recorder its clock reads 0: such a
@@ -37,7 +37,7 @@ from typing import Mapping
 from rclpy.clock import Clock, ClockType
 from rclpy.event_handler import SubscriptionEventCallbacks
 from rclpy.exceptions import NameValidationException
-from rclpy.qos import QoSProfile, ReliabilityPolicy
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rosbags.interfaces import Qos, QosDurability, QosHistory, QosLiveliness, QosReliability, QosTime
 from rosbags.rosbag2 import Reader, ReaderError, StoragePlugin, Writer, WriterError
 from rosbags.typesys import Stores, get_typestore
@@ -50,7 +50,7 @@ from glider_sim.ros.spin import one_line, rcl_error_line, spin
 from glider_sim.ros.glider_node import GliderNode
 
 STORAGES = {"mcap": StoragePlugin.MCAP, "sqlite3": StoragePlugin.SQLITE3}
-ALWAYS = ("/clock", "/diagnostics")
+ALWAYS = ("/clock", "/diagnostics", "/tf", "/tf_static")
 INFRASTRUCTURE = ("/rosout", "/parameter_events")
 DEPTH = 1000         # subscription queue, messages per topic: 4 s of a 10 Hz topic at 25 times real time
 DISCOVERY_PERIOD = (0.01, 3600.0)    # s, the allowed range of discovery_period
@@ -248,8 +248,10 @@ class Recorder(GliderNode):
         self._connections[connection.id] = (connection, topic)
 
         reliable = all(q.reliability == ReliabilityPolicy.RELIABLE for q in offered)
+        latched = all(q.durability == DurabilityPolicy.TRANSIENT_LOCAL for q in offered)   # robot_description
         qos = QoSProfile(depth=max(DEPTH, *(q.depth for q in offered)), reliability=ReliabilityPolicy.RELIABLE
-                         if reliable else ReliabilityPolicy.BEST_EFFORT)
+                         if reliable else ReliabilityPolicy.BEST_EFFORT, durability=DurabilityPolicy.TRANSIENT_LOCAL
+                         if latched else DurabilityPolicy.VOLATILE)
         events = SubscriptionEventCallbacks(message_lost=lambda info: self._on_lost(topic, info.total_count_change),
                                             use_default_callbacks=False)
         self.create_subscription(msg_type, topic, write, qos, raw=True, event_callbacks=events)

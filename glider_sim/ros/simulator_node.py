@@ -26,7 +26,7 @@ from glider_sim.ros.glider_node import GliderNode
 from glider_sim.ros.pacing import Pace
 from glider_sim.ros.parameters import READ_ONLY, describe, parameter_defaults, scenario_of, sim_config
 from glider_sim.ros.spin import PUBLISHED, RELIABLE, spin
-from glider_sim.ros.track import TruthOutputs
+from glider_sim.ros.robot import VehicleOutputs
 from glider_sim.scenario import Scenario
 from glider_sim.simulation import Simulation
 from glider_sim.stepper import Stepper
@@ -58,7 +58,6 @@ class Simulator(GliderNode):
         # a /clock publisher only with publish_clock true (read-only), never a fleet's vehicle's
         self._clock_pub = self.create_publisher(ClockMsg, "/clock", CLOCK_QOS) if self.config.publish_clock and own_clock else None
         self._diag_pub = self.create_publisher(DiagnosticArray, "/diagnostics", PUBLISHED)
-        self._truth = TruthOutputs(self, frame_prefix)
         self.create_subscription(JointState, "actuator_cmd", self._on_actuator_cmd, RELIABLE)
         self.pace = Pace(self, self.config.dt, self)          # its timer only if paced
         self.followers = Followers(self, [n for n in wait_for if n], ("imu", "pressure", "actuator_states"),
@@ -67,6 +66,7 @@ class Simulator(GliderNode):
         self.create_service(SetBool, "~/pause", self._on_pause)
         self.add_on_set_parameters_callback(self._check_parameters)
         self._start(t_origin=0.0)
+        self._outputs = VehicleOutputs(self, self.sim.params, self.config.convention, frame_prefix)
         # stand-alone with publish_clock false: a follower of the graph's /clock (its node clock on sim time)
         self.paced, self.follows_clock = paced, paced and own_clock and not self.config.publish_clock
         if self.follows_clock:
@@ -156,7 +156,7 @@ class Simulator(GliderNode):
         for topic, build, args in rc.sample_messages(sample, self.sim, self.config):
             msg = self._last[topic] = build(*args, msg=self._last.get(topic))
             self._pub[topic].publish(msg)
-            self._truth.published(topic, msg)
+            self._outputs.published(topic, msg)
             self.followers.sent(self._pub[topic].topic_name, msg)     # for a free-running step's wait
         if sample.due["diagnostics"]:
             self._publish_diagnostics()

@@ -13,7 +13,7 @@ from __future__ import annotations
 import numpy as np
 from geometry_msgs.msg import TransformStamped
 from nav_msgs.msg import Odometry
-from rclpy.qos import QoSProfile, ReliabilityPolicy
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 
 from glider_sim.frames import FrameConvention, frame_ids, quat_to_ros, world_vector_to_ros
 from glider_sim.ros.convert import stamp
@@ -28,6 +28,8 @@ def tf_message():
 
 
 TF_QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)      # tf2's for /tf
+TF_STATIC_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                           durability=DurabilityPolicy.TRANSIENT_LOCAL)     # ... and /tf_static
 
 
 def transform(t: float, parent: str, child: str, translation, rotation_xyzw) -> TransformStamped:
@@ -74,6 +76,8 @@ class Broadcaster:
         self.prefix = prefix
         self._message = tf_message()
         self._pub = None if self._message is None else node.create_publisher(self._message, "/tf", TF_QOS)
+        self._static = None if self._message is None else node.create_publisher(self._message, "/tf_static",
+                                                                                TF_STATIC_QOS)
         if self._pub is None:
             node.get_logger().info("TF off: tf2_msgs does not import (not on PyPI: docs/ros.md, \"TF\")")
 
@@ -84,3 +88,8 @@ class Broadcaster:
     def send(self, transforms: list[TransformStamped]) -> None:
         if self._pub is not None:
             self._pub.publish(self._message(transforms=transforms))
+
+    def send_static(self, transforms: list[TransformStamped]) -> None:
+        """The fixed frames, once: transient-local, so a later subscriber gets them (as tf2 expects)."""
+        if self._static is not None:
+            self._static.publish(self._message(transforms=transforms))

@@ -1,11 +1,7 @@
-"""A vehicle's track as nav_msgs/Path, and what the simulator derives from its ground truth.
-
-``Track``: ``ground_truth/path`` (the simulator) and ``navigation/path`` (the controller: its own position),
-a pose every EVERY s of sim time, published as each is added; past MAX_POSES every other pose is dropped
-and the spacing doubled, so the whole track stays, ever coarser, in a bounded message.
-``TruthOutputs``: the simulator's /tf ``map -> base_link_truth`` (glider_sim.ros.tf) and its
-``ground_truth/path``, both from each ``ground_truth/odom`` it sends.
-"""
+"""A vehicle's track as nav_msgs/Path: ``ground_truth/path`` (the simulator) and ``navigation/path`` (the
+controller: its own position), a pose every EVERY s of sim time, published as each is added; past MAX_POSES
+every other pose is dropped and the spacing doubled, so the whole track stays, ever coarser, in a bounded
+message."""
 from __future__ import annotations
 
 import copy
@@ -15,7 +11,6 @@ from geometry_msgs.msg import PoseStamped
 from nav_msgs.msg import Odometry, Path
 
 from glider_sim.ros.spin import PUBLISHED
-from glider_sim.ros.tf import Broadcaster, truth
 
 EVERY = 10.0             # s of sim time between two poses of a track, at first
 MAX_POSES = 1000         # poses of a track, at most
@@ -41,17 +36,3 @@ class Track:
             self.every *= 2.0
         self._msg.header = self._msg.poses[-1].header
         self._pub.publish(self._msg)
-
-
-class TruthOutputs:
-    """/tf map -> base_link_truth (a frame of ``prefix``) and ground_truth/path from the simulator's truth."""
-
-    def __init__(self, node, prefix: str = ""):
-        self._tf = Broadcaster(node, prefix)
-        self._path = Track(node, "ground_truth/path")
-
-    def published(self, topic: str, msg) -> None:
-        """A simulator's message just sent (``topic`` relative): the true pose goes on /tf and the path."""
-        if topic == "ground_truth/odom":
-            self._tf.send([truth(msg, self._tf.frame)])
-            self._path.offer(msg)

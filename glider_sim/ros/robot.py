@@ -1,0 +1,124 @@
+"""The glider as a robot (docs/ros.md, "Robot description"): a URDF generated from the vehicle file, its
+fixed sensor frames on /tf_static, its joints (the moving mass, the rudder) on /tf, as robot_state_publisher
+would give them, and the simulator's outputs derived from what it publishes (``VehicleOutputs``).
+
+Geometry (m, the body frame's axes, origin at the centre of buoyancy): the hull a cylinder of the vehicle's
+``hull_diameter`` D and HULL_LENGTH_D diameters long; wings of WING_SPAN at the CB; the rudder at the tail;
+the moving mass at ``[r_px, -R_p sin mu, R_p cos mu]`` (FRD, M1): a prismatic joint ``moving_mass_position``
+along the hull axis, then a revolute ``moving_mass_roll`` about it; sensor frames ``imu_link`` at the CB,
+``pressure_link`` at the nose, ``gps_link`` atop the tail, ``altimeter_link`` under the nose.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from std_msgs.msg import String
+
+from glider_sim.frames import FrameConvention, body_vector_to_ros, frame_ids
+from glider_sim.params import GliderParams
+from glider_sim.ros.tf import Broadcaster, transform, truth
+from glider_sim.ros.track import Track
+
+HULL_LENGTH_D = 7.0      # hull diameters of hull length (a Slocum: 1.5 m by 0.22 m)
+WING_SPAN = 1.0          # m
+LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
+
+
+def sensor_frames(params: GliderParams) -> dict[str, np.ndarray]:
+    """Each sensor frame's position (m, FRD of the CB)."""
+    D = params.vehicle.hull_diameter
+    L = HULL_LENGTH_D * D
+    return {"imu_link": np.zeros(3), "pressure_link": np.array([L / 2, 0.0, 0.0]),
+            "gps_link": np.array([-0.4 * L, 0.0, -1.5 * D]), "altimeter_link": np.array([0.4 * L, 0.0, D / 2])}
+
+
+def _xyz(v_frd, convention: FrameConvention) -> str:
+    return " ".join(f"{c:.6g}" for c in body_vector_to_ros(np.asarray(v_frd, dtype=float), convention))
+
+
+def urdf(params: GliderParams, convention: FrameConvention = "enu", prefix: str = "") -> str:
+    """The URDF of the vehicle (module docstring); frames named as the nodes publish them."""
+    body = prefix + frame_ids(convention)[1]
+    v, a = params.vehicle, params.actuators
+    D = v.hull_diameter
+    L = HULL_LENGTH_D * D
+    x_axis, z_axis = _xyz([1.0, 0.0, 0.0], convention), _xyz([0.0, 0.0, 1.0], convention)
+    along = f'rpy="0 {math.pi / 2:.6f} 0"'
+    parts = [f'<robot name="{prefix}glider">',
+             '  <material name="hull"><color rgba="1.0 0.85 0.1 1"/></material>',
+             '  <material name="dark"><color rgba="0.2 0.2 0.2 1"/></material>',
+             f'  <link name="{body}"><visual><origin xyz="0 0 0" {along}/><geometry><cylinder radius="{D / 2:.6g}" '
+             f'length="{L:.6g}"/></geometry><material name="hull"/></visual>'
+             f'<inertial><mass value="{v.mbar:.6g}"/><inertia ixx="1" ixy="0" ixz="0" iyy="1" iyz="0" izz="1"/>'
+             '</inertial></link>',
+             f'  <link name="{prefix}wings"><visual><geometry><box size="{0.15 * L:.6g} {WING_SPAN:.6g} 0.01"/>'
+             '</geometry><material name="dark"/></visual></link>',
+             f'  <joint name="{prefix}wings" type="fixed"><parent link="{body}"/><child link="{prefix}wings"/></joint>',
+             f'  <link name="{prefix}rudder"><visual><origin xyz="{_xyz([-0.05, 0.0, -0.6 * D], convention)}"/>'
+             f'<geometry><box size="0.1 0.01 {0.6 * D:.6g}"/></geometry><material name="dark"/></visual></link>',
+             f'  <joint name="rudder_angle" type="{"revolute" if params.actuators.rudder_max > 0 else "fixed"}">'
+             f'<parent link="{body}"/><child link="{prefix}rudder"/><origin xyz="{_xyz([-L / 2, 0.0, 0.0], convention)}"/>'
+             f'<axis xyz="{z_axis}"/><limit lower="{-a.rudder_max:.6g}" upper="{a.rudder_max:.6g}" effort="0" '
+             'velocity="0"/></joint>',
+             f'  <link name="{prefix}moving_mass_carriage"/>',
+             f'  <joint name="moving_mass_position" type="prismatic"><parent link="{body}"/>'
+             f'<child link="{prefix}moving_mass_carriage"/><axis xyz="{x_axis}"/>'
+             f'<limit lower="{a.r_px_min:.6g}" upper="{a.r_px_max:.6g}" effort="0" velocity="{a.r_px_rate_max:.6g}"/></joint>',
+             f'  <link name="{prefix}moving_mass"><visual><origin xyz="{_xyz([0.0, 0.0, v.R_p], convention)}" {along}/>'
+             f'<geometry><cylinder radius="{0.3 * D:.6g}" length="{0.2 * L:.6g}"/></geometry><material name="dark"/>'
+             f'</visual><inertial><mass value="{v.m_p:.6g}"/><inertia ixx="1" ixy="0" ixz="0" iyy="1" iyz="0" izz="1"/>'
+             '</inertial></link>',
+             f'  <joint name="moving_mass_roll" type="revolute"><parent link="{prefix}moving_mass_carriage"/>'
+             f'<child link="{prefix}moving_mass"/><axis xyz="{x_axis}"/>'
+             f'<limit lower="{a.mu_min:.6g}" upper="{a.mu_max:.6g}" effort="0" velocity="{a.mu_rate_max:.6g}"/></joint>']
+    for name, r in sensor_frames(params).items():
+        parts += [f'  <link name="{prefix}{name}"/>',
+                  f'  <joint name="{prefix}{name}" type="fixed"><parent link="{body}"/><child link="{prefix}{name}"/>'
+                  f'<origin xyz="{_xyz(r, convention)}"/></joint>']
+    return "\n".join(parts + ["</robot>", ""])
+
+
+def _about(axis: np.ndarray, angle: float) -> tuple:
+    """(x, y, z, w) of a rotation by ``angle`` (rad) about the unit ``axis``."""
+    return (*(math.sin(angle / 2) * axis), math.cos(angle / 2))
+
+
+def joint_transforms(stamp, positions, params: GliderParams, convention: FrameConvention, frame) -> list:
+    """The joints' transforms, stamped ``stamp``, of actuator_states positions [r_px m, mu rad, ballast kg,
+    rudder rad] (``frame`` names a vehicle's frame)."""
+    body = frame(frame_ids(convention)[1])
+    r_px, mu, _, delta = positions
+    x, z = (body_vector_to_ros(np.eye(3)[i], convention) for i in (0, 2))
+    tail = body_vector_to_ros(np.array([-HULL_LENGTH_D * params.vehicle.hull_diameter / 2, 0.0, 0.0]), convention)
+    out = [transform(0.0, body, frame("moving_mass_carriage"), r_px * x, (0.0, 0.0, 0.0, 1.0)),
+           transform(0.0, frame("moving_mass_carriage"), frame("moving_mass"), (0.0, 0.0, 0.0), _about(x, mu)),
+           transform(0.0, body, frame("rudder"), tail, _about(z, delta))]
+    for tr in out:
+        tr.header.stamp = stamp
+    return out
+
+
+class VehicleOutputs:
+    """What the simulator publishes besides its sensor topics: robot_description and the fixed frames on
+    /tf_static (once, transient-local), then from each message it sends the true pose (/tf and
+    ground_truth/path) and the joints (/tf)."""
+
+    def __init__(self, node, params: GliderParams, convention: FrameConvention, prefix: str = ""):
+        self._tf, self._params, self._convention = Broadcaster(node, prefix), params, convention
+        self._path = Track(node, "ground_truth/path")
+        self._description = node.create_publisher(String, "robot_description", LATCHED)
+        self._description.publish(String(data=urdf(params, convention, prefix)))
+        body = self._tf.frame(frame_ids(convention)[1])
+        self._tf.send_static([transform(0.0, body, self._tf.frame(name), body_vector_to_ros(r, convention),
+                                        (0.0, 0.0, 0.0, 1.0)) for name, r in sensor_frames(params).items()])
+
+    def published(self, topic: str, msg) -> None:
+        """A simulator's message just sent (``topic`` relative)."""
+        if topic == "ground_truth/odom":
+            self._tf.send([truth(msg, self._tf.frame)])
+            self._path.offer(msg)
+        elif topic == "actuator_states":
+            self._tf.send(joint_transforms(msg.header.stamp, msg.position, self._params, self._convention,
+                                           self._tf.frame))
