@@ -35,7 +35,7 @@ from glider_sim.scenario import parse_scenario
 from glider_sim.share import share_dir
 from glider_sim.slocum import SurfaceLog, read_surfacings
 
-DT = 0.5                 # s, the physics step of a forecast (the mission's cycle is CONTROL_RATE)
+DT = 0.25                # s, the physics step of a forecast (0.5 s blows up for some members' vehicles)
 CONTROL_RATE = 0.25      # Hz: a Slocum's flight computer cycle (4 s)
 OUTPUT_RATE = 0.1        # Hz of the track
 MIN_PROFILE = 5.0        # m of CTD depth range before the start for a water column from the logs
@@ -198,7 +198,8 @@ def summary_of(start: fc.Start, runs: list[dict], hindcast: list, current: fc.Cu
                       "surfaced_ago_s": start.surfaced_ago, "timer_known": start.timer_known,
                       "current_ned": start.current.tolist()},
             "surfacings": surfacings, **({"hindcast": scored} if hindcast else {}),
-            "current": current.note, "members": len(members), **notes}
+            "current": current.note, "members": len(members),
+            "members_failed": [r["error"] for r in runs[1:] if "error" in r], **notes}
 
 
 def write_outputs(out: Path, start: fc.Start, summary: dict, nominal: dict, real: list, waypoints) -> None:
