@@ -30,7 +30,8 @@
   <exec_depend>python3-xarray</exec_depend>
   <exec_depend>python3-netcdf4</exec_depend>
   <exec_depend>python3-pandas</exec_depend>
-  <!-- from PyPI, pinned in requirements.txt (no rosdep keys): rosbags, gsw (TEOS-10), dbdreader, gliderflight -->
+  <!-- from PyPI, pinned in requirements.txt (no rosdep keys): rosbags, gsw (TEOS-10), dbdreader, gliderflight,
+       foxglove-sdk (the live view) -->
 
   <test_depend>python3-pytest</test_depend>
 

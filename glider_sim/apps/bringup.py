@@ -55,12 +55,14 @@ from glider_sim.apps.scenarios import node_parameters
 from glider_sim.ros.recorder import Recorder
 from glider_sim.ros.clock import CLOCK_QOS, other_clock_publishers
 from glider_sim.ros.convert import SIM_TOPICS
+from glider_sim.ros.liveview import LiveView
 from glider_sim.ros.spin import EXECUTORS, FASTEST, PUBLISHED, RELIABLE, make_executor, ros_session
 from glider_sim.scenario import Scenario, default_scenario_path
 from glider_sim.ros.glider_node import GliderNode
 
 NAMESPACE = "/glider"
-RECORDED_GLOBALS = ("/clock", "/diagnostics")
+LIVE_PORT = 8765          # Foxglove's default WebSocket port
+RECORDED_GLOBALS = ("/clock", "/diagnostics", "/tf", "/tf_static")
 SETTLE_TIMEOUT = Duration(seconds=30.0)      # (wall) a reliable message may take to be acknowledged
 MAX_ROUNDS = 1000          # rounds of callbacks one stage may take (a loop between nodes otherwise)
 CLOCK_NAMING = 5.0          # s (wall) at most the names of two /clock publishers may take to be discovered: the
@@ -248,10 +250,11 @@ def _say(line: str) -> None:
 
 
 def run(scn: Scenario | Fleet, out: Path, duration: float, storage: str = "mcap", estimator: bool = True,
-        progress=_say, executor: str = FASTEST) -> dict:
+        progress=_say, executor: str = FASTEST, live=None) -> dict:
     """Fly ``scn`` (a scenario, under NAMESPACE, or a fleet, each vehicle under its namespace) for
     ``duration`` s through the ROS graph, recording to ``out/bag``; returns a summary.
-    ``estimator=False`` leaves the estimators out; ``executor`` is a kind of glider_sim.ros.spin.EXECUTORS."""
+    ``estimator=False`` leaves the estimators out; ``executor`` is a kind of glider_sim.ros.spin.EXECUTORS;
+    ``live`` a LiveView (glider_sim.ros.liveview) given every message recorded."""
     fleet = scn if isinstance(scn, Fleet) else Fleet(scn.path, (FleetVehicle(NAMESPACE, scn),))
     sim = FleetSimulator(fleet, paced=False, **LEAN, parameter_overrides=overrides(
         {"real_time_factor": 0.0, "publish_clock": True}, use_sim_time=False),
@@ -278,8 +281,9 @@ def run(scn: Scenario | Fleet, out: Path, duration: float, storage: str = "mcap"
             raise ConfigError("--out", f"{bag} exists and is not a bag; not replacing it")
         shutil.rmtree(bag)
     out.mkdir(parents=True, exist_ok=True)
-    recorder = Recorder(topics, namespace=fleet.vehicles[0].namespace if len(fleet.vehicles) == 1 else "/", **LEAN, parameter_overrides=overrides(
-        {"output": str(bag), "storage": storage}, use_sim_time=True))
+    recorder = Recorder(topics, tap=None if live is None else live.log,
+                        namespace=fleet.vehicles[0].namespace if len(fleet.vehicles) == 1 else "/", **LEAN,
+                        parameter_overrides=overrides({"output": str(bag), "storage": storage}, use_sim_time=True))
     lock = LockStep(nodes + [recorder], passive=[sim, *sim.vehicles, recorder], executor=executor)
     n_steps = int(round(duration / sim.dt))
     report_every = max(1, n_steps // 10)
@@ -369,6 +373,8 @@ def main(argv=None) -> int:
     parser.add_argument("--no-estimator", action="store_true", help="leave the estimator out (faster)")
     parser.add_argument("--executor", choices=EXECUTORS, default=FASTEST,
                         help=f"rclpy executor (default {FASTEST}, the fastest this rclpy has)")
+    parser.add_argument("--foxglove", type=int, nargs="?", const=LIVE_PORT, metavar="PORT",
+                        help=f"serve the topics live to Foxglove on ws://localhost:PORT (default {LIVE_PORT})")
     args = parser.parse_args(argv)
     try:
         fleet = load_fleet(args.scenario or default_scenario_path())
@@ -380,9 +386,14 @@ def main(argv=None) -> int:
         check_output("--out", args.out, folder=True)
         if (args.out / "bag").exists() and not (args.out / "bag" / "metadata.yaml").is_file():
             raise ConfigError("--out", f"{args.out / 'bag'} exists and is not a bag; not replacing it")
-        with ros_session():
-            summary = run(fleet, args.out, duration, args.storage, estimator=not args.no_estimator,
-                          executor=args.executor)
+        live = None if args.foxglove is None else LiveView(args.foxglove)
+        try:
+            with ros_session():
+                summary = run(fleet, args.out, duration, args.storage, estimator=not args.no_estimator,
+                              executor=args.executor, live=live)
+        finally:
+            if live is not None:
+                live.close()
     except ConfigError as e:
         print(f"bringup: error: {e}", file=sys.stderr)
         return 2

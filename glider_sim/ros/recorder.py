@@ -4,7 +4,8 @@ For machines without ``ros2 bag``. The bag (MCAP by default, sqlite3 on request)
 reads in ``ros2 bag info``/``play``, Foxglove and PlotJuggler. Subscriptions are
 raw (the CDR bytes go to the bag unparsed), with the reliability the publishers
 offer (and transient-local where they all offer it: ``robot_description``, ``/tf_static``). Default topics:
-everything under the node's namespace plus ``/clock``, ``/diagnostics``, ``/tf`` and ``/tf_static``, discovered every ``discovery_period`` s (wall: a steady-clock timer), or the explicit
+everything under the node's namespace plus ``/clock``, ``/diagnostics``, ``/tf`` and ``/tf_static``,
+discovered every ``discovery_period`` s (wall: a steady-clock timer), or the explicit
 ``topics`` list. Each message is stamped with the recorder's clock at receipt
 (sim time with ``use_sim_time``), as ``ros2 bag record --use-sim-time`` does.
 Before the first ``/clock`` reaches a sim-time recorder its clock reads 0: such a
@@ -159,9 +160,10 @@ def bag_qos(qos: QoSProfile) -> Qos:
 class Recorder(GliderNode):
     """Records ``topics`` {name: (message class, offered QoS)} if given, else what discovery finds."""
 
-    def __init__(self, topics: Mapping[str, tuple[type, QoSProfile]] | None = None, **kwargs):
+    def __init__(self, topics: Mapping[str, tuple[type, QoSProfile]] | None = None, tap=None, **kwargs):
+        """``tap(topic, type name, raw, time ns)``: also given every message written (a live view)."""
         super().__init__("recorder", **kwargs)
-        self.writer = None
+        self.writer, self._tap = None, tap
         descriptions = {
             "output": "bag folder to create (must not exist)", "storage": "mcap or sqlite3",
             "topics": "topics to record; [''] (the default): the namespace, /clock and /diagnostics",
@@ -269,8 +271,11 @@ class Recorder(GliderNode):
     def _write(self, entries) -> None:
         """Write (connection id, time, raw) entries of ReceiveTimes."""
         for c, t, raw in entries:
-            self.writer.write(self._connections[c][0], t, raw)
-            self.counts[self._connections[c][1]] += 1
+            connection, topic = self._connections[c]
+            self.writer.write(connection, t, raw)
+            self.counts[topic] += 1
+            if self._tap is not None:
+                self._tap(topic, connection.msgtype, raw, t)
 
     def close(self) -> None:
         """Finish the bag (index, summary, metadata.yaml), with what is still held (no time was ever
