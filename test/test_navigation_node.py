@@ -12,6 +12,7 @@ from nav_msgs.msg import Odometry, Path
 from rclpy.parameter import Parameter
 from sensor_msgs.msg import NavSatFix, Range
 from std_srvs.srv import Trigger
+from visualization_msgs.msg import MarkerArray
 
 from glider_control.ros.controller_node import RELIABLE, ControllerNode
 from glider_control.trim import glide_trim
@@ -45,7 +46,8 @@ class Harness(SensorFeed):
             Parameter("gps_origin_lon", value=ORIGIN[1]), Parameter("dive_depth", value=60.0)])
         super().__init__(context, sim, self.controller, extra_publishers=(
             ("gps", NavSatFix), ("altimeter", Range), ("waypoints", Path), ("goal_pose", PoseStamped)))
-        self.status, self.odom, self.tf, self.path = [], [], [], []
+        self.status, self.odom, self.tf, self.path, self.markers = [], [], [], [], []
+        self.node.create_subscription(MarkerArray, "markers", self.markers.append, RELIABLE)
         self.node.create_subscription(Path, "navigation/path", self.path.append, RELIABLE)
         self.node.create_subscription(DiagnosticStatus, "mission/status", self.status.append, RELIABLE)
         self.node.create_subscription(Odometry, "navigation/odom", self.odom.append, RELIABLE)
@@ -100,7 +102,7 @@ def commanded():
         route.header.frame_id = "map"
         h.run(3.0, waypoints=route)
         record["route"] = {"waypoints": core.navigator.route.waypoints.copy(), "status": h.values(),
-                           "heading_ref": core.mission.heading_ref}
+                           "heading_ref": core.mission.heading_ref, "markers": h.markers[-1]}
         h.run(3.0, goal_pose=pose(-500.0, -500.0))
         record["goal"] = core.navigator.route.waypoints.copy()
         record["resume_underway"] = h.call("resume")
@@ -209,6 +211,18 @@ def test_the_own_track_is_a_path_of_the_own_positions(commanded):
     assert len(last.poses) == len(commanded["path"]) >= 2 and last.header.frame_id == "map"
     assert np.allclose(np.diff([stamp_seconds(p) for p in last.poses]), 10.0)
     assert all(p.pose == odoms[stamp_seconds(p)] for p in last.poses)
+
+
+@pytest.mark.ros
+def test_markers_show_the_route_and_the_current_in_use(commanded):
+    """markers: the route's waypoints at the surface (ENU: x east, y north), the one steered to red, the
+    route's line; the current in use as an arrow from the own position (none measured yet: zero length)."""
+    array = commanded["route"]["markers"]
+    spheres = next(m for m in array.markers if m.ns == "waypoints" and m.type == m.SPHERE_LIST)
+    assert [(p.x, p.y, p.z) for p in spheres.points] == [(300.0, 1000.0, 0.0), (-200.0, 2000.0, 0.0)]
+    assert spheres.colors[0].g == pytest.approx(0.1) and spheres.colors[1].g == 1.0       # float32 colours
+    arrow = next(m for m in array.markers if m.ns == "current_in_use")
+    assert arrow.header.frame_id == "map" and arrow.points[0] == arrow.points[1]
 
 
 @pytest.mark.ros

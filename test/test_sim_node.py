@@ -16,6 +16,7 @@ from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import BatteryState, FluidPressure, Imu, JointState, NavSatFix, NavSatStatus, Range
 from std_msgs.msg import Float64MultiArray, String
 from std_srvs.srv import SetBool, Trigger
+from visualization_msgs.msg import MarkerArray
 
 from glider_sim import frames
 from glider_sim.geodesy import local_from_geodetic
@@ -73,7 +74,8 @@ class Probe:
             name = topic if topic.startswith("/") else f"{NS}/{topic}"
             node.create_subscription(kind, name, lambda m, t=topic: self.msgs[t].append(m), qos)
         self.cmd = node.create_publisher(JointState, f"{NS}/actuator_cmd", RELIABLE)
-        self.tf = []
+        self.tf, self.markers = [], []
+        node.create_subscription(MarkerArray, f"{NS}/markers", self.markers.append, RELIABLE)
         if tf_message() is not None:
             node.create_subscription(tf_message(), "/tf", self.tf.append, TF_QOS)
 
@@ -124,7 +126,7 @@ def live(ros, tmp_path_factory):
         spin_until(executor, lambda: late["robot_description"] and (tf_message() is None or late["tf_static"]),
                    20.0, "robot_description and /tf_static")
         exit_code = stop(process)
-        yield {"msgs": probe.msgs, "tf": probe.tf, "tf_static": late["tf_static"],
+        yield {"msgs": probe.msgs, "tf": probe.tf, "markers": probe.markers, "tf_static": late["tf_static"],
                "robot_description": late["robot_description"][0].data, "commanded_at": commanded_at, "fuzzed_at": fuzzed_at, "back_at": back_at,
                "exit_code": exit_code, "log": (tmp / "simulator.log")}
     finally:
@@ -221,6 +223,30 @@ def test_the_robot_description_and_its_joints_on_tf(live):
     assert len(carriage) > 100
     for tr in carriage:
         assert tr.transform.translation.x == states[stamp_seconds(tr)][0]
+
+
+@pytest.mark.system
+def test_markers_show_the_true_current_and_the_floor_under_the_track(live):
+    """markers, every second of sim time: the true current as an arrow from the true position, 1000 s of
+    drift long; the 25 m floor as a line under the poses of ground_truth/path."""
+    from glider_sim.ros.markers import ARROW_SECONDS
+    odoms = {stamp_seconds(m): m.pose.pose.position for m in live["msgs"]["ground_truth/odom"]}
+    currents = {stamp_seconds(m): m.twist.linear for m in live["msgs"]["ground_truth/current"]}
+    arrays = live["markers"]
+    assert len(arrays) > 30
+    stamps = [stamp_seconds(a.markers[0]) for a in arrays]
+    assert np.allclose(np.diff(stamps), 1.0)
+    for array in arrays:
+        arrow = next(m for m in array.markers if m.ns == "current_truth")
+        t = stamp_seconds(arrow)
+        p, v = odoms[t], currents[t]
+        a, b = arrow.points
+        assert arrow.type == arrow.ARROW and arrow.header.frame_id == "map"
+        assert np.allclose([a.x, a.y, a.z], [p.x, p.y, p.z], atol=1e-12)
+        assert np.allclose([b.x - a.x, b.y - a.y, b.z - a.z], ARROW_SECONDS * np.array([v.x, v.y, v.z]), atol=1e-9)
+    floor = next(m for m in arrays[-1].markers if m.ns == "sea_floor")
+    path = live["msgs"]["ground_truth/path"][-1].poses
+    assert len(floor.points) >= len(path) - 1 and {q.z for q in floor.points} == {-25.0}
 
 
 @pytest.mark.system

@@ -35,6 +35,7 @@ from rcl_interfaces.msg import SetParametersResult
 from sensor_msgs.msg import FluidPressure, Imu, JointState, NavSatFix, Range
 from std_msgs.msg import Float64MultiArray, String
 from std_srvs.srv import Trigger
+from visualization_msgs.msg import MarkerArray
 
 from glider_sim.ros import convert as rc
 from glider_sim.frames import (body_vector_from_ros, check_convention, gradient_from_ros, quat_from_ros,
@@ -44,6 +45,7 @@ from glider_sim.params import GliderParams
 from glider_sim.ros.declare import declare
 from glider_sim.ros.parameters import WATER_DESCRIPTION, gps_origin, water_of
 from glider_sim.ros.tf import Broadcaster, dead_reckoning
+from glider_sim.ros.markers import own_markers
 from glider_sim.ros.track import Track
 from glider_sim.ros.spin import PUBLISHED, RELIABLE, spin
 
@@ -110,6 +112,8 @@ class ControllerNode(GliderNode):
         self._odom_pub = self.create_publisher(Odometry, "navigation/odom", PUBLISHED)
         self._tf = Broadcaster(self, values["frame_prefix"])
         self._path = Track(self, "navigation/path")
+        self._markers = self.create_publisher(MarkerArray, "markers", PUBLISHED)
+        self._estimate: np.ndarray | None = None               # the estimator's latest current (NED, m/s)
         self.create_timer(1.0 / self.core.config.control_rate, self._on_control)
         self.create_timer(1.0, self._on_report)
         self.add_on_set_parameters_callback(self._on_set_parameters)
@@ -152,6 +156,7 @@ class ControllerNode(GliderNode):
     def _on_estimated_current(self, msg: TwistWithCovarianceStamped) -> None:
         """The estimator's current with its latest flow gradient: the profile the mission may steer by."""
         v = msg.twist.twist.linear
+        self._estimate = world_vector_from_ros(np.array([v.x, v.y, v.z]), self.convention)
         covariance = np.reshape(msg.twist.covariance, (6, 6))[:3, :3]
         axes = np.abs(world_vector_from_ros(np.eye(3), self.convention))      # the axis permutation
         if self._flow_gradient is not None:
@@ -210,6 +215,8 @@ class ControllerNode(GliderNode):
                                           self.core.observer.q, self.convention)
             self._odom_pub.publish(odom)
             self._path.offer(odom)
+            self._markers.publish(own_markers(t, position, self.core.navigator.route, np.array(
+                [status["current_north"], status["current_east"]], dtype=float), self._estimate, self.convention))
             self._tf.send(dead_reckoning(t, position, self.core.navigator.dead_reckoning.odom, self.core.observer.q,
                                          self.convention, self._tf.frame))
         status = self.core.status()

@@ -1,6 +1,7 @@
 """The glider as a robot (docs/ros.md, "Robot description"): a URDF generated from the vehicle file, its
 fixed sensor frames on /tf_static, its joints (the moving mass, the rudder) on /tf, as robot_state_publisher
-would give them, and the simulator's outputs derived from what it publishes (``VehicleOutputs``).
+would give them, and the simulator's outputs derived from what it publishes (``VehicleOutputs``: TF, the
+true track, the markers).
 
 Geometry (m, the body frame's axes, origin at the centre of buoyancy): the hull a cylinder of the vehicle's
 ``hull_diameter`` D and HULL_LENGTH_D diameters long; wings of WING_SPAN at the CB; the rudder at the tail;
@@ -15,9 +16,14 @@ import math
 import numpy as np
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from std_msgs.msg import String
+from visualization_msgs.msg import MarkerArray
 
-from glider_sim.frames import FrameConvention, body_vector_to_ros, frame_ids
+from glider_sim.bathymetry import NO_FLOOR
+
+from glider_sim.frames import FrameConvention, body_vector_to_ros, frame_ids, world_vector_from_ros
 from glider_sim.params import GliderParams
+from glider_sim.ros import markers
+from glider_sim.ros.spin import PUBLISHED
 from glider_sim.ros.tf import Broadcaster, transform, truth
 from glider_sim.ros.track import Track
 
@@ -103,22 +109,44 @@ def joint_transforms(stamp, positions, params: GliderParams, convention: FrameCo
 class VehicleOutputs:
     """What the simulator publishes besides its sensor topics: robot_description and the fixed frames on
     /tf_static (once, transient-local), then from each message it sends the true pose (/tf and
-    ground_truth/path) and the joints (/tf)."""
+    ground_truth/path), the joints (/tf) and the markers (the true current, the floor under the track)."""
 
-    def __init__(self, node, params: GliderParams, convention: FrameConvention, prefix: str = ""):
+    def __init__(self, node, params: GliderParams, convention: FrameConvention, prefix: str = "", floor=NO_FLOOR):
         self._tf, self._params, self._convention = Broadcaster(node, prefix), params, convention
         self._path = Track(node, "ground_truth/path")
+        self._markers = node.create_publisher(MarkerArray, "markers", PUBLISHED)
+        self._floor, self._at, self._marked = floor, None, -math.inf
         self._description = node.create_publisher(String, "robot_description", LATCHED)
         self._description.publish(String(data=urdf(params, convention, prefix)))
         body = self._tf.frame(frame_ids(convention)[1])
         self._tf.send_static([transform(0.0, body, self._tf.frame(name), body_vector_to_ros(r, convention),
                                         (0.0, 0.0, 0.0, 1.0)) for name, r in sensor_frames(params).items()])
 
+    def _mark(self, current) -> None:
+        """The markers (glider_sim.ros.markers) every EVERY s: the true current at the vehicle, the floor under
+        the true track."""
+        t = current.header.stamp.sec + 1e-9 * current.header.stamp.nanosec
+        if self._at is None or t - self._marked < markers.EVERY:
+            return
+        self._marked = t
+        v = current.twist.linear
+        out = [markers.current_arrow(t, "current_truth", self._at, world_vector_from_ros(np.array([v.x, v.y, v.z]),
+                                     self._convention), self._convention)]
+        if self._floor is not NO_FLOOR and self._path.poses:
+            under = np.array([world_vector_from_ros(np.array([q.pose.position.x, q.pose.position.y, 0.0]),
+                                                    self._convention)[:2] for q in self._path.poses])
+            out.append(markers.floor_line(t, under, self._floor, self._convention))
+        self._markers.publish(MarkerArray(markers=out))
+
     def published(self, topic: str, msg) -> None:
         """A simulator's message just sent (``topic`` relative)."""
         if topic == "ground_truth/odom":
             self._tf.send([truth(msg, self._tf.frame)])
             self._path.offer(msg)
+            p = msg.pose.pose.position
+            self._at = world_vector_from_ros(np.array([p.x, p.y, p.z]), self._convention)
+        elif topic == "ground_truth/current":
+            self._mark(msg)
         elif topic == "actuator_states":
             self._tf.send(joint_transforms(msg.header.stamp, msg.position, self._params, self._convention,
                                            self._tf.frame))

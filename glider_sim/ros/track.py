@@ -24,6 +24,11 @@ class Track:
         self._msg = Path()
         self.every, self._last = EVERY, -math.inf
 
+    @property
+    def poses(self) -> list:
+        """The track's poses (PoseStamped), oldest first."""
+        return self._msg.poses
+
     def offer(self, odom: Odometry) -> None:
         t = odom.header.stamp.sec + 1e-9 * odom.header.stamp.nanosec
         if t - self._last < self.every:
