@@ -2,7 +2,7 @@
 
     ros2 launch glider_sim glider.launch.py [scenario:=FILE] [flow:=shear] [real_time_factor:=1.0]
                                             [namespace:=/glider] [publish_clock:=true]
-                                            [record:=false] [bag:=DIR]
+                                            [record:=false] [bag:=DIR] [foxglove:=PORT] [rviz:=true]
 
 The scenario file (default ``config/scenarios/default.yaml``) names the vehicle
 file, the flow, the initial state, the mission and the seed; the simulator reads
@@ -14,7 +14,8 @@ mapping. The controller starts when the scenario's actuators mode is
 ``controller`` (as in ``bringup``). The simulator publishes ``/clock``; the other nodes run with
 ``use_sim_time``; ``publish_clock:=false`` (a second vehicle in a graph that already
 has a clock, docs/ros.md) leaves ``/clock`` to the first one, which the nodes then
-follow. ``record:=true`` adds the ``recorder`` (MCAP bag to ``bag:=``).
+follow. ``record:=true`` adds the ``recorder`` (MCAP bag to ``bag:=``); ``foxglove:=PORT`` runs it with its
+live view on that port; ``rviz:=true`` opens RViz with ``config/glider.rviz`` where rviz2 is installed.
 Unlike ``bringup``, the nodes run in separate processes, paced by the wall
 clock, and the run does not stop at the scenario's end. If any node exits
 (a bad ``flow:=``, a crash, Ctrl-C in its terminal), the whole launch shuts

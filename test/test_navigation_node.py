@@ -3,6 +3,7 @@ on ``waypoints`` (nav_msgs/Path) and a goal on ``goal_pose`` (geometry_msgs/Pose
 ``~/surface`` and ``~/resume`` (std_srvs/Trigger), its GPS fixes and altimeter; ``mission/status`` and
 ``navigation/odom`` out. Commands that make no sense are refused with a logged reason and change nothing."""
 import math
+from pathlib import Path as FilePath
 
 import numpy as np
 import pytest
@@ -280,3 +281,20 @@ def test_a_long_track_stays_whole_in_a_bounded_path():
     stamps = [p.header.stamp.sec for p in poses]
     assert len(poses) <= MAX_POSES and track.every == 40.0 and stamps[0] == 0 and stamps[-1] >= 25200 - 40
     assert set(np.diff(stamps[:-1])) == {40} and max(node.sent) <= MAX_POSES + 1
+
+
+@pytest.mark.unit
+def test_the_rviz_view_shows_topics_the_nodes_publish():
+    """config/glider.rviz (rviz:=true): a YAML document whose every display topic is one the nodes publish
+    under /glider, in the fixed frame map."""
+    import yaml
+
+    from glider_sim.ros.convert import SIM_TOPICS
+    view = yaml.safe_load((FilePath(__file__).parent.parent / "config" / "glider.rviz").read_text())
+    manager = view["Visualization Manager"]
+    assert manager["Global Options"]["Fixed Frame"] == "map"
+    published = {f"/glider/{t}" for t in (*SIM_TOPICS, "ground_truth/path", "navigation/path", "navigation/odom",
+                                          "markers", "robot_description")}
+    topics = [d["Topic"]["Value"] if "Topic" in d else d["Description Topic"]["Value"] for d in manager["Displays"]
+              if "Topic" in d or "Description Topic" in d]
+    assert len(topics) == 5 and set(topics) <= published

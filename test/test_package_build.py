@@ -18,6 +18,7 @@ import pytest
 
 from build_helpers import REPO, build_tools, clean_env, colcon_build, copy_source, run
 from glider_sim.apps import launching
+from glider_sim.errors import ConfigError
 
 pytestmark = pytest.mark.colcon
 
@@ -151,8 +152,9 @@ def _fake_launch(monkeypatch, values):
         def __init__(self, name):
             self.name = name
 
-        def perform(self, context):
-            return values[self.name]
+        def perform(self, context):          # a value given, else the declared default (as launch does)
+            defaults = {n: d for n, d, _ in (*launching.GLIDER_ARGUMENTS, *launching.FLEET_ARGUMENTS)}
+            return values.get(self.name, defaults[self.name])
 
     modules = {"launch": {"LaunchDescription": kinds["LaunchDescription"]},
                "launch.actions": {k: kinds[k] for k in ("DeclareLaunchArgument", "OpaqueFunction",
@@ -247,7 +249,7 @@ def test_fleet_launch_starts_one_simulator_and_a_controller_and_estimator_per_ve
     fleet, each vehicle's controller flying that vehicle's own mission and its estimator under its
     namespace, every node with a handler that shuts the launch down when it exits."""
     values = {"scenario": "fleet", "real_time_factor": "0", "publish_clock": "true", "record": record,
-              "bag": "fleet_bag"}
+              "bag": "fleet_bag", "foxglove": "0"}
     kinds, declared, actions = _run_launch_file(monkeypatch, "fleet.launch.py", values)
     assert set(declared) == set(values) and declared["scenario"] == "fleet"
     nodes = [a for a in actions if isinstance(a, kinds["Node"])]
@@ -259,9 +261,32 @@ def test_fleet_launch_starts_one_simulator_and_a_controller_and_estimator_per_ve
     assert simulator["scenario"].endswith("config/scenarios/fleet.yaml") and simulator["real_time_factor"] == 0.0
     dives = [n.kwargs["parameters"][0]["dive_depth"] for n in nodes if n.kwargs["executable"] == "controller"]
     assert dives == [60, 100, 40], f"the controllers' dive depths {dives} are not their vehicles' missions"
+    prefixes = [n.kwargs["parameters"][0]["frame_prefix"] for n in nodes if n.kwargs["executable"] == "controller"]
+    assert prefixes == ["glider1/", "glider2/", "glider3/"]            # TF frames told apart (docs/ros.md, "TF")
     assert all(n.kwargs["parameters"][0]["use_sim_time"] is True for n in nodes[1:])
     handlers = [a.args[0] for a in actions if isinstance(a, kinds["RegisterEventHandler"])]
     assert [h.kwargs["target_action"] for h in handlers] == nodes
     reason = handlers[3].kwargs["on_exit"](types_namespace(returncode=1), types_namespace(is_shutdown=False)
                                            )[1].kwargs["reason"]
     assert reason.startswith("/glider2/controller failed (exit code 1")
+
+
+def test_foxglove_and_rviz_launch_arguments(monkeypatch):
+    """foxglove:=PORT runs the recorder with its live view on that port (record:=false too); rviz:=true needs
+    rviz2 (on the pip route it is absent: one line); a port that is none is refused naming the argument."""
+    declared, parameters = _launched(monkeypatch, foxglove="8799")
+    assert declared["foxglove"] == "0" and declared["rviz"] == "false"
+    assert parameters["recorder"]["foxglove_port"] == 8799
+    assert "recorder" not in _launched(monkeypatch, foxglove="0")[1]
+    monkeypatch.setattr(launching.shutil, "which", lambda name: None)
+    with pytest.raises(ConfigError, match=r"rviz:=: RViz \(rviz2\) is not installed here"):
+        _launched(monkeypatch, rviz="true")
+    monkeypatch.setattr(launching.shutil, "which", lambda name: "/opt/ros/jazzy/bin/rviz2")
+    kinds, _, actions = _run_launch_file(monkeypatch, "glider.launch.py", {
+        "scenario": "default", "flow": "", "real_time_factor": "1.0", "namespace": "/glider", "publish_clock": "true",
+        "record": "false", "bag": "bag", "foxglove": "0", "rviz": "true"})
+    rviz = [a for a in actions if isinstance(a, kinds["Node"]) and a.kwargs["executable"] == "rviz2"]
+    assert len(rviz) == 1 and rviz[0].kwargs["package"] == "rviz2"
+    assert rviz[0].kwargs["arguments"][1].endswith("config/glider.rviz")
+    with pytest.raises(ConfigError, match="foxglove:="):
+        _launched(monkeypatch, foxglove="http")

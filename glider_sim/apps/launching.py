@@ -17,6 +17,7 @@ neither is on PyPI.
 """
 from __future__ import annotations
 
+import shutil
 import signal
 from typing import Callable, Mapping, Sequence
 
@@ -25,6 +26,7 @@ from glider_sim.checks import as_float
 from glider_sim.errors import ConfigError
 from glider_sim.fleet import load_fleet
 from glider_sim.scenario import Scenario, default_scenario_path, load_scenario
+from glider_sim.share import share_dir
 
 SIM_TIME = {"use_sim_time": True}
 # (name, default, description) of the launch arguments
@@ -33,12 +35,14 @@ COMMON_ARGUMENTS = (
     ("publish_clock", "true", "publish /clock (false: follow the /clock already on the graph)"),
     ("record", "false", "also run the recorder"),
     ("bag", "glider_bag", "bag folder for record:=true"),
+    ("foxglove", "0", "serve the graph live to Foxglove on ws://localhost:PORT (0: off; it runs the recorder)"),
 )
 GLIDER_ARGUMENTS = (
     ("scenario", "", "scenario YAML or shipped name, as given, else relative to the package share dir "
                      "(default: the shipped default)"),
     ("flow", "", "flow override: shipped name, file or inline YAML"),
     ("namespace", "/glider", "the vehicle's namespace"),
+    ("rviz", "false", "also start RViz with config/glider.rviz (where rviz2 is installed)"),
     *COMMON_ARGUMENTS,
 )
 FLEET_ARGUMENTS = (
@@ -81,9 +85,23 @@ def glider_plan(args: Mapping[str, str]) -> list[tuple[str, str, dict]]:
     simulator = _simulator(parameters["simulator"], args, _followers(scn))
     plan = [("simulator", namespace, simulator)]
     plan += _vehicle_nodes(scn, namespace, parameters, "wait_for" in simulator)
-    if flag(args["record"]):
-        plan.append(("recorder", namespace, {"output": args["bag"], **SIM_TIME}))
+    plan += _recorder(args, namespace)
+    if flag(args.get("rviz", "false")):
+        if shutil.which("rviz2") is None:
+            raise ConfigError("rviz:=", "RViz (rviz2) is not installed here: foxglove:=PORT gives a live view")
+        plan.append(("rviz2", namespace, {"config": str(share_dir() / "config" / "glider.rviz")}))
     return plan
+
+
+def _recorder(args: Mapping[str, str], namespace: str) -> list[tuple[str, str, dict]]:
+    """The recorder, with record:=true or a foxglove:= port (its live view)."""
+    text = args.get("foxglove", "0").strip()
+    if not text.isdigit() or int(text) > 65535:
+        raise ConfigError("foxglove:=", "must be a TCP port in [1, 65535], or 0 (off)", text)
+    port = int(text)
+    if not (flag(args["record"]) or port):
+        return []
+    return [("recorder", namespace, {"output": args["bag"], **SIM_TIME, **({"foxglove_port": port} if port else {})})]
 
 
 def fleet_plan(args: Mapping[str, str]) -> list[tuple[str, str, dict]]:
@@ -98,9 +116,7 @@ def fleet_plan(args: Mapping[str, str]) -> list[tuple[str, str, dict]]:
         plan += _vehicle_nodes(vehicle.scenario, vehicle.namespace,
                                node_parameters(vehicle.scenario, frame_prefix=fleet.frame_prefix(vehicle)),
                                "wait_for" in simulator)
-    if flag(args["record"]):
-        plan.append(("recorder", "/", {"output": args["bag"], **SIM_TIME}))
-    return plan
+    return plan + _recorder(args, "/")
 
 
 def shutdown_reason(node: str, returncode: int | None) -> str:
@@ -134,8 +150,12 @@ def _node_actions(executable: str, namespace: str, parameters: dict) -> list:
     from launch.event_handlers import OnProcessExit
     from launch_ros.actions import Node
 
-    node = Node(package="glider_sim", executable=executable, namespace=namespace, output="screen",
-                parameters=[parameters])
+    if executable == "rviz2":                # another package's executable: its config file as an argument
+        node = Node(package="rviz2", executable="rviz2", namespace=namespace, output="screen",
+                    arguments=["-d", parameters["config"]])
+    else:
+        node = Node(package="glider_sim", executable=executable, namespace=namespace, output="screen",
+                    parameters=[parameters])
     name = f"{namespace.rstrip('/')}/{executable}"
 
     def fail(context, reason):

@@ -2,15 +2,14 @@
 WebSocket protocol (the ``foxglove-sdk`` package), so that a person sees the glider in Foxglove (an "Open
 connection" to ``ws://localhost:PORT``) while a mission runs (docs/ros.md, "Live view").
 
-Each topic is a channel of CDR messages with its ``ros2msg`` schema (the message definition the bag's
-typestore gives), logged at its bag time.
+Each topic is a channel of CDR messages with its ``ros2msg`` schema (the message definition the bag holds),
+logged at its bag time.
 """
 from __future__ import annotations
 
 import foxglove
 
 from glider_sim.errors import ConfigError
-from glider_sim.ros.recorder import TYPESTORE
 
 HOST = "127.0.0.1"       # this machine only
 
@@ -28,13 +27,15 @@ class LiveView:
         self.port = port
         self._channels: dict[str, foxglove.Channel] = {}
 
-    def log(self, topic: str, type_name: str, raw: bytes, time_ns: int) -> None:
-        """One message (CDR bytes of ``type_name``, ``pkg/msg/Name``) on ``topic`` at ``time_ns``."""
-        channel = self._channels.get(topic)
+    def log(self, connection, raw: bytes, time_ns: int) -> None:
+        """One message (CDR bytes) of a bag's ``connection`` (rosbags: its topic, type and definition) at
+        ``time_ns``."""
+        channel = self._channels.get(connection.topic)
         if channel is None:
-            schema = foxglove.Schema(name=type_name, encoding="ros2msg",
-                                     data=TYPESTORE.generate_msgdef(type_name, ros_version=2)[0].encode())
-            channel = self._channels[topic] = foxglove.Channel(topic, message_encoding="cdr", schema=schema)
+            schema = foxglove.Schema(name=connection.msgtype, encoding="ros2msg",
+                                     data=connection.msgdef.data.encode())
+            channel = self._channels[connection.topic] = foxglove.Channel(connection.topic, message_encoding="cdr",
+                                                                          schema=schema)
         channel.log(raw, log_time=time_ns)
 
     def close(self) -> None:

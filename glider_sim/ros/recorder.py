@@ -47,6 +47,7 @@ import yaml
 from glider_sim.checks import ArgumentParser, as_float, check_range
 from glider_sim.errors import ConfigError
 from glider_sim.ros.declare import declare
+from glider_sim.ros.liveview import LiveView
 from glider_sim.ros.spin import one_line, rcl_error_line, spin
 from glider_sim.ros.glider_node import GliderNode
 
@@ -161,17 +162,22 @@ class Recorder(GliderNode):
     """Records ``topics`` {name: (message class, offered QoS)} if given, else what discovery finds."""
 
     def __init__(self, topics: Mapping[str, tuple[type, QoSProfile]] | None = None, tap=None, **kwargs):
-        """``tap(topic, type name, raw, time ns)``: also given every message written (a live view)."""
+        """``tap(connection, raw, time ns)``: also given every message written (a live view)."""
         super().__init__("recorder", **kwargs)
-        self.writer, self._tap = None, tap
+        self.writer = None
         descriptions = {
             "output": "bag folder to create (must not exist)", "storage": "mcap or sqlite3",
             "topics": "topics to record; [''] (the default): the namespace, /clock and /diagnostics",
             "discovery_period": f"s between two looks for new topics, in [{DISCOVERY_PERIOD[0]:g}, "
-                                f"{DISCOVERY_PERIOD[1]:g}]"}
+                                f"{DISCOVERY_PERIOD[1]:g}]",
+            "foxglove_port": "serve what is recorded live to Foxglove on ws://localhost:PORT (0: off)"}
         values = declare(self, {"output": time.strftime("bag_%Y%m%d_%H%M%S"), "storage": "mcap", "topics": [""],
-                                "discovery_period": 0.5}, descriptions.get, read_only=tuple(descriptions))
+                                "discovery_period": 0.5, "foxglove_port": 0}, descriptions.get,
+                         read_only=tuple(descriptions))
         output, storage, wanted, period = (values[n] for n in ("output", "storage", "topics", "discovery_period"))
+        self._live = LiveView(values["foxglove_port"], "foxglove_port") if values["foxglove_port"] else None
+        if self._live is not None and tap is None:
+            tap = self._live.log
         if storage not in STORAGES:
             raise ConfigError("storage", f"must be one of {', '.join(STORAGES)}", storage)
         period = as_float("discovery_period", period)
@@ -180,6 +186,7 @@ class Recorder(GliderNode):
         if not output.strip():
             raise ConfigError("output", "must be the path of a bag folder to create", output)
         self.path = Path(output)
+        self._tap = tap
         self.writer = open_writer(self.path, STORAGES[storage])
         self.counts: dict[str, int] = {}
         self.lost: dict[str, int] = {}          # topic -> messages DDS says never reached the recorder
@@ -275,7 +282,7 @@ class Recorder(GliderNode):
             self.writer.write(connection, t, raw)
             self.counts[topic] += 1
             if self._tap is not None:
-                self._tap(topic, connection.msgtype, raw, t)
+                self._tap(connection, raw, t)
 
     def close(self) -> None:
         """Finish the bag (index, summary, metadata.yaml), with what is still held (no time was ever
@@ -284,6 +291,9 @@ class Recorder(GliderNode):
             self._write(self._times.release())
             close_bag(self.writer)
             self.writer = None
+        if getattr(self, "_live", None) is not None:
+            self._live.close()
+            self._live = None
             if self.context.ok():             # after a shutdown (SIGINT) the log has nowhere to go
                 total = sum(self.counts.values())
                 lost = "; lost: " + ", ".join(f"{t} {n}" for t, n in sorted(self.lost.items())) if self.lost else ""
