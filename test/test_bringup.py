@@ -116,3 +116,22 @@ def test_same_seed_gives_the_same_bag_even_on_a_loaded_machine(runs):
     first = next((i for i, (a, b) in enumerate(zip(diag_a, diag_b)) if a != b), None)
     assert first is None, f"/diagnostics message {first} (bag time {diag_a[first][0] * 1e-9:.1f} s) differs: " \
                           f"{diag_a[first]} against {diag_b[first]}"
+
+
+def test_the_graphs_tf_tree_has_one_parent_per_frame_and_no_loop(runs):
+    """The bag of the running graph (simulator, controller, estimator): /tf and /tf_static as the nodes sent
+    them make one tree per root -- map -> odom -> base_link (the controller), map -> base_link_truth (the
+    simulator), the joints and sensor frames under base_link -- one parent per frame, no loop; the robot
+    description recorded once (transient-local)."""
+    from glider_sim.ros.tf import tf_message
+    from ros_helpers import tf_tree
+    raw, _ = messages(runs[0][0] / "bag")
+    assert len(raw["/glider/robot_description"]) == 1
+    if tf_message() is None:
+        pytest.skip("tf2_msgs does not import here (no ros-cli bundle beside the repository)")
+    tf = [TYPESTORE.deserialize_cdr(data, "tf2_msgs/msg/TFMessage") for topic in ("/tf", "/tf_static")
+          for _, data in raw[topic]]
+    assert tf_tree(tf) == {"odom": "map", "base_link": "odom", "base_link_truth": "map",
+                           "moving_mass_carriage": "base_link", "moving_mass": "moving_mass_carriage",
+                           "rudder": "base_link", "imu_link": "base_link", "pressure_link": "base_link",
+                           "gps_link": "base_link", "altimeter_link": "base_link"}

@@ -35,7 +35,7 @@ from glider_sim.scenario import parse_scenario
 from glider_sim.share import share_dir
 from glider_sim.slocum import SurfaceLog, read_surfacings
 
-DT = 0.25                # s, the physics step of a forecast (0.5 s blows up for some members' vehicles)
+STEPS = (0.5, 0.25)      # s, the physics step of a run, and the finer one a run that blew up at it is flown again with
 CONTROL_RATE = 0.25      # Hz: a Slocum's flight computer cycle (4 s)
 OUTPUT_RATE = 0.1        # Hz of the track
 MIN_PROFILE = 5.0        # m of CTD depth range before the start for a water column from the logs
@@ -143,30 +143,34 @@ def member_jobs(plan: Plan, members: int, seed: int) -> list[tuple]:
 
 
 def fly(job: tuple) -> dict:
-    """One member: its surfacings (the first fix after each dive: t s from the start, north, east m) and track."""
+    """One member: its surfacings (the first fix after each dive: t s from the start, north, east m) and track;
+    flown at STEPS[0], again at STEPS[1] if it blew up (a stiff vehicle of the ensemble)."""
     from glider_sim.flightmodel import with_parameters
     plan, offset, values, seed = job
     flow = plan.current.flow
     if np.any(offset):
         flow = {"type": "sum", "flows": [flow, {"type": "uniform", "V": [float(offset[0]), float(offset[1]), 0.0]}]}
-    scn = parse_scenario({**plan.doc, "flow": flow, "seed": seed}, share_dir() / "config" / "flows")
-    if plan.water is not None:
-        scn = dataclasses.replace(scn, water=plan.water)
-    if values:
-        params = with_parameters(scn.params, values)
-        scn = dataclasses.replace(scn, params=params, model_params=with_parameters(scn.model_params, values))
-    controller = scenario_controller(scn)
-    try:
-        result = run_scenario(scn, controller, until=lambda: controller.state == "ABORT")
-    except OutsideDomain as e:
-        return {"error": e.reason}
-    except NumericalError as e:
-        return {"error": str(e)}
+    for dt in STEPS:
+        scn = parse_scenario({**plan.doc, "flow": flow, "seed": seed, "dt": dt}, share_dir() / "config" / "flows")
+        if plan.water is not None:
+            scn = dataclasses.replace(scn, water=plan.water)
+        if values:
+            params = with_parameters(scn.params, values)
+            scn = dataclasses.replace(scn, params=params, model_params=with_parameters(scn.model_params, values))
+        controller = scenario_controller(scn)
+        try:
+            result = run_scenario(scn, controller, until=lambda: controller.state == "ABORT")
+            break
+        except OutsideDomain as e:
+            return {"error": e.reason}
+        except NumericalError as e:
+            if dt == STEPS[-1]:
+                return {"error": str(e)}
     fixes = [t1 for _, t1, _ in controller.navigator.dead_reckoning.measured]
     k = np.searchsorted(result.times, fixes).clip(0, len(result.times) - 1)
     return {"surfacings": [[float(result.times[i]), *map(float, result.states[i, :2])] for i in k],
             "track": np.column_stack([result.times, result.states[:, :3]]).tolist(),
-            "aborted": controller.state == "ABORT", "contacts": len(result.contacts)}
+            "aborted": controller.state == "ABORT", "contacts": len(result.contacts), "dt": dt}
 
 
 def summary_of(start: fc.Start, runs: list[dict], hindcast: list, current: fc.Current, notes: dict) -> dict:
@@ -305,7 +309,7 @@ def plan_of(req: Request, log: SurfaceLog, start: fc.Start) -> tuple[Plan, dict,
     doc = {"description": f"forecast from {fc.iso(start.time)}", "vehicle": str(vehicle.resolve()),
            "origin": {"latitude": start.latitude, "longitude": start.longitude},
            "initial": {"latitude": start.latitude, "longitude": start.longitude, "depth": 0.3},
-           "actuators": {"mode": "controller"}, "mission": mission, "dt": DT,
+           "actuators": {"mode": "controller"}, "mission": mission, "dt": STEPS[0],
            "duration": math.ceil(req.hours * 3600.0 * OUTPUT_RATE) / OUTPUT_RATE,
            "output_rate": OUTPUT_RATE, "control_rate": CONTROL_RATE}
     if bathymetry is not None:
