@@ -123,16 +123,23 @@ def test_bad_navigation_keys_are_refused_naming_the_key(key, value, words):
 def cross_current_flight(tmp_path_factory):
     """A 5-60 m yo to two waypoints 1.5 km apart (north, then east) in a 0.1 m/s current to the east,
     surfacing every 2 cycles (30 s after the first fix), with the current correction of the last surfacing."""
-    path = tmp_path_factory.mktemp("nav") / "waypoints.yaml"
-    path.write_text("""
+    return cross_current(tmp_path_factory.mktemp("nav") / "waypoints.yaml", "cycles: 2, waypoints: [1500.0, 0.0, "
+                         "1500.0, 1500.0]", 10000.0)
+
+
+def cross_current(path, mission: str, duration: float):
+    """(scenario, controller, result) of the default vehicle diving at 25 deg, 0.35 m/s, 5-60 m, in a uniform
+    0.1 m/s current to the east, with the mission keys ``mission`` (YAML, arrival radius 100 m, 30 s at the
+    surface after a fix)."""
+    path.write_text(f"""
 vehicle: config/glider.yaml
-flow: {type: uniform, V: [0.0, 0.10, 0.0]}
-initial: {position: [0.0, 0.0, 1.0], euler_deg: [0.0, -20.0, 0.0], velocity: [0.3, 0.0, 0.0],
-          velocity_frame: relative_to_flow, actuators: {r_px: 0.0103, mu: 0.0, m_b: 1.25}}
-actuators: {mode: controller}
-mission: {glide_angle_deg: 25, speed: 0.35, dive_depth: 60, climb_depth: 5, cycles: 2,
-          waypoints: [1500.0, 0.0, 1500.0, 1500.0], arrival_radius: 100, gps_wait: 30}
-duration: 10000
+flow: {{type: uniform, V: [0.0, 0.10, 0.0]}}
+initial: {{position: [0.0, 0.0, 1.0], euler_deg: [0.0, -20.0, 0.0], velocity: [0.3, 0.0, 0.0],
+          velocity_frame: relative_to_flow, actuators: {{r_px: 0.0103, mu: 0.0, m_b: 1.25}}}}
+actuators: {{mode: controller}}
+mission: {{glide_angle_deg: 25, speed: 0.35, dive_depth: 60, climb_depth: 5, arrival_radius: 100, gps_wait: 30,
+          {mission}}}
+duration: {duration}
 dt: 0.1
 output_rate: 1.0
 control_rate: 1.0
@@ -221,23 +228,8 @@ def test_a_leg_flown_before_any_fix_drifts_by_the_current_it_could_not_know(tmp_
     estimate by the drift V t (288 m here, to within its dead reckoning's own error over the leg: 10 m, as in
     the cross-current flight above; measured 0.9 m); after the fix at the waypoint it measures the current
     (the bench-nav box's first switch, docs/controller.md)."""
-    path = tmp_path / "blind.yaml"
-    path.write_text("""
-vehicle: config/glider.yaml
-flow: {type: uniform, V: [0.0, 0.10, 0.0]}
-initial: {position: [0.0, 0.0, 1.0], euler_deg: [0.0, -20.0, 0.0], velocity: [0.3, 0.0, 0.0],
-          velocity_frame: relative_to_flow, actuators: {r_px: 0.0103, mu: 0.0, m_b: 1.25}}
-actuators: {mode: controller}
-mission: {glide_angle_deg: 25, speed: 0.35, dive_depth: 60, climb_depth: 5, cycles: 0,
-          waypoints: [1000.0, 0.0], arrival_radius: 100, surface_at_waypoint: true, gps_wait: 30}
-duration: 6000
-dt: 0.1
-output_rate: 1.0
-control_rate: 1.0
-""")
-    scn = load_scenario(path)
-    controller = scenario_controller(scn)
-    result = run_scenario(scn, controller=controller)
+    scn, controller, result = cross_current(tmp_path / "blind.yaml", "cycles: 0, waypoints: [1000.0, 0.0], "
+                                            "surface_at_waypoint: true", 6000.0)
     (t, k, estimate), = controller.navigator.route.achieved
     true = result.states[np.searchsorted(result.times, t), :2]
     assert np.hypot(*(estimate - [1000.0, 0.0])) < 100.0
