@@ -188,6 +188,24 @@ def test_one_clock_and_every_vehicle_topic(fleet_run):
 
 
 @pytest.mark.system
+def test_each_vehicles_tf_frames_carry_its_namespace(fleet_run):
+    """One TF tree for the fleet: map shared, every other frame of a vehicle prefixed with its namespace
+    (glider1/odom, glider1/base_link, glider1/base_link_truth, ...), one parent each, no loop."""
+    from glider_sim.ros.tf import tf_message
+    from ros_helpers import tf_tree
+    raw, _ = fleet_run
+    if tf_message() is None:
+        pytest.skip("tf2_msgs does not import here (no ros-cli bundle beside the repository)")
+    tree = tf_tree([TYPESTORE.deserialize_cdr(data, "tf2_msgs/msg/TFMessage") for topic in ("/tf", "/tf_static")
+                    for data in raw[topic]])
+    for ns in VEHICLES:
+        p = ns.strip("/") + "/"
+        assert {tree[p + "odom"], tree[p + "base_link"], tree[p + "base_link_truth"]} == {"map", p + "odom"}
+        assert tree[p + "imu_link"] == tree[p + "rudder"] == p + "base_link"
+    assert len(tree) == 10 * len(VEHICLES)
+
+
+@pytest.mark.system
 def test_each_vehicle_flies_its_own_mission_to_the_surface(fleet_run):
     _, msgs = fleet_run
     for ns, (_, _, _, dive_depth, _) in VEHICLES.items():

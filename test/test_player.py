@@ -73,3 +73,26 @@ def test_the_estimator_node_runs_on_a_played_log(bag, tmp_path):
     assert {"innovation_rms roll", "innovation_rms pitch", "innovation_rms yaw", "innovation_rms depth"} <= set(values)
     assert "innovation_rms p" not in values
     json.dumps(values)
+
+
+@pytest.mark.parametrize("options, words", [
+    (["--rate", "0"], "--rate: must be > 0"),
+    (["--rate", "nan"], "--rate: must be > 0"),
+    (["--start", "-1"], "--start: must be >= 0 s"),
+    (["--topics", "/nosuch"], "--topics: /nosuch not in"),
+])
+def test_bad_player_options_are_one_line_and_exit_2(bag, capsys, options, words):
+    """A rate of 0 or NaN, a negative start, a topic the bag lacks: one line naming the option, exit 2,
+    nothing played; so a folder that is not a bag."""
+    from glider_sim.ros import player
+    assert player.main([str(bag), *options]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and words in err[0], err
+
+
+def test_a_folder_that_is_not_a_bag_is_refused(tmp_path, capsys):
+    from glider_sim.ros import player
+    (tmp_path / "notes.txt").write_text("no bag here")
+    assert player.main([str(tmp_path)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("player: bag: ") and "not a readable bag" in err[0], err

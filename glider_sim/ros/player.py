@@ -122,8 +122,8 @@ def main(args=None) -> int:
     except ConfigError as e:
         print(f"player: {one_line(e)}", file=sys.stderr)
         return 2
-    except AnyReaderError as e:
-        print(f"player: bag: {options.bag}: not a readable bag ({e})", file=sys.stderr)
+    except (AnyReaderError, OSError) as e:        # rosbags: a folder without metadata is a FileNotFoundError
+        print(f"player: bag: {options.bag}: not a readable bag ({one_line(e)})", file=sys.stderr)
         return 2
     return spin(lambda: Player(Path(options.bag), options.rate, options.start, options.delay, options.topics,
                                options.clock),
