@@ -42,7 +42,7 @@ TOPICS = {  # topic: (type, Hz in sim time, header frame_id)
     "ground_truth/odom": (Odometry, 10.0, "map"),
     "ground_truth/current": (TwistStamped, 10.0, "map"),
     "ground_truth/flow_gradient": (Float64MultiArray, 10.0, None),
-    "ground_truth/fix": (NavSatFix, 10.0, "base_link"),
+    "ground_truth/fix": (NavSatFix, 1.0, "base_link"),
     "ground_truth/path": (Path, 0.1, "map"),
     "/diagnostics": (DiagnosticArray, 1.0, None),
     "/clock": (Clock, 10.0, None),
@@ -163,7 +163,7 @@ def test_the_true_fix_is_the_true_position(live):
     of the GPS origin and altitude -depth, to a millimetre, exact (covariance 0, known)."""
     odoms = {stamp_seconds(m): m for m in live["msgs"]["ground_truth/odom"]}
     fixes = live["msgs"]["ground_truth/fix"]
-    assert len(fixes) > 100
+    assert len(fixes) > 30
     for fix in fixes:
         p = odoms[stamp_seconds(fix)].pose.pose.position
         north, east = local_from_geodetic(fix.latitude, fix.longitude, 0.0, 0.0)

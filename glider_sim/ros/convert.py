@@ -337,9 +337,9 @@ def clamp_report(requested: np.ndarray, applied: np.ndarray, params) -> list[str
 
 
 # the simulator's topics (relative names) and their types, in publishing order
-SIM_TOPICS = {"imu": Imu, "pressure": FluidPressure, "actuator_states": JointState, "gps": NavSatFix, "altimeter": Range,
-              "battery": BatteryState, "ground_truth/odom": Odometry, "ground_truth/current": TwistStamped,
-              "ground_truth/flow_gradient": Float64MultiArray, "ground_truth/fix": NavSatFix}
+SIM_TOPICS = {"imu": Imu, "pressure": FluidPressure, "actuator_states": JointState, "gps": NavSatFix,
+              "ground_truth/fix": NavSatFix, "altimeter": Range, "battery": BatteryState, "ground_truth/odom": Odometry,
+              "ground_truth/current": TwistStamped, "ground_truth/flow_gradient": Float64MultiArray}
 
 
 def sample_messages(s: Sample, sim, config) -> list[tuple[str, Callable, tuple]]:
@@ -359,6 +359,8 @@ def sample_messages(s: Sample, sim, config) -> list[tuple[str, Callable, tuple]]
     if due["gps"] and m.gps is not None:
         lat, lon = geodetic_from_local(*m.gps, *c.gps_origin)
         out.append(("gps", navsat_msg, (t, lat, lon, sensors.gps_variance(), c.convention)))
+    if due["gps"]:                           # the true position at the GPS's rate, underwater too
+        out.append(("ground_truth/fix", truth_fix_msg, (t, x, c.gps_origin, c.convention)))
     if due["altimeter"] and m.altimeter is not None:
         out.append(("altimeter", range_msg, (t, m.altimeter, sim.params.sensors, c.convention)))
     if due["battery"]:
@@ -366,8 +368,7 @@ def sample_messages(s: Sample, sim, config) -> list[tuple[str, Callable, tuple]]
     if due["ground_truth"]:
         out += [("ground_truth/odom", odometry_msg, (t, x, c.convention)),
                 ("ground_truth/current", current_msg, (t, fs.V[0], fs.G[0], c.convention)),
-                ("ground_truth/flow_gradient", gradient_msg, (fs.G[0], c.convention)),
-                ("ground_truth/fix", truth_fix_msg, (t, x, c.gps_origin, c.convention))]
+                ("ground_truth/flow_gradient", gradient_msg, (fs.G[0], c.convention))]
     return out
 
 

@@ -109,13 +109,15 @@ def joint_transforms(stamp, positions, params: GliderParams, convention: FrameCo
 class VehicleOutputs:
     """What the simulator publishes besides its sensor topics: robot_description and the fixed frames on
     /tf_static (once, transient-local), then from each message it sends the true pose (/tf and
-    ground_truth/path), the joints (/tf) and the markers (the true current, the floor under the track)."""
+    ground_truth/path), the joints (/tf, with the next true pose: one TF message a step) and the markers (the
+    true current, the floor under the track)."""
 
     def __init__(self, node, params: GliderParams, convention: FrameConvention, prefix: str = "", floor=NO_FLOOR):
         self._tf, self._params, self._convention = Broadcaster(node, prefix), params, convention
         self._path = Track(node, "ground_truth/path")
         self._markers = node.create_publisher(MarkerArray, "markers", PUBLISHED)
         self._floor, self._at, self._marked = floor, None, -math.inf
+        self._joints: list = []              # the joints' transforms, sent with the next true pose
         self._description = node.create_publisher(String, "robot_description", LATCHED)
         self._description.publish(String(data=urdf(params, convention, prefix)))
         body = self._tf.frame(frame_ids(convention)[1])
@@ -140,13 +142,14 @@ class VehicleOutputs:
 
     def published(self, topic: str, msg) -> None:
         """A simulator's message just sent (``topic`` relative)."""
-        if topic == "ground_truth/odom":
-            self._tf.send([truth(msg, self._tf.frame)])
+        if topic == "ground_truth/odom":              # after actuator_states in a step (SIM_TOPICS): one message
+            self._tf.send([truth(msg, self._tf.frame), *self._joints])
+            self._joints = []
             self._path.offer(msg)
             p = msg.pose.pose.position
             self._at = world_vector_from_ros(np.array([p.x, p.y, p.z]), self._convention)
         elif topic == "ground_truth/current":
             self._mark(msg)
         elif topic == "actuator_states":
-            self._tf.send(joint_transforms(msg.header.stamp, msg.position, self._params, self._convention,
-                                           self._tf.frame))
+            self._joints = joint_transforms(msg.header.stamp, msg.position, self._params, self._convention,
+                                            self._tf.frame)
