@@ -91,16 +91,19 @@ def _about(axis: np.ndarray, angle: float) -> tuple:
     return (*(math.sin(angle / 2) * axis), math.cos(angle / 2))
 
 
-def joint_transforms(stamp, positions, params: GliderParams, convention: FrameConvention, frame) -> list:
+def joint_transforms(stamp, positions, params: GliderParams, convention: FrameConvention, frame,
+                     msgs: list | None = None) -> list:
     """The joints' transforms, stamped ``stamp``, of actuator_states positions [r_px m, mu rad, ballast kg,
-    rudder rad] (``frame`` names a vehicle's frame)."""
+    rudder rad] (``frame`` names a vehicle's frame); ``msgs`` three to fill again."""
     body = frame(frame_ids(convention)[1])
     r_px, mu, _, delta = positions
     x, z = (body_vector_to_ros(np.eye(3)[i], convention) for i in (0, 2))
-    tail = body_vector_to_ros(np.array([-HULL_LENGTH_D * params.vehicle.hull_diameter / 2, 0.0, 0.0]), convention)
-    out = [transform(0.0, body, frame("moving_mass_carriage"), r_px * x, (0.0, 0.0, 0.0, 1.0)),
-           transform(0.0, frame("moving_mass_carriage"), frame("moving_mass"), (0.0, 0.0, 0.0), _about(x, mu)),
-           transform(0.0, body, frame("rudder"), tail, _about(z, delta))]
+    tail = -HULL_LENGTH_D * params.vehicle.hull_diameter / 2 * x
+    msgs = msgs or [None, None, None]
+    out = [transform(None, body, frame("moving_mass_carriage"), r_px * x, (0.0, 0.0, 0.0, 1.0), msgs[0]),
+           transform(None, frame("moving_mass_carriage"), frame("moving_mass"), (0.0, 0.0, 0.0), _about(x, mu),
+                     msgs[1]),
+           transform(None, body, frame("rudder"), tail, _about(z, delta), msgs[2])]
     for tr in out:
         tr.header.stamp = stamp
     return out
@@ -118,6 +121,7 @@ class VehicleOutputs:
         self._markers = node.create_publisher(MarkerArray, "markers", PUBLISHED)
         self._floor, self._at, self._marked = floor, None, -math.inf
         self._joints: list = []              # the joints' transforms, sent with the next true pose
+        self._sent: list = []                # the last transforms sent: filled again for the next
         self._description = node.create_publisher(String, "robot_description", LATCHED)
         self._description.publish(String(data=urdf(params, convention, prefix)))
         body = self._tf.frame(frame_ids(convention)[1])
@@ -143,7 +147,8 @@ class VehicleOutputs:
     def published(self, topic: str, msg) -> None:
         """A simulator's message just sent (``topic`` relative)."""
         if topic == "ground_truth/odom":              # after actuator_states in a step (SIM_TOPICS): one message
-            self._tf.send([truth(msg, self._tf.frame), *self._joints])
+            self._sent = [truth(msg, self._tf.frame, self._sent[0] if self._sent else None), *self._joints]
+            self._tf.send(self._sent)
             self._joints = []
             self._path.offer(msg)
             p = msg.pose.pose.position
@@ -152,4 +157,4 @@ class VehicleOutputs:
             self._mark(msg)
         elif topic == "actuator_states":
             self._joints = joint_transforms(msg.header.stamp, msg.position, self._params, self._convention,
-                                            self._tf.frame)
+                                            self._tf.frame, self._sent[1:] if len(self._sent) == 4 else None)

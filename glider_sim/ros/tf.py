@@ -10,6 +10,8 @@ tf2_msgs a node says so in one line at start-up and publishes no TF.
 """
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from geometry_msgs.msg import TransformStamped
 from nav_msgs.msg import Odometry
@@ -32,25 +34,29 @@ TF_STATIC_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
                            durability=DurabilityPolicy.TRANSIENT_LOCAL)     # ... and /tf_static
 
 
-def transform(t: float, parent: str, child: str, translation, rotation_xyzw) -> TransformStamped:
-    """``parent`` -> ``child`` at sim time ``t``: translation (m, parent axes), rotation (x, y, z, w) normalised."""
-    msg = TransformStamped()
-    msg.header.stamp = stamp(t)
+def transform(t: float | None, parent: str, child: str, translation, rotation_xyzw,
+              msg: TransformStamped | None = None) -> TransformStamped:
+    """``parent`` -> ``child`` at sim time ``t`` (None: the caller stamps it): translation (m, parent axes),
+    rotation (x, y, z, w) normalised; ``msg`` a transform to fill again (a message built per step costs as
+    much as its publishing)."""
+    msg = TransformStamped() if msg is None else msg
+    if t is not None:
+        msg.header.stamp = stamp(t)
     msg.header.frame_id, msg.child_frame_id = parent, child
     msg.transform.translation.x, msg.transform.translation.y, msg.transform.translation.z = map(float, translation)
-    q = np.asarray(rotation_xyzw, dtype=float)
-    q = q / np.linalg.norm(q)
+    x, y, z, w = map(float, rotation_xyzw)
+    n = math.sqrt(x * x + y * y + z * z + w * w)
     r = msg.transform.rotation
-    r.x, r.y, r.z, r.w = map(float, q)
+    r.x, r.y, r.z, r.w = x / n, y / n, z / n, w / n
     return msg
 
 
-def truth(odom: Odometry, frame) -> TransformStamped:
+def truth(odom: Odometry, frame, msg: TransformStamped | None = None) -> TransformStamped:
     """map -> base_link_truth: the pose of a ground_truth/odom message (its frames and stamp), ``frame``
-    naming a vehicle's frame (``Broadcaster.frame``)."""
+    naming a vehicle's frame (``Broadcaster.frame``); ``msg`` one to fill again."""
     p, o = odom.pose.pose.position, odom.pose.pose.orientation
-    msg = transform(0.0, odom.header.frame_id, frame(odom.child_frame_id + "_truth"), (p.x, p.y, p.z),
-                    (o.x, o.y, o.z, o.w))
+    msg = transform(None, odom.header.frame_id, frame(odom.child_frame_id + "_truth"), (p.x, p.y, p.z),
+                    (o.x, o.y, o.z, o.w), msg)
     msg.header.stamp = odom.header.stamp
     return msg
 
@@ -75,6 +81,7 @@ class Broadcaster:
     def __init__(self, node, prefix: str = ""):
         self.prefix = prefix
         self._message = tf_message()
+        self._out = None if self._message is None else self._message()      # filled again for each send
         self._pub = None if self._message is None else node.create_publisher(self._message, "/tf", TF_QOS)
         self._static = None if self._message is None else node.create_publisher(self._message, "/tf_static",
                                                                                 TF_STATIC_QOS)
@@ -87,7 +94,8 @@ class Broadcaster:
 
     def send(self, transforms: list[TransformStamped]) -> None:
         if self._pub is not None:
-            self._pub.publish(self._message(transforms=transforms))
+            self._out.transforms = transforms
+            self._pub.publish(self._out)
 
     def send_static(self, transforms: list[TransformStamped]) -> None:
         """The fixed frames, once: transient-local, so a later subscriber gets them (as tf2 expects)."""
