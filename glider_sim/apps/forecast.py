@@ -107,7 +107,19 @@ def current_of(kind: str, log: SurfaceLog, start: fc.Start, hours: float) -> fc.
         return fc.history_current(log, start, hours)
     if not Path(kind).is_file():
         raise ConfigError("--current", "must be dac, history or a flow file", kind)
-    return fc.Current(str(Path(kind).resolve()), np.zeros(2), f"the flow file {kind}")
+    # as a mapping, so that a NetCDF grid is placed about the start (the scenario's origin) as a scenario's is
+    return fc.Current(_files_resolved(read_yaml(Path(kind), "flow file", "--current"), Path(kind).parent),
+                      np.zeros(2), f"the flow file {kind}")
+
+
+def _files_resolved(spec, base: Path):
+    """A flow spec with its ``file`` entries (its own, its ``flows``') made absolute from ``base``."""
+    if not isinstance(spec, dict):
+        return spec
+    out = {**spec, **({"file": str((base / str(spec["file"])).resolve())} if "file" in spec else {})}
+    if isinstance(spec.get("flows"), list):
+        out["flows"] = [_files_resolved(f, base) for f in spec["flows"]]
+    return out
 
 
 def waypoint_index(start: fc.Start, mission: dict) -> int:
