@@ -1,5 +1,5 @@
 """TF (REP-105) from the nodes, wherever ``tf2_msgs`` imports (every ROS 2 install has it; the pip route does
-not: ``../shared/ros-cli``'s build, or one's own, adds it). Frames (docs/ros.md, "TF"):
+not: a colcon build of geometry2's tf2_msgs adds it). Frames (docs/ros.md, "TF"):
 
     map -> odom -> base_link        the controller: odom -> base_link its own dead reckoning (continuous),
                                      map -> odom the correction its GPS fixes make
