@@ -25,8 +25,7 @@ from glider_sim.model import N_STATE, OMEGA, POS, QUAT, VEL
 from glider_sim.ros.simulator_node import Simulator
 from glider_sim.errors import ConfigError
 from glider_sim.params import GliderParams
-from glider_sim.ros.robot import LATCHED
-from glider_sim.ros.tf import TF_QOS, TF_STATIC_QOS, tf_message
+from glider_sim.ros.tf import LATCHED, TF_QOS, tf_message
 from ros_helpers import install_bundle, tf_tree, all_finite, ros_args, spin_for, spin_until, stamp_seconds, start, stop, write_scenario
 
 NS = "/sim_test"
@@ -122,7 +121,7 @@ def live(ros, tmp_path_factory):
         late = {"robot_description": [], "tf_static": []}          # subscribed after the fact: transient-local
         node.create_subscription(String, f"{NS}/robot_description", late["robot_description"].append, LATCHED)
         if tf_message() is not None:
-            node.create_subscription(tf_message(), "/tf_static", late["tf_static"].append, TF_STATIC_QOS)
+            node.create_subscription(tf_message(), "/tf_static", late["tf_static"].append, LATCHED)
         spin_until(executor, lambda: late["robot_description"] and (tf_message() is None or late["tf_static"]),
                    20.0, "robot_description and /tf_static")
         exit_code = stop(process)

@@ -14,7 +14,6 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from std_msgs.msg import String
 from visualization_msgs.msg import MarkerArray
 
@@ -24,12 +23,11 @@ from glider_sim.frames import FrameConvention, body_vector_to_ros, frame_ids, wo
 from glider_sim.params import GliderParams
 from glider_sim.ros import markers
 from glider_sim.ros.spin import PUBLISHED
-from glider_sim.ros.tf import Broadcaster, transform, truth
+from glider_sim.ros.tf import LATCHED, Broadcaster, transform, truth
 from glider_sim.ros.track import Track
 
 HULL_LENGTH_D = 7.0      # hull diameters of hull length (a Slocum: 1.5 m by 0.22 m)
 WING_SPAN = 1.0          # m
-LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
 
 
 def sensor_frames(params: GliderParams) -> dict[str, np.ndarray]:

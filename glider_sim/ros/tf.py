@@ -30,8 +30,8 @@ def tf_message():
 
 
 TF_QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)      # tf2's for /tf
-TF_STATIC_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
-                           durability=DurabilityPolicy.TRANSIENT_LOCAL)     # ... and /tf_static
+# /tf_static's and robot_description's, as robot_state_publisher offers them: a later subscriber gets the last
+LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
 
 
 def transform(t: float | None, parent: str, child: str, translation, rotation_xyzw,
@@ -84,7 +84,7 @@ class Broadcaster:
         self._out = None if self._message is None else self._message()      # filled again for each send
         self._pub = None if self._message is None else node.create_publisher(self._message, "/tf", TF_QOS)
         self._static = None if self._message is None else node.create_publisher(self._message, "/tf_static",
-                                                                                TF_STATIC_QOS)
+                                                                                LATCHED)
         if self._pub is None:
             node.get_logger().info("TF off: tf2_msgs does not import (not on PyPI: docs/ros.md, \"TF\")")
 
