@@ -1,6 +1,6 @@
-"""The live view (``bringup --foxglove PORT``; docs/ros.md, "Live view"): a real WebSocket client speaking the
-Foxglove protocol connects while a mission runs, reads the channel list and one message, and decodes it
-as the simulator sent it; a port in use is one line and exit 2."""
+"""The live view (``bringup --foxglove PORT``, the recorder's ``foxglove_port``; docs/ros.md, "Live view"): a
+real WebSocket client speaking the Foxglove protocol connects while a mission runs, reads the channel list
+and one message, and decodes it as the simulator sent it; a port in use is one line and exit 2."""
 import json
 import math
 import signal
@@ -80,3 +80,30 @@ def test_a_port_in_use_is_one_line_and_exit_2(tmp_path):
     lines = r.stderr.strip().splitlines()
     assert r.returncode == 2 and len(lines) == 1, r.stderr
     assert lines[0].startswith(f"bringup: error: --foxglove: port {port} cannot be served") and "in use" in lines[0]
+
+
+def test_the_recorder_node_serves_its_topics_live(tmp_path):
+    """The launch files' foxglove:=PORT: the recorder node with foxglove_port serves what it records (a
+    simulator under /glider): the client sees its channels, /glider/imu among them."""
+    from ros_helpers import ros_args, write_scenario
+    port = free_port()
+    sim = start("glider_sim.ros.simulator_node", *ros_args("/glider", scenario=str(write_scenario(tmp_path / "s.yaml")),
+                                                           real_time_factor=5.0), log=tmp_path / "sim.log")
+    rec = start("glider_sim.ros.recorder", *ros_args("/glider", output=str(tmp_path / "bag"), foxglove_port=port,
+                                                    use_sim_time=True), log=tmp_path / "rec.log")
+    try:
+        deadline, channels = time.monotonic() + 60.0, {}
+        while "/glider/imu" not in channels:
+            assert time.monotonic() < deadline and rec.poll() is None, (tmp_path / "rec.log").read_text()[-2000:]
+            try:
+                with connect(f"ws://127.0.0.1:{port}", subprotocols=[SUBPROTOCOL], open_timeout=2.0) as ws:
+                    while "/glider/imu" not in channels:
+                        msg = json.loads(ws.recv(timeout=10.0))
+                        if msg["op"] == "advertise":
+                            channels.update({c["topic"]: c for c in msg["channels"]})
+            except (OSError, TimeoutError):
+                time.sleep(0.5)
+        assert channels["/glider/imu"]["schemaName"] == "sensor_msgs/msg/Imu"
+    finally:
+        assert stop(rec) == 0, (tmp_path / "rec.log").read_text()[-2000:]
+        stop(sim)

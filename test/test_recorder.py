@@ -27,7 +27,7 @@ RATES = {f"{NS}/imu": 10.0, f"{NS}/pressure": 10.0, f"{NS}/actuator_states": 10.
          f"{NS}/ground_truth/odom": 10.0, f"{NS}/ground_truth/current": 10.0, "/diagnostics": 1.0}
 UNSTAMPED = (f"{NS}/ground_truth/flow_gradient", "/clock")
 # once each (transient-local), and the tracks every 10 s; TF where tf2_msgs imports (the ros-cli bundle)
-OTHERS = {f"{NS}/robot_description", f"{NS}/ground_truth/fix", f"{NS}/ground_truth/path"}
+OTHERS = {f"{NS}/robot_description", f"{NS}/ground_truth/fix", f"{NS}/ground_truth/path", f"{NS}/markers"}
 TF = {"/tf", "/tf_static"}
 
 

@@ -291,13 +291,13 @@ class Recorder(GliderNode):
             self._write(self._times.release())
             close_bag(self.writer)
             self.writer = None
-        if getattr(self, "_live", None) is not None:
-            self._live.close()
-            self._live = None
             if self.context.ok():             # after a shutdown (SIGINT) the log has nowhere to go
                 total = sum(self.counts.values())
                 lost = "; lost: " + ", ".join(f"{t} {n}" for t, n in sorted(self.lost.items())) if self.lost else ""
                 self.get_logger().info(f"bag {self.path} closed: {total} messages on {len(self.counts)} topics{lost}")
+        if getattr(self, "_live", None) is not None:
+            self._live.close()
+            self._live = None
 
 
 def close_bag(writer: Writer) -> None:
