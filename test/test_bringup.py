@@ -14,7 +14,7 @@ from rosbags.highlevel import AnyReader
 from rosbags.typesys import Stores, get_typestore
 
 from figure_checks import assert_figure_has_content
-from ros_helpers import REPO, ros_env
+from ros_helpers import REPO, install_bundle, ros_env
 
 pytestmark = pytest.mark.system
 
@@ -41,6 +41,7 @@ def bringup(out, busy: bool = False) -> subprocess.CompletedProcess:
 
 @pytest.fixture(scope="module")
 def runs(tmp_path_factory):
+    install_bundle()                 # tf2_msgs where the ros-cli bundle is beside the repository: TF in the bag
     out = [tmp_path_factory.mktemp("run_a"), tmp_path_factory.mktemp("run_b")]
     results = [bringup(out[0]), bringup(out[1], busy=True)]
     for result in results:

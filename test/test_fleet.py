@@ -17,7 +17,7 @@ from rosbags.typesys import Stores, get_typestore
 from glider_sim.errors import ConfigError
 from glider_sim.fleet import DEFAULT_NAMESPACE, load_fleet, parse_fleet
 from glider_sim.share import share_dir
-from ros_helpers import REPO, ros_env
+from ros_helpers import REPO, install_bundle, ros_env
 
 TYPESTORE = get_typestore(Stores.ROS2_JAZZY)
 DURATION = 450.0            # s: the deepest dive (25 m) and the climb back to the surface
@@ -151,6 +151,7 @@ def read_bag(bag) -> tuple[dict, dict]:
 
 @pytest.fixture(scope="module")
 def fleet_run(tmp_path_factory):
+    install_bundle()                 # tf2_msgs where the ros-cli bundle is beside the repository: TF in the bag
     out = tmp_path_factory.mktemp("fleet")
     bringup(fleet_doc(), out)
     return read_bag(out / "bag")
