@@ -209,42 +209,28 @@ def check_options(args) -> None:
 
 def _add_external(sub) -> None:
     """Subcommands implemented next to the code they run (estimator, comparison study)."""
-    p = sub.add_parser("estimate", help="run the flow-gradient filter on a scenario's simulated sensors")
-    estimate.add_arguments(p)
-    p.set_defaults(func=estimate.main)
     p = sub.add_parser("compare", help="full vs particle models on one scenario")
     compare.add_compare_arguments(p)
     p.set_defaults(func=compare.compare_main)
     p = sub.add_parser("sweep", help="run a parameter grid of a scenario in parallel")
     sweep.add_sweep_arguments(p)
     p.set_defaults(func=sweep.sweep_main)
-    p = sub.add_parser("bench-nav", help="the navigation benchmark: a 2 km box in four waters, three current "
-                                         "corrections")
-    benchnav.add_arguments(p)
-    p.set_defaults(func=benchnav.main)
-    p = sub.add_parser("bench-forecast", help="the forecast's hindcasts on Slocum logs, beside dead reckoning, and its speed")
-    benchforecast.add_arguments(p)
-    p.set_defaults(func=benchforecast.main)
-    p = sub.add_parser("forecast", help="where a deployed glider will surface: its mission from its last fix",
-                       description=forecast.__doc__.split("\n\n")[0])
-    forecast.add_arguments(p)
-    p.set_defaults(func=forecast.main)
-    p = sub.add_parser("bench-flight", help="gliderflight's flight model and this project's replay on a Slocum log")
-    flightbench.add_arguments(p)
-    p.set_defaults(func=flightbench.main)
-    p = sub.add_parser("replay", help="a Slocum flight log through the full model, driven by its actuators",
-                       description=replay.__doc__.split("\n\n")[0])
-    replay.add_arguments(p)
-    p.set_defaults(func=replay.main)
-    p = sub.add_parser("identify", help="fit a vehicle file to a Slocum flight log (w, pitch, roll, turn rate)",
-                       description=identify.__doc__.split("\n\n")[0])
-    identify.add_arguments(p)
-    p.set_defaults(func=identify.main)
-    p = sub.add_parser("log2bag", help="a Slocum flight log as the simulator's topics in a rosbag2 bag",
-                       description=log2bag.__doc__.split("\n\n")[0])
-    log2bag.add_arguments(p)
-    p.set_defaults(func=log2bag.main)
-
+    # (name, module with add_arguments and main, help, whether its docstring's first paragraph describes it)
+    for name, module, text, described in (
+            ("estimate", estimate, "run the flow-gradient filter on a scenario's simulated sensors", False),
+            ("bench-nav", benchnav, "the navigation benchmark: a 2 km box in four waters, three current corrections",
+             False),
+            ("bench-forecast", benchforecast, "the forecast's hindcasts on Slocum logs, beside dead reckoning, and "
+                                              "its speed", False),
+            ("forecast", forecast, "where a deployed glider will surface: its mission from its last fix", True),
+            ("bench-flight", flightbench, "gliderflight's flight model and this project's replay on a Slocum log",
+             False),
+            ("replay", replay, "a Slocum flight log through the full model, driven by its actuators", True),
+            ("identify", identify, "fit a vehicle file to a Slocum flight log (w, pitch, roll, turn rate)", True),
+            ("log2bag", log2bag, "a Slocum flight log as the simulator's topics in a rosbag2 bag", True)):
+        p = sub.add_parser(name, help=text, description=module.__doc__.split("\n\n")[0] if described else None)
+        module.add_arguments(p)
+        p.set_defaults(func=module.main)
 
 if __name__ == "__main__":
     sys.exit(main())
