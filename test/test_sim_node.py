@@ -173,8 +173,9 @@ def test_the_true_fix_is_the_true_position(live):
 
 @pytest.mark.system
 def test_tf_holds_the_true_pose_beside_the_dead_reckoning(live):
-    """/tf: map -> base_link_truth (beside the controller's map -> odom -> base_link, REP-105), at the truth
-    rate, the pose of ground_truth/odom at the same stamp, quaternions normalised."""
+    """/tf: map -> base_link_truth (beside the controller's map -> odom -> base_link, REP-105), at tf_rate
+    (2 Hz: every fifth ground_truth/odom), the pose of ground_truth/odom at the same stamp, quaternions
+    normalised."""
     if not live["tf"]:
         pytest.skip("tf2_msgs does not import here (no ros-cli bundle beside the repository)")
     assert tf_tree(live["tf"] + live["tf_static"]) == {
@@ -183,7 +184,7 @@ def test_tf_holds_the_true_pose_beside_the_dead_reckoning(live):
         "altimeter_link": "base_link"}
     odoms = {stamp_seconds(m): m.pose.pose for m in live["msgs"]["ground_truth/odom"]}
     transforms = [tr for msg in live["tf"] for tr in msg.transforms if tr.child_frame_id == "base_link_truth"]
-    assert len(transforms) > 100
+    assert len(transforms) > 50 and np.allclose(np.diff([stamp_seconds(tr) for tr in transforms]), 0.5)
     for tr in transforms:
         pose, q = odoms[stamp_seconds(tr)], tr.transform.rotation
         assert (tr.transform.translation.x, tr.transform.translation.y, tr.transform.translation.z) == \
@@ -197,7 +198,7 @@ def test_tf_holds_the_true_pose_beside_the_dead_reckoning(live):
 def test_the_robot_description_and_its_joints_on_tf(live):
     """robot_description (transient-local: a subscriber after the fact gets it): a URDF whose joints are
     actuator_states' names with the vehicle's travel as limits (the default vehicle has no rudder: a fixed
-    joint); /tf_static the sensor frames (transient-local too); /tf the moving mass where actuator_states
+    joint); /tf_static the sensor frames and the fixed rudder (transient-local too); /tf the moving mass where actuator_states
     says it is, at its stamps."""
     import xml.etree.ElementTree as ET
     if not live["tf"]:
@@ -216,10 +217,11 @@ def test_the_robot_description_and_its_joints_on_tf(live):
     assert all(j.find("parent").get("link") in links and j.find("child").get("link") in links for j in joints.values())
     assert links - children == {"base_link"} and len(children) == len(joints)       # a tree rooted at base_link
     assert {tr.child_frame_id for m in live["tf_static"] for tr in m.transforms} == \
-        {"imu_link", "pressure_link", "gps_link", "altimeter_link"}
+        {"imu_link", "pressure_link", "gps_link", "altimeter_link", "rudder"}       # a fixed joint: static
+    assert not any(tr.child_frame_id == "rudder" for m in live["tf"] for tr in m.transforms)
     states = {stamp_seconds(m): m.position for m in live["msgs"]["actuator_states"]}
     carriage = [tr for m in live["tf"] for tr in m.transforms if tr.child_frame_id == "moving_mass_carriage"]
-    assert len(carriage) > 100
+    assert len(carriage) > 50
     for tr in carriage:
         assert tr.transform.translation.x == states[stamp_seconds(tr)][0]
 
@@ -362,6 +364,8 @@ def make_sim(**parameters) -> Simulator:
     ({"battery_voltage": 1e6}, "battery_voltage"),
     ({"battery_capacity": 0.0}, "battery_capacity"),
     ({"frame_convention": "xyz"}, "frame_convention"),
+    ({"tf_rate": 3.0}, "tf_rate"),
+    ({"tf_rate": 0.0}, "tf_rate"),
     ({"flow": "{type: whirlpool}"}, "flow.type"),
     ({"flow": "no_such_flow"}, "flow"),
     ({"initial_actuators": [0.0, 0.0, 5.0]}, "initial_actuators"),

@@ -35,7 +35,6 @@ from rcl_interfaces.msg import SetParametersResult
 from sensor_msgs.msg import FluidPressure, Imu, JointState, NavSatFix, Range
 from std_msgs.msg import Float64MultiArray, String
 from std_srvs.srv import Trigger
-from visualization_msgs.msg import MarkerArray
 
 from glider_sim.ros import convert as rc
 from glider_sim.frames import (body_vector_from_ros, check_convention, gradient_from_ros, quat_from_ros,
@@ -45,7 +44,7 @@ from glider_sim.params import GliderParams
 from glider_sim.ros.declare import declare
 from glider_sim.ros.parameters import WATER_DESCRIPTION, gps_origin, water_of
 from glider_sim.ros.tf import Broadcaster, dead_reckoning
-from glider_sim.ros.markers import own_markers
+from glider_sim.ros.markers import Markers, own_markers
 from glider_sim.ros.track import Track
 from glider_sim.ros.spin import PUBLISHED, RELIABLE, spin
 
@@ -111,8 +110,9 @@ class ControllerNode(GliderNode):
         self._status_pub = self.create_publisher(DiagnosticStatus, "mission/status", PUBLISHED)
         self._odom_pub = self.create_publisher(Odometry, "navigation/odom", PUBLISHED)
         self._tf = Broadcaster(self, values["frame_prefix"])
+        self._dead_reckoning = None          # its two transforms, filled again each report
         self._path = Track(self, "navigation/path")
-        self._markers = self.create_publisher(MarkerArray, "markers", PUBLISHED)
+        self._markers = Markers(self)
         self._estimate: np.ndarray | None = None               # the estimator's latest current (NED, m/s)
         self.create_timer(1.0 / self.core.config.control_rate, self._on_control)
         self.create_timer(1.0, self._on_report)
@@ -215,10 +215,12 @@ class ControllerNode(GliderNode):
                                           self.core.observer.q, self.convention)
             self._odom_pub.publish(odom)
             self._path.offer(odom)
-            self._markers.publish(own_markers(t, position, self.core.navigator.route, np.array(
-                [status["current_north"], status["current_east"]], dtype=float), self._estimate, self.convention))
-            self._tf.send(dead_reckoning(t, position, self.core.navigator.dead_reckoning.odom, self.core.observer.q,
-                                         self.convention, self._tf.frame))
+            own_markers(self._markers, t, position, self.core.navigator.route, np.array(
+                [status["current_north"], status["current_east"]], dtype=float), self._estimate, self.convention)
+            self._dead_reckoning = dead_reckoning(t, position, self.core.navigator.dead_reckoning.odom,
+                                                  self.core.observer.q, self.convention, self._tf.frame,
+                                                  self._dead_reckoning)
+            self._tf.send(self._dead_reckoning)
         status = self.core.status()
         level = "ERROR" if status["state"] == "ABORT" else "WARN" if status["saturated"] else "OK"
         self._diag_pub.publish(rc.diagnostics_msg(self._now(), "controller", level,

@@ -150,8 +150,8 @@ class LockStep:
                 subscribers.setdefault(sub.topic_name, set()).add(node)
         self.woken = {node: {node} | {s for p in node.publishers for s in subscribers.get(p.topic_name, ())}
                       for node in nodes if node not in self.passive}
-        # each node's reliable publishers: what a round waits on to be acknowledged (only a node that ran a
-        # callback can have published since the last round)
+        # each node's reliable publishers: what a round waits on to be acknowledged, those that have sent
+        # since (only a node that ran a callback can have published since the last round)
         self.reliable = {n: [p for p in n.publishers if p.qos_profile.reliability == ReliabilityPolicy.RELIABLE]
                          for n in nodes}
 
@@ -184,10 +184,11 @@ class LockStep:
         nodes, ns = self.nodes, round(t * 1e9)
         published = self.nodes
         for round_index in range(MAX_ROUNDS):
-            for pub in (p for n in published for p in self.reliable[n]):
+            for pub in (p for n in published for p in self.reliable[n] if p.sent):
                 if not pub.wait_for_all_acked(SETTLE_TIMEOUT):
                     raise RuntimeError(f"lock-step: {pub.topic_name} not acknowledged within "
                                        f"{SETTLE_TIMEOUT.nanoseconds * 1e-9:g} s")
+                pub.sent = False
             if self.kind == "events":
                 self._active = set()
                 self.executor.spin_until_future_complete(self.executor.create_task(_marker))

@@ -4,8 +4,9 @@ Each subscription callback runs as ``node.run_subscription(topic, callback, msg)
 callback as ``node.run_timer(order, callback)``; by default they just call it. A driver replaces them
 on the node, never on rclpy's objects: ``bringup``'s lock-step notes which nodes ran and runs the
 timers of a round in a fixed order, ``report_handled`` reports what a subscription has handled
-(``glider_sim.ros.spin``). It overrides ``create_subscription`` and ``create_timer`` only, with their
-documented signatures.
+(``glider_sim.ros.spin``). Its publishers are ``NotedPublisher``s, which note that they have sent (the
+lock-step waits for the acknowledgement of those only). It overrides ``create_subscription``,
+``create_timer`` and ``create_publisher`` only, with their documented signatures.
 """
 from __future__ import annotations
 
@@ -13,6 +14,7 @@ import itertools
 from typing import Callable
 
 from rclpy.node import Node
+from rclpy.publisher import Publisher
 
 
 def _call_subscription(topic: str, callback: Callable, msg) -> None:
@@ -21,6 +23,16 @@ def _call_subscription(topic: str, callback: Callable, msg) -> None:
 
 def _call_timer(order: int, callback: Callable) -> None:
     callback()
+
+
+class NotedPublisher(Publisher):
+    """A Publisher with ``sent``: True once it has published, until its user sets it False again."""
+
+    sent = False
+
+    def publish(self, msg) -> None:
+        super().publish(msg)
+        self.sent = True
 
 
 class GliderNode(Node):
@@ -46,3 +58,7 @@ class GliderNode(Node):
         order = next(self._timer_orders)
         return super().create_timer(timer_period_sec, lambda: self.run_timer(order, callback), callback_group,
                                     clock, autostart=autostart)
+
+    def create_publisher(self, msg_type, topic: str, qos_profile, **kwargs):
+        """``Node.create_publisher``, of a NotedPublisher unless ``publisher_class`` says otherwise."""
+        return super().create_publisher(msg_type, topic, qos_profile, **{"publisher_class": NotedPublisher, **kwargs})

@@ -51,6 +51,8 @@ NODE_PARAMETERS = {
     "gps_origin_lon": (0.0, "deg, longitude of the NED origin"),
     "actuator_rate": (10.0, "Hz of actuator_states"),
     "truth_rate": (10.0, "Hz of ground_truth/*"),
+    "tf_rate": (2.0, "Hz at most of /tf (the true pose and the moving joints, with ground_truth/odom's stamps), as "
+                     "robot_state_publisher's publish_frequency; must divide physics_rate"),
     "battery_rate": (1.0, "Hz of battery"),
     "battery_voltage": (15.0, "V, nominal (constant) pack voltage"),
     "battery_capacity": (50.0, "Ah, pack capacity"),
@@ -63,8 +65,9 @@ DESCRIPTIONS = {
     "wait_for": "nodes (names in this namespace, or full names) that report on 'handled'; at real_time_factor 0 each "
                 "step waits until they have handled all sent so far (docs/ros.md, free-running)"}
 # read-only: the scenario and the followers at start; the topic rates are counted in physics steps;
-# publish_clock decides at start whose clock it runs on
-READ_ONLY = ("scenario", "physics_rate", "publish_clock", "wait_for")
+# publish_clock decides at start whose clock it runs on; the frames of the robot description and /tf_static
+# are sent once, at start
+READ_ONLY = ("scenario", "physics_rate", "publish_clock", "wait_for", "frame_convention")
 PHYSICS_RATE_RANGE = (0.01, 1e4)          # Hz
 REAL_TIME_FACTOR_RANGE = (1e-3, 1e4)      # or 0: as fast as possible
 BATTERY_VOLTAGE_RANGE = (0.1, 1000.0)     # V
@@ -90,6 +93,7 @@ class SimConfig:
     publish_clock: bool
     convention: FrameConvention
     every: Mapping[str, int]   # topic (TOPIC_RATES keys and "diagnostics") -> physics steps between messages
+    tf_period: float           # s at least between two /tf messages (with ground_truth/odom)
     gps_origin: tuple[float, float]   # deg
     battery: tuple[float, float]      # (voltage V, capacity Ah)
     floor: Bathymetry = NO_FLOOR      # the scenario's sea floor
@@ -141,6 +145,7 @@ def sim_config(values: Mapping[str, object], scn: Scenario | None) -> SimConfig:
     every = {topic: _steps_per_message(rate_name, rates[rate_name], physics_rate)
              for topic, rate_name in TOPIC_RATES.items()}
     every["diagnostics"] = max(1, round(physics_rate))
+    tf_period = _steps_per_message("tf_rate", values["tf_rate"], physics_rate) / physics_rate
     lat, lon = gps_origin(values["gps_origin_lat"], values["gps_origin_lon"])
     battery = tuple(as_float(n, values[n]) for n in ("battery_voltage", "battery_capacity"))
     for name, value, limits, unit in zip(("battery_voltage", "battery_capacity"), battery,
@@ -151,7 +156,7 @@ def sim_config(values: Mapping[str, object], scn: Scenario | None) -> SimConfig:
     return SimConfig(params=params, flow=flow, water=water, x0=_initial_state(values, params, flow),
                      dt=1.0 / physics_rate, seed=seed, zero_noise=bool(values["zero_noise"]),
                      real_time_factor=rtf, publish_clock=bool(values["publish_clock"]),
-                     convention=check_convention(values["frame_convention"]), every=every,
+                     convention=check_convention(values["frame_convention"]), every=every, tf_period=tf_period,
                      gps_origin=(lat, lon), battery=battery, floor=NO_FLOOR if scn is None else scn.floor)
 
 

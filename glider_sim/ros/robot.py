@@ -1,7 +1,8 @@
 """The glider as a robot (docs/ros.md, "Robot description"): a URDF generated from the vehicle file, its
-fixed sensor frames on /tf_static, its joints (the moving mass, the rudder) on /tf, as robot_state_publisher
-would give them, and the simulator's outputs derived from what it publishes (``VehicleOutputs``: TF, the
-true track, the markers).
+fixed sensor frames (and a vehicle without a rudder: the rudder's fixed joint) on /tf_static, its moving
+joints (the moving mass; the rudder, where it has one) on /tf, as robot_state_publisher would give them,
+and the simulator's outputs derived from what it publishes (``VehicleOutputs``: TF, the true track, the
+markers).
 
 Geometry (m, the body frame's axes, origin at the centre of buoyancy): the hull a cylinder of the vehicle's
 ``hull_diameter`` D and HULL_LENGTH_D diameters long; wings of WING_SPAN at the CB; the rudder at the tail;
@@ -15,19 +16,18 @@ import math
 
 import numpy as np
 from std_msgs.msg import String
-from visualization_msgs.msg import MarkerArray
 
 from glider_sim.bathymetry import NO_FLOOR
 
 from glider_sim.frames import FrameConvention, body_vector_to_ros, frame_ids, world_vector_from_ros
 from glider_sim.params import GliderParams
 from glider_sim.ros import markers
-from glider_sim.ros.spin import PUBLISHED
 from glider_sim.ros.tf import LATCHED, Broadcaster, transform, truth
 from glider_sim.ros.track import Track
 
 HULL_LENGTH_D = 7.0      # hull diameters of hull length (a Slocum: 1.5 m by 0.22 m)
 WING_SPAN = 1.0          # m
+STAMP_TOLERANCE = 1e-6   # s: stamps are whole nanoseconds of a sum of steps
 
 
 def sensor_frames(params: GliderParams) -> dict[str, np.ndarray]:
@@ -84,75 +84,106 @@ def urdf(params: GliderParams, convention: FrameConvention = "enu", prefix: str 
     return "\n".join(parts + ["</robot>", ""])
 
 
-def _about(axis: np.ndarray, angle: float) -> tuple:
-    """(x, y, z, w) of a rotation by ``angle`` (rad) about the unit ``axis``."""
-    return (*(math.sin(angle / 2) * axis), math.cos(angle / 2))
+def _rotate(q, axis: tuple, angle: float) -> None:
+    """Set quaternion message ``q`` to a rotation by ``angle`` (rad) about the unit ``axis``."""
+    s = math.sin(angle / 2)
+    q.x, q.y, q.z, q.w = s * axis[0], s * axis[1], s * axis[2], math.cos(angle / 2)
 
 
-def joint_transforms(stamp, positions, params: GliderParams, convention: FrameConvention, frame,
-                     msgs: list | None = None) -> list:
-    """The joints' transforms, stamped ``stamp``, of actuator_states positions [r_px m, mu rad, ballast kg,
-    rudder rad] (``frame`` names a vehicle's frame); ``msgs`` three to fill again."""
-    body = frame(frame_ids(convention)[1])
-    r_px, mu, _, delta = positions
-    x, z = (body_vector_to_ros(np.eye(3)[i], convention) for i in (0, 2))
-    tail = -HULL_LENGTH_D * params.vehicle.hull_diameter / 2 * x
-    msgs = msgs or [None, None, None]
-    out = [transform(None, body, frame("moving_mass_carriage"), r_px * x, (0.0, 0.0, 0.0, 1.0), msgs[0]),
-           transform(None, frame("moving_mass_carriage"), frame("moving_mass"), (0.0, 0.0, 0.0), _about(x, mu),
-                     msgs[1]),
-           transform(None, body, frame("rudder"), tail, _about(z, delta), msgs[2])]
-    for tr in out:
-        tr.header.stamp = stamp
-    return out
+class JointTransforms:
+    """The moving joints' transforms (URDF ``moving_mass_position``, ``moving_mass_roll`` and, on a vehicle
+    with a rudder, ``rudder_angle``) of actuator_states positions [r_px m, mu rad, ballast kg, rudder rad]:
+    built once, filled again for each state (building them per step cost as much as publishing them).
+    Without a rudder its joint is fixed: ``static`` on /tf_static, as robot_state_publisher sends fixed joints."""
+
+    def __init__(self, params: GliderParams, convention: FrameConvention, frame):
+        """``frame`` names a vehicle's frame (``Broadcaster.frame``)."""
+        body = frame(frame_ids(convention)[1])
+        self._x, self._z = (tuple(float(c) for c in body_vector_to_ros(np.eye(3)[i], convention)) for i in (0, 2))
+        tail = -HULL_LENGTH_D * params.vehicle.hull_diameter / 2 * np.array(self._x)
+        none = (0.0, 0.0, 0.0, 1.0)
+        self.msgs = [transform(0.0, body, frame("moving_mass_carriage"), (0.0, 0.0, 0.0), none),
+                     transform(0.0, frame("moving_mass_carriage"), frame("moving_mass"), (0.0, 0.0, 0.0), none)]
+        rudder = transform(0.0, body, frame("rudder"), tail, none)
+        self.static = [] if params.actuators.rudder_max > 0 else [rudder]
+        self.msgs += [] if self.static else [rudder]
+        self._carriage = self.msgs[0].transform.translation
+        self._mass = self.msgs[1].transform.rotation
+        self._rudder = None if self.static else rudder.transform.rotation
+
+    def fill(self, stamp, positions) -> list:
+        """The moving joints' transforms at ``stamp`` (builtin_interfaces/Time) for ``positions``."""
+        r_px, mu, _, delta = positions
+        c, x = self._carriage, self._x
+        c.x, c.y, c.z = r_px * x[0], r_px * x[1], r_px * x[2]
+        _rotate(self._mass, x, mu)
+        if self._rudder is not None:
+            _rotate(self._rudder, self._z, delta)
+        for tr in self.msgs:
+            tr.header.stamp = stamp
+        return self.msgs
 
 
 class VehicleOutputs:
     """What the simulator publishes besides its sensor topics: robot_description and the fixed frames on
-    /tf_static (once, transient-local), then from each message it sends the true pose (/tf and
-    ground_truth/path), the joints (/tf, with the next true pose: one TF message a step) and the markers (the
-    true current, the floor under the track)."""
+    /tf_static (once, transient-local), then from the messages it sends: the true pose (ground_truth/path;
+    /tf at most every ``tf_period`` s, with the moving joints of the last actuator_states: one TF message)
+    and the markers (the true current, the floor under the track)."""
 
-    def __init__(self, node, params: GliderParams, convention: FrameConvention, prefix: str = "", floor=NO_FLOOR):
-        self._tf, self._params, self._convention = Broadcaster(node, prefix), params, convention
+    def __init__(self, node, params: GliderParams, convention: FrameConvention, prefix: str = "", floor=NO_FLOOR,
+                 tf_period: float = 0.0):
+        """``tf_period``: s at least between two /tf messages (the node's ``tf_rate``; 0: with every true pose)."""
+        self._tf, self._convention = Broadcaster(node, prefix), convention
+        self.tf_period, self._tf_at = tf_period, -math.inf
         self._path = Track(node, "ground_truth/path")
-        self._markers = node.create_publisher(MarkerArray, "markers", PUBLISHED)
+        self._markers = markers.Markers(node)
         self._floor, self._at, self._marked = floor, None, -math.inf
-        self._joints: list = []              # the joints' transforms, sent with the next true pose
-        self._sent: list = []                # the last transforms sent: filled again for the next
+        self._under = None                   # the floor line under the track, and the poses it was drawn under
+        self._drawn_under = 0
+        self._joints = JointTransforms(params, convention, self._tf.frame)
+        self._pending: list = []             # the joints' transforms, sent with the next true pose
+        self._truth = None                   # the true pose's transform, filled again for the next
         self._description = node.create_publisher(String, "robot_description", LATCHED)
         self._description.publish(String(data=urdf(params, convention, prefix)))
         body = self._tf.frame(frame_ids(convention)[1])
         self._tf.send_static([transform(0.0, body, self._tf.frame(name), body_vector_to_ros(r, convention),
-                                        (0.0, 0.0, 0.0, 1.0)) for name, r in sensor_frames(params).items()])
+                                        (0.0, 0.0, 0.0, 1.0)) for name, r in sensor_frames(params).items()]
+                             + self._joints.static)
 
     def _mark(self, current) -> None:
         """The markers (glider_sim.ros.markers) every EVERY s: the true current at the vehicle, the floor under
-        the true track."""
+        the true track (drawn again when the track has a new pose)."""
         t = current.header.stamp.sec + 1e-9 * current.header.stamp.nanosec
         if self._at is None or t - self._marked < markers.EVERY:
             return
         self._marked = t
         v = current.twist.linear
-        out = [markers.current_arrow(t, "current_truth", self._at, world_vector_from_ros(np.array([v.x, v.y, v.z]),
+        out = [markers.current_arrow(self._markers, t, "current_truth", world_vector_from_ros(np.array(self._at),
+                                     self._convention), world_vector_from_ros(np.array([v.x, v.y, v.z]),
                                      self._convention), self._convention)]
-        if self._floor is not NO_FLOOR and self._path.poses:
-            under = np.array([world_vector_from_ros(np.array([q.pose.position.x, q.pose.position.y, 0.0]),
-                                                    self._convention)[:2] for q in self._path.poses])
-            out.append(markers.floor_line(t, under, self._floor, self._convention))
-        self._markers.publish(MarkerArray(markers=out))
+        poses = self._path.poses
+        if self._floor is not NO_FLOOR and poses:
+            if len(poses) != self._drawn_under:
+                under = np.array([world_vector_from_ros(np.array([q.pose.position.x, q.pose.position.y, 0.0]),
+                                                        self._convention)[:2] for q in poses])
+                self._under, self._drawn_under = markers.floor_line(self._markers, t, under, self._floor,
+                                                                    self._convention), len(poses)
+            self._under.header.stamp = current.header.stamp
+            out.append(self._under)
+        self._markers.publish(out)
 
     def published(self, topic: str, msg) -> None:
         """A simulator's message just sent (``topic`` relative)."""
         if topic == "ground_truth/odom":              # after actuator_states in a step (SIM_TOPICS): one message
-            self._sent = [truth(msg, self._tf.frame, self._sent[0] if self._sent else None), *self._joints]
-            self._tf.send(self._sent)
-            self._joints = []
+            t = msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec
+            if t - self._tf_at >= self.tf_period - STAMP_TOLERANCE:
+                self._tf_at, self._truth = t, truth(msg, self._tf.frame, self._truth)
+                self._tf.send([self._truth, *self._pending])
+                self._pending = []
             self._path.offer(msg)
             p = msg.pose.pose.position
-            self._at = world_vector_from_ros(np.array([p.x, p.y, p.z]), self._convention)
+            self._at = (p.x, p.y, p.z)                # the true position (m, published convention)
         elif topic == "ground_truth/current":
             self._mark(msg)
         elif topic == "actuator_states":
-            self._joints = joint_transforms(msg.header.stamp, msg.position, self._params, self._convention,
-                                            self._tf.frame, self._sent[1:] if len(self._sent) == 4 else None)
+            self._pending = self._joints.fill(msg.header.stamp, msg.position)

@@ -52,27 +52,34 @@ def transform(t: float | None, parent: str, child: str, translation, rotation_xy
 
 
 def truth(odom: Odometry, frame, msg: TransformStamped | None = None) -> TransformStamped:
-    """map -> base_link_truth: the pose of a ground_truth/odom message (its frames and stamp), ``frame``
-    naming a vehicle's frame (``Broadcaster.frame``); ``msg`` one to fill again."""
-    p, o = odom.pose.pose.position, odom.pose.pose.orientation
-    msg = transform(None, odom.header.frame_id, frame(odom.child_frame_id + "_truth"), (p.x, p.y, p.z),
-                    (o.x, o.y, o.z, o.w), msg)
+    """map -> base_link_truth: the pose of a ground_truth/odom message (its stamp; its frames, taken when
+    ``msg`` is None: a node's frames are fixed at start; its quaternion is normalised), ``frame`` naming a
+    vehicle's frame (``Broadcaster.frame``); ``msg`` the one of the last call, to fill again."""
+    if msg is None:
+        msg = TransformStamped()
+        msg.header.frame_id, msg.child_frame_id = odom.header.frame_id, frame(odom.child_frame_id + "_truth")
     msg.header.stamp = odom.header.stamp
+    p, o = odom.pose.pose.position, odom.pose.pose.orientation
+    t, r = msg.transform.translation, msg.transform.rotation
+    t.x, t.y, t.z = p.x, p.y, p.z
+    r.x, r.y, r.z, r.w = o.x, o.y, o.z, o.w
     return msg
 
 
 def dead_reckoning(t: float, position: np.ndarray, odom: np.ndarray, q: np.ndarray, convention: FrameConvention,
-                   frame) -> list[TransformStamped]:
+                   frame, msgs: list[TransformStamped] | None = None) -> list[TransformStamped]:
     """map -> odom (the fixes' correction: ``position`` minus ``odom``, horizontal) and odom -> base_link (the
     continuous dead reckoning ``odom`` (north, east m) at the measured depth ``position[2]``, attitude ``q``:
-    NED <- FRD) in the published convention; ``frame`` names a vehicle's frame (``Broadcaster.frame``)."""
+    NED <- FRD) in the published convention; ``frame`` names a vehicle's frame (``Broadcaster.frame``);
+    ``msgs`` the two of the last call, to fill again."""
     world, body = frame_ids(convention)
     odom_frame = frame("odom" if world == "map" else "odom_ned")
-    correction = world_vector_to_ros(np.r_[np.asarray(position[:2], float) - odom, 0.0], convention)
+    correction = world_vector_to_ros(np.array([position[0] - odom[0], position[1] - odom[1], 0.0]), convention)
     w, x, y, z = quat_to_ros(q, convention)                 # scalar first
-    return [transform(t, world, odom_frame, correction, (0.0, 0.0, 0.0, 1.0)),
-            transform(t, odom_frame, frame(body), world_vector_to_ros(np.r_[odom, position[2]], convention),
-                      (x, y, z, w))]
+    at = world_vector_to_ros(np.array([odom[0], odom[1], position[2]]), convention)
+    msgs = msgs or [None, None]
+    return [transform(t, world, odom_frame, correction, (0.0, 0.0, 0.0, 1.0), msgs[0]),
+            transform(t, odom_frame, frame(body), at, (x, y, z, w), msgs[1])]
 
 
 class Broadcaster:
