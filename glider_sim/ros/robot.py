@@ -13,6 +13,7 @@ along the hull axis, then a revolute ``moving_mass_roll`` about it; sensor frame
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 
 import numpy as np
 from std_msgs.msg import String
@@ -22,6 +23,7 @@ from glider_sim.bathymetry import NO_FLOOR
 from glider_sim.frames import FrameConvention, body_vector_to_ros, frame_ids, world_vector_from_ros
 from glider_sim.params import GliderParams
 from glider_sim.ros import markers
+from glider_sim.ros.convert import seconds
 from glider_sim.ros.tf import LATCHED, Broadcaster, transform, truth
 from glider_sim.ros.track import Track
 
@@ -126,22 +128,21 @@ class JointTransforms:
 
 class VehicleOutputs:
     """What the simulator publishes besides its sensor topics: robot_description and the fixed frames on
-    /tf_static (once, transient-local), then from the messages it sends: the true pose (ground_truth/path;
-    /tf at most every ``tf_period`` s, with the moving joints of the last actuator_states: one TF message)
-    and the markers (the true current, the floor under the track)."""
+    /tf_static (once, transient-local), then from the messages of each step (``sent``): the true pose
+    (ground_truth/path; /tf at most every ``tf_period`` s, with the moving joints of the last actuator_states:
+    one TF message) and the markers (the true current, the floor under the track)."""
 
     def __init__(self, node, params: GliderParams, convention: FrameConvention, prefix: str = "", floor=NO_FLOOR,
                  tf_period: float = 0.0):
         """``tf_period``: s at least between two /tf messages (the node's ``tf_rate``; 0: with every true pose)."""
         self._tf, self._convention = Broadcaster(node, prefix), convention
-        self.tf_period, self._tf_at = tf_period, -math.inf
+        self.tf_period, self._tf_at, self._joints_at = tf_period, -math.inf, -math.inf
         self._path = Track(node, "ground_truth/path")
         self._markers = markers.Markers(node)
-        self._floor, self._at, self._marked = floor, None, -math.inf
+        self._floor, self._marked = floor, -math.inf
         self._under = None                   # the floor line under the track, and the poses it was drawn under
         self._drawn_under = 0
         self._joints = JointTransforms(params, convention, self._tf.frame)
-        self._pending: list = []             # the joints' transforms, sent with the next true pose
         self._truth = None                   # the true pose's transform, filled again for the next
         self._description = node.create_publisher(String, "robot_description", LATCHED)
         self._description.publish(String(data=urdf(params, convention, prefix)))
@@ -150,15 +151,30 @@ class VehicleOutputs:
                                         (0.0, 0.0, 0.0, 1.0)) for name, r in sensor_frames(params).items()]
                              + self._joints.static)
 
-    def _mark(self, current) -> None:
-        """The markers (glider_sim.ros.markers) every EVERY s: the true current at the vehicle, the floor under
-        the true track (drawn again when the track has a new pose)."""
-        t = current.header.stamp.sec + 1e-9 * current.header.stamp.nanosec
-        if self._at is None or t - self._marked < markers.EVERY:
+    def sent(self, last: Mapping[str, object], due: Mapping[str, bool]) -> None:
+        """After a step: ``last`` each simulator topic's last message (relative names), ``due`` which went out
+        in this step (glider_sim.stepper)."""
+        if not due["ground_truth"]:
             return
-        self._marked = t
+        odom = last["ground_truth/odom"]
+        t = seconds(odom.header.stamp)
+        self._path.offer(odom)
+        if t - self._tf_at >= self.tf_period - STAMP_TOLERANCE:
+            self._tf_at, self._truth = t, truth(odom, self._tf.frame, self._truth)
+            joints = last.get("actuator_states")
+            fresh = joints is not None and seconds(joints.header.stamp) > self._joints_at   # tf2 refuses a repeat
+            if fresh:
+                self._joints_at = seconds(joints.header.stamp)
+            self._tf.send([self._truth, *(self._joints.fill(joints.header.stamp, joints.position) if fresh else ())])
+        if t - self._marked >= markers.EVERY - STAMP_TOLERANCE:
+            self._marked = t
+            self._mark(t, odom.pose.pose.position, last["ground_truth/current"])
+
+    def _mark(self, t: float, at, current) -> None:
+        """The markers (glider_sim.ros.markers): the true current at the vehicle (``at``: its position,
+        published convention), the floor under the true track (drawn again when the track has a new pose)."""
         v = current.twist.linear
-        out = [markers.current_arrow(self._markers, t, "current_truth", world_vector_from_ros(np.array(self._at),
+        out = [markers.current_arrow(self._markers, t, "current_truth", world_vector_from_ros(np.array([at.x, at.y, at.z]),
                                      self._convention), world_vector_from_ros(np.array([v.x, v.y, v.z]),
                                      self._convention), self._convention)]
         poses = self._path.poses
@@ -171,19 +187,3 @@ class VehicleOutputs:
             self._under.header.stamp = current.header.stamp
             out.append(self._under)
         self._markers.publish(out)
-
-    def published(self, topic: str, msg) -> None:
-        """A simulator's message just sent (``topic`` relative)."""
-        if topic == "ground_truth/odom":              # after actuator_states in a step (SIM_TOPICS): one message
-            t = msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec
-            if t - self._tf_at >= self.tf_period - STAMP_TOLERANCE:
-                self._tf_at, self._truth = t, truth(msg, self._tf.frame, self._truth)
-                self._tf.send([self._truth, *self._pending])
-                self._pending = []
-            self._path.offer(msg)
-            p = msg.pose.pose.position
-            self._at = (p.x, p.y, p.z)                # the true position (m, published convention)
-        elif topic == "ground_truth/current":
-            self._mark(msg)
-        elif topic == "actuator_states":
-            self._pending = self._joints.fill(msg.header.stamp, msg.position)

@@ -158,8 +158,8 @@ class Simulator(GliderNode):
         for topic, build, args in rc.sample_messages(sample, self.sim, self.config):
             msg = self._last[topic] = build(*args, msg=self._last.get(topic))
             self._pub[topic].publish(msg)
-            self._outputs.published(topic, msg)
             self.followers.sent(self._pub[topic].topic_name, msg)     # for a free-running step's wait
+        self._outputs.sent(self._last, sample.due)
         if sample.due["diagnostics"]:
             self._publish_diagnostics()
 

@@ -10,6 +10,7 @@ import math
 from geometry_msgs.msg import PoseStamped
 from nav_msgs.msg import Odometry, Path
 
+from glider_sim.ros.convert import seconds
 from glider_sim.ros.spin import PUBLISHED
 
 EVERY = 10.0             # s of sim time between two poses of a track, at first
@@ -30,7 +31,7 @@ class Track:
         return self._msg.poses
 
     def offer(self, odom: Odometry) -> None:
-        t = odom.header.stamp.sec + 1e-9 * odom.header.stamp.nanosec
+        t = seconds(odom.header.stamp)
         if t - self._last < self.every:
             return
         self._last = t
