@@ -66,8 +66,7 @@ class Simulator(GliderNode):
         self.create_service(SetBool, "~/pause", self._on_pause)
         self.add_on_set_parameters_callback(self._check_parameters)
         self._start(t_origin=0.0)
-        self._outputs = VehicleOutputs(self, self.sim.params, self.config.convention, frame_prefix, self.sim.plant.floor,
-                                       self.config.tf_period)
+        self._outputs = VehicleOutputs(self, self.sim.params, self.config.convention, frame_prefix, self.sim.plant.floor, self.config.tf_period)
         # stand-alone with publish_clock false: a follower of the graph's /clock (its node clock on sim time)
         self.paced, self.follows_clock = paced, paced and own_clock and not self.config.publish_clock
         if self.follows_clock:
@@ -87,8 +86,7 @@ class Simulator(GliderNode):
         except (ConfigError, NumericalError) as e:
             return SetParametersResult(successful=False, reason=str(e))
         pace_changed = config.real_time_factor != self.config.real_time_factor
-        self.config, self.stepper.every = config, dict(config.every)
-        self._outputs.tf_period = config.tf_period
+        self.config, self.stepper.every, self._outputs.tf_period = config, dict(config.every), config.tf_period
         if pace_changed:
             self._repace()
         return SetParametersResult(successful=True)
