@@ -103,10 +103,10 @@ class JointTransforms:
         body = frame(frame_ids(convention)[1])
         self._x, self._z = (tuple(float(c) for c in body_vector_to_ros(np.eye(3)[i], convention)) for i in (0, 2))
         tail = -HULL_LENGTH_D * params.vehicle.hull_diameter / 2 * np.array(self._x)
-        none = (0.0, 0.0, 0.0, 1.0)
-        self.msgs = [transform(0.0, body, frame("moving_mass_carriage"), (0.0, 0.0, 0.0), none),
-                     transform(0.0, frame("moving_mass_carriage"), frame("moving_mass"), (0.0, 0.0, 0.0), none)]
-        rudder = transform(0.0, body, frame("rudder"), tail, none)
+        identity = (0.0, 0.0, 0.0, 1.0)
+        self.msgs = [transform(0.0, body, frame("moving_mass_carriage"), (0.0, 0.0, 0.0), identity),
+                     transform(0.0, frame("moving_mass_carriage"), frame("moving_mass"), (0.0, 0.0, 0.0), identity)]
+        rudder = transform(0.0, body, frame("rudder"), tail, identity)
         self.static = [] if params.actuators.rudder_max > 0 else [rudder]
         self.msgs += [] if self.static else [rudder]
         self._carriage = self.msgs[0].transform.translation
