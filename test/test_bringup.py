@@ -134,5 +134,5 @@ def test_the_graphs_tf_tree_has_one_parent_per_frame_and_no_loop(runs):
           for _, data in raw[topic]]
     assert tf_tree(tf) == {"odom": "map", "base_link": "odom", "base_link_truth": "map",
                            "moving_mass_carriage": "base_link", "moving_mass": "moving_mass_carriage",
-                           "rudder": "base_link", "imu_link": "base_link", "pressure_link": "base_link",
+                           "rudder": "base_link", "wings": "base_link", "imu_link": "base_link", "pressure_link": "base_link",
                            "gps_link": "base_link", "altimeter_link": "base_link"}

@@ -202,8 +202,8 @@ def test_each_vehicles_tf_frames_carry_its_namespace(fleet_run):
     for ns in VEHICLES:
         p = ns.strip("/") + "/"
         assert {tree[p + "odom"], tree[p + "base_link"], tree[p + "base_link_truth"]} == {"map", p + "odom"}
-        assert tree[p + "imu_link"] == tree[p + "rudder"] == p + "base_link"
-    assert len(tree) == 10 * len(VEHICLES)
+        assert tree[p + "imu_link"] == tree[p + "rudder"] == tree[p + "wings"] == p + "base_link"
+    assert len(tree) == 11 * len(VEHICLES)
 
 
 @pytest.mark.system

@@ -1,6 +1,6 @@
 """The robot description and the joints' TF (glider_sim.ros.robot) agree: the transforms the simulator sends
 for the moving mass and the rudder are those robot_state_publisher would compute from the URDF's joints at
-actuator_states' positions; a vehicle without a rudder has it as a fixed joint on /tf_static only."""
+actuator_states' positions; the fixed joints (a vehicle without a rudder: its rudder too) go on /tf_static."""
 import math
 import xml.etree.ElementTree as ET
 
@@ -9,7 +9,7 @@ import pytest
 from builtin_interfaces.msg import Time
 
 from glider_sim.params import GliderParams
-from glider_sim.ros.robot import JointTransforms, urdf
+from glider_sim.ros.robot import JointTransforms, fixed_joints, urdf
 
 pytestmark = pytest.mark.unit
 
@@ -47,7 +47,6 @@ def test_joint_transforms_are_the_urdf_joints_at_the_actuator_positions(conventi
     params = GliderParams().replace({"rudder_max": 0.5})
     joints = joints_of(urdf(params, convention, prefix="g1/"))
     tf = JointTransforms(params, convention, lambda name: "g1/" + name)
-    assert tf.static == []
     r_px, mu, delta = 0.012, -0.4, 0.3
     carriage, mass, rudder = tf.fill(Time(sec=7, nanosec=5), [r_px, mu, 1.2, delta])
     for tr, name in ((carriage, "moving_mass_position"), (mass, "moving_mass_roll"), (rudder, "rudder_angle")):
@@ -63,13 +62,19 @@ def test_joint_transforms_are_the_urdf_joints_at_the_actuator_positions(conventi
     assert joints["moving_mass_position"][1] == "g1/" + body
 
 
-def test_a_vehicle_without_a_rudder_has_its_fixed_joint_on_tf_static_only():
-    params = GliderParams()
-    assert params.actuators.rudder_max == 0.0
+@pytest.mark.parametrize("rudder_max", [0.0, 0.5])
+def test_every_joint_is_fixed_on_tf_static_or_moving_on_tf(rudder_max):
+    """The URDF's fixed joints (the static TF: sensors, wings and a vehicle's rudder if it has none) and the
+    moving ones (JointTransforms) together are every joint but none twice; a rudder is moving only where
+    the vehicle has one."""
+    params = GliderParams().replace({"rudder_max": rudder_max})
     joints = joints_of(urdf(params))
-    tf = JointTransforms(params, "enu", lambda name: name)
-    assert joints["rudder_angle"][0] == "fixed"
-    (static,) = tf.static
-    t = static.transform.translation
-    assert static.child_frame_id == "rudder" and np.allclose([t.x, t.y, t.z], joints["rudder_angle"][4])
-    assert [tr.child_frame_id for tr in tf.fill(Time(), [0.0, 0.0, 0.0, 0.2])] == ["moving_mass_carriage", "moving_mass"]
+    static = {child: (parent, xyz) for parent, child, xyz in fixed_joints(urdf(params))}
+    moving = {tr.child_frame_id: tr.header.frame_id for tr in
+              JointTransforms(params, "enu", lambda name: name).fill(Time(), [0.0, 0.0, 0.0, 0.2])}
+    assert static.keys().isdisjoint(moving) and static.keys() | moving.keys() == {j[2] for j in joints.values()}
+    assert ("rudder" in moving) == (rudder_max > 0)
+    for kind, parent, child, _, origin in joints.values():
+        assert (kind == "fixed") == (child in static)
+        if kind == "fixed":
+            assert static[child][0] == parent and np.allclose(static[child][1], origin)

@@ -180,8 +180,8 @@ def test_tf_holds_the_true_pose_beside_the_dead_reckoning(live):
         pytest.skip("tf2_msgs does not import here (no ros-cli bundle beside the repository)")
     assert tf_tree(live["tf"] + live["tf_static"]) == {
         "base_link_truth": "map", "moving_mass_carriage": "base_link", "moving_mass": "moving_mass_carriage",
-        "rudder": "base_link", "imu_link": "base_link", "pressure_link": "base_link", "gps_link": "base_link",
-        "altimeter_link": "base_link"}
+        "rudder": "base_link", "wings": "base_link", "imu_link": "base_link", "pressure_link": "base_link",
+        "gps_link": "base_link", "altimeter_link": "base_link"}
     odoms = {stamp_seconds(m): m.pose.pose for m in live["msgs"]["ground_truth/odom"]}
     transforms = [tr for msg in live["tf"] for tr in msg.transforms if tr.child_frame_id == "base_link_truth"]
     assert len(transforms) > 50 and np.allclose(np.diff([stamp_seconds(tr) for tr in transforms]), 0.5)
@@ -198,7 +198,8 @@ def test_tf_holds_the_true_pose_beside_the_dead_reckoning(live):
 def test_the_robot_description_and_its_joints_on_tf(live):
     """robot_description (transient-local: a subscriber after the fact gets it): a URDF whose joints are
     actuator_states' names with the vehicle's travel as limits (the default vehicle has no rudder: a fixed
-    joint); /tf_static the sensor frames and the fixed rudder (transient-local too); /tf the moving mass where actuator_states
+    joint); /tf_static every fixed joint (transient-local too), so that TF holds every link of the URDF
+    under its URDF parent; /tf the moving mass where actuator_states
     says it is, at its stamps."""
     import xml.etree.ElementTree as ET
     if not live["tf"]:
@@ -216,9 +217,12 @@ def test_the_robot_description_and_its_joints_on_tf(live):
     children = {j.find("child").get("link") for j in joints.values()}
     assert all(j.find("parent").get("link") in links and j.find("child").get("link") in links for j in joints.values())
     assert links - children == {"base_link"} and len(children) == len(joints)       # a tree rooted at base_link
-    assert {tr.child_frame_id for m in live["tf_static"] for tr in m.transforms} == \
-        {"imu_link", "pressure_link", "gps_link", "altimeter_link", "rudder"}       # a fixed joint: static
-    assert not any(tr.child_frame_id == "rudder" for m in live["tf"] for tr in m.transforms)
+    fixed = {j.find("child").get("link") for j in joints.values() if j.get("type") == "fixed"}
+    assert {tr.child_frame_id for m in live["tf_static"] for tr in m.transforms} == fixed == \
+        {"imu_link", "pressure_link", "gps_link", "altimeter_link", "wings", "rudder"}   # fixed joints: static
+    assert not any(tr.child_frame_id in fixed for m in live["tf"] for tr in m.transforms)
+    tree = tf_tree(live["tf"] + live["tf_static"])            # every link drawn where the URDF hangs it
+    assert all(tree[j.find("child").get("link")] == j.find("parent").get("link") for j in joints.values())
     states = {stamp_seconds(m): m.position for m in live["msgs"]["actuator_states"]}
     carriage = [tr for m in live["tf"] for tr in m.transforms if tr.child_frame_id == "moving_mass_carriage"]
     assert len(carriage) > 50

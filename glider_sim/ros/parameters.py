@@ -51,8 +51,8 @@ NODE_PARAMETERS = {
     "gps_origin_lon": (0.0, "deg, longitude of the NED origin"),
     "actuator_rate": (10.0, "Hz of actuator_states"),
     "truth_rate": (10.0, "Hz of ground_truth/*"),
-    "tf_rate": (2.0, "Hz at most of /tf (the true pose and the moving joints, with ground_truth/odom's stamps), as "
-                     "robot_state_publisher's publish_frequency; must divide physics_rate"),
+    "tf_rate": (2.0, "Hz at most of /tf (the true pose at ground_truth/odom's stamps, the moving joints at the last "
+                     "actuator_states'), as robot_state_publisher's publish_frequency; must divide physics_rate"),
     "battery_rate": (1.0, "Hz of battery"),
     "battery_voltage": (15.0, "V, nominal (constant) pack voltage"),
     "battery_capacity": (50.0, "Ah, pack capacity"),

@@ -1,5 +1,5 @@
 """The glider as a robot (docs/ros.md, "Robot description"): a URDF generated from the vehicle file, its
-fixed sensor frames (and a vehicle without a rudder: the rudder's fixed joint) on /tf_static, its moving
+fixed joints (the sensor frames, the wings; the rudder of a vehicle without one) on /tf_static, its moving
 joints (the moving mass; the rudder, where it has one) on /tf, as robot_state_publisher would give them,
 and the simulator's outputs derived from what it publishes (``VehicleOutputs``: TF, the true track, the
 markers).
@@ -13,6 +13,7 @@ along the hull axis, then a revolute ``moving_mass_roll`` about it; sensor frame
 from __future__ import annotations
 
 import math
+import xml.etree.ElementTree as ET
 from collections.abc import Mapping
 
 import numpy as np
@@ -92,11 +93,22 @@ def _rotate(q, axis: tuple, angle: float) -> None:
     q.x, q.y, q.z, q.w = s * axis[0], s * axis[1], s * axis[2], math.cos(angle / 2)
 
 
+def fixed_joints(description: str) -> list[tuple[str, str, np.ndarray]]:
+    """(parent, child, origin xyz m) of each fixed joint of a URDF of ``urdf`` (whose joints carry no rotation):
+    what robot_state_publisher sends on /tf_static."""
+    out = []
+    for joint in ET.fromstring(description).iter("joint"):
+        if joint.get("type") == "fixed":
+            origin = joint.find("origin")
+            out.append((joint.find("parent").get("link"), joint.find("child").get("link"),
+                        np.zeros(3) if origin is None else np.array(origin.get("xyz").split(), float)))
+    return out
+
+
 class JointTransforms:
     """The moving joints' transforms (URDF ``moving_mass_position``, ``moving_mass_roll`` and, on a vehicle
     with a rudder, ``rudder_angle``) of actuator_states positions [r_px m, mu rad, ballast kg, rudder rad]:
-    built once, filled again for each state (building them per step cost as much as publishing them).
-    Without a rudder its joint is fixed: ``static`` on /tf_static, as robot_state_publisher sends fixed joints."""
+    built once, filled again for each state (building them per step cost as much as publishing them)."""
 
     def __init__(self, params: GliderParams, convention: FrameConvention, frame):
         """``frame`` names a vehicle's frame (``Broadcaster.frame``)."""
@@ -106,12 +118,11 @@ class JointTransforms:
         identity = (0.0, 0.0, 0.0, 1.0)
         self.msgs = [transform(0.0, body, frame("moving_mass_carriage"), (0.0, 0.0, 0.0), identity),
                      transform(0.0, frame("moving_mass_carriage"), frame("moving_mass"), (0.0, 0.0, 0.0), identity)]
-        rudder = transform(0.0, body, frame("rudder"), tail, identity)
-        self.static = [] if params.actuators.rudder_max > 0 else [rudder]
-        self.msgs += [] if self.static else [rudder]
+        if params.actuators.rudder_max > 0:              # else a fixed joint (fixed_joints)
+            self.msgs.append(transform(0.0, body, frame("rudder"), tail, identity))
         self._carriage = self.msgs[0].transform.translation
         self._mass = self.msgs[1].transform.rotation
-        self._rudder = None if self.static else rudder.transform.rotation
+        self._rudder = self.msgs[2].transform.rotation if len(self.msgs) == 3 else None
 
     def fill(self, stamp, positions) -> list:
         """The moving joints' transforms at ``stamp`` (builtin_interfaces/Time) for ``positions``."""
@@ -132,24 +143,22 @@ class VehicleOutputs:
     (ground_truth/path; /tf at most every ``tf_period`` s, with the moving joints of the last actuator_states:
     one TF message) and the markers (the true current, the floor under the track)."""
 
-    def __init__(self, node, params: GliderParams, convention: FrameConvention, prefix: str = "", floor=NO_FLOOR,
-                 tf_period: float = 0.0):
-        """``tf_period``: s at least between two /tf messages (the node's ``tf_rate``; 0: with every true pose)."""
+    def __init__(self, node, params: GliderParams, convention: FrameConvention, prefix: str, floor, tf_period: float):
+        """``tf_period``: s at least between two /tf messages (the node's ``tf_rate``)."""
         self._tf, self._convention = Broadcaster(node, prefix), convention
         self.tf_period, self._tf_at, self._joints_at = tf_period, -math.inf, -math.inf
         self._path = Track(node, "ground_truth/path")
         self._markers = markers.Markers(node)
         self._floor, self._marked = floor, -math.inf
-        self._under = None                   # the floor line under the track, and the poses it was drawn under
-        self._drawn_under = 0
+        self._under = None                   # the floor line under the track, and the track it was drawn under
+        self._drawn_under = None             # (its pose count, its last pose's stamp)
         self._joints = JointTransforms(params, convention, self._tf.frame)
         self._truth = None                   # the true pose's transform, filled again for the next
         self._description = node.create_publisher(String, "robot_description", LATCHED)
-        self._description.publish(String(data=urdf(params, convention, prefix)))
-        body = self._tf.frame(frame_ids(convention)[1])
-        self._tf.send_static([transform(0.0, body, self._tf.frame(name), body_vector_to_ros(r, convention),
-                                        (0.0, 0.0, 0.0, 1.0)) for name, r in sensor_frames(params).items()]
-                             + self._joints.static)
+        description = urdf(params, convention, prefix)
+        self._description.publish(String(data=description))
+        self._tf.send_static([transform(0.0, parent, child, xyz, (0.0, 0.0, 0.0, 1.0))
+                              for parent, child, xyz in fixed_joints(description)])
 
     def sent(self, last: Mapping[str, object], due: Mapping[str, bool]) -> None:
         """After a step: ``last`` each simulator topic's last message (relative names), ``due`` which went out
@@ -179,11 +188,12 @@ class VehicleOutputs:
                                      self._convention), self._convention)]
         poses = self._path.poses
         if self._floor is not NO_FLOOR and poses:
-            if len(poses) != self._drawn_under:
+            track = (len(poses), seconds(poses[-1].header.stamp))
+            if track != self._drawn_under:
                 under = np.array([world_vector_from_ros(np.array([q.pose.position.x, q.pose.position.y, 0.0]),
                                                         self._convention)[:2] for q in poses])
                 self._under, self._drawn_under = markers.floor_line(self._markers, t, under, self._floor,
-                                                                    self._convention), len(poses)
+                                                                    self._convention), track
             self._under.header.stamp = current.header.stamp
             out.append(self._under)
         self._markers.publish(out)

@@ -53,8 +53,9 @@ def transform(t: float | None, parent: str, child: str, translation, rotation_xy
 
 def truth(odom: Odometry, frame, msg: TransformStamped | None = None) -> TransformStamped:
     """map -> base_link_truth: the pose of a ground_truth/odom message (its stamp; its frames, taken when
-    ``msg`` is None: a node's frames are fixed at start; its quaternion is normalised), ``frame`` naming a
-    vehicle's frame (``Broadcaster.frame``); ``msg`` the one of the last call, to fill again."""
+    ``msg`` is None: a node's frames are fixed at start; its quaternion as it is: the integrator keeps it
+    normalised), ``frame`` naming a vehicle's frame (``Broadcaster.frame``); ``msg`` the one of the last call,
+    to fill again."""
     if msg is None:
         msg = TransformStamped()
         msg.header.frame_id, msg.child_frame_id = odom.header.frame_id, frame(odom.child_frame_id + "_truth")
