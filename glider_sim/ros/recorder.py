@@ -167,7 +167,7 @@ class Recorder(GliderNode):
         self.writer = None
         descriptions = {
             "output": "bag folder to create (must not exist)", "storage": "mcap or sqlite3",
-            "topics": "topics to record; [''] (the default): the namespace, /clock and /diagnostics",
+            "topics": "topics to record; [''] (the default): the namespace, /clock, /diagnostics, /tf and /tf_static",
             "discovery_period": f"s between two looks for new topics, in [{DISCOVERY_PERIOD[0]:g}, "
                                 f"{DISCOVERY_PERIOD[1]:g}]",
             "foxglove_port": "serve what is recorded live to Foxglove on ws://localhost:PORT (0: off)"}
@@ -175,9 +175,6 @@ class Recorder(GliderNode):
                                 "discovery_period": 0.5, "foxglove_port": 0}, descriptions.get,
                          read_only=tuple(descriptions))
         output, storage, wanted, period = (values[n] for n in ("output", "storage", "topics", "discovery_period"))
-        self._live = LiveView(values["foxglove_port"], "foxglove_port") if values["foxglove_port"] else None
-        if self._live is not None and tap is None:
-            tap = self._live.log
         if storage not in STORAGES:
             raise ConfigError("storage", f"must be one of {', '.join(STORAGES)}", storage)
         period = as_float("discovery_period", period)
@@ -186,7 +183,10 @@ class Recorder(GliderNode):
         if not output.strip():
             raise ConfigError("output", "must be the path of a bag folder to create", output)
         self.path = Path(output)
-        self._tap = tap
+        # after the checks, so that a refused recorder holds no port; before the bag, so that a port in use
+        # leaves no empty bag behind
+        self._live = LiveView(values["foxglove_port"], "foxglove_port") if values["foxglove_port"] else None
+        self._tap = self._live.log if self._live is not None and tap is None else tap
         self.writer = open_writer(self.path, STORAGES[storage])
         self.counts: dict[str, int] = {}
         self.lost: dict[str, int] = {}          # topic -> messages DDS says never reached the recorder
