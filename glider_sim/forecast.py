@@ -1,7 +1,8 @@
 """Where a deployed glider will surface (docs/forecast.md): its own Slocum mission flown by the simulation from
 its last surface fix in its logs, in a current from those logs (F1, F2) or a flow file, an ensemble over the
-current's and the flight's uncertainty (F3), the region that holds its surfacings (F4), and the hindcast
-against the fixes the logs hold after the start (F5).
+current's and the flight's uncertainty (F3; the flight's error measured on the dives before the start, F3a),
+the region that holds its surfacings (F4), and the hindcast against the fixes the logs hold after the start
+(F5).
 
 Times are UNIX s (UTC), positions deg (WGS84) or m (north, east) of the start fix, currents m/s (north, east).
 Nothing in the logs after the start is used but for the hindcast.
@@ -26,6 +27,9 @@ DAC_STD = 0.05           # m/s per component: how far the next hours' mean curre
 PRIOR_WEIGHT = 2.0       # ... counted as this many observed changes beside those the logs hold
 DIVE_LAG = 1800.0        # s: two depth-averaged currents this far apart are from different dives
 HISTORY_MIN = 3          # depth-averaged currents, at least, for the history's fit
+FLIGHT_STD = 0.03        # m/s per component: the flight's error through the water, assumed (F3a) ...
+FLIGHT_PRIOR_WEIGHT = 2.0   # ... counted as this many dives beside those measured before the start
+PAST_DIVES = 3           # the dives before the start hindcast for the flight's error, at most (the latest)
 WATER_DEPTH_WINDOW = 3600.0   # s before the start whose altimeter water depths give the sea floor
 P95 = float(chi2.ppf(0.95, 2))   # the 95 % ellipse of a 2-D normal: d^2 <= P95 (Mahalanobis)
 ELLIPSE_POINTS = 36      # vertices of a region's outline
@@ -156,6 +160,41 @@ def history_current(log: SurfaceLog, start: Start, hours: float) -> Current:
     if not tides:
         note += f" (the history is too short for a tide: M2 needs {TIDES['M2'] / 3600:.1f} h and 7 currents)"
     return Current({"type": "sum", "flows": flows}, std, note)
+
+
+def reported_at(log: SurfaceLog, end: Surfacing) -> int | None:
+    """The index of the depth-averaged current the glider reported during the surfacing ``end`` (None: none)."""
+    k = np.flatnonzero((log.current_t >= end.t_first) & (log.current_t <= end.t_last))
+    return int(k[0]) if k.size else None
+
+
+def true_current(log: SurfaceLog, end: Surfacing) -> Current:
+    """A uniform flow of the depth-averaged current the glider reported at the surfacing ``end``: the true
+    current of the dive before it (F3a); ConfigError if it reported none there."""
+    k = reported_at(log, end)
+    if k is None:
+        raise ConfigError("logs", f"no depth-averaged current reported at the surfacing of {iso(end.t_first)}")
+    n, e = log.current_ned[k]
+    return Current({"type": "uniform", "V": [float(n), float(e), 0.0]}, np.zeros(2),
+                   f"the true current: the end surfacing's depth-averaged current ({n:+.3f} N, {e:+.3f} E m/s)")
+
+
+# ------------------------------------------------------------------ the flight's error (F3a)
+
+def past_dives(log: SurfaceLog, start: Start) -> list[tuple[Surfacing, Surfacing]]:
+    """The dives before the start whose end surfacing reported its depth-averaged current by the start (the
+    latest PAST_DIVES): each from its start surfacing (begin) to the next one (end)."""
+    pairs = [(begin, end) for begin, end in zip(log.surfacings, log.surfacings[1:])
+             if (k := reported_at(log, end)) is not None and log.current_t[k] <= start.time]
+    return pairs[-PAST_DIVES:]
+
+
+def flight_std(errors: list[np.ndarray]) -> float:
+    """The flight's error through the water, m/s per component (F3a), of the velocity errors ``errors`` (m/s,
+    north, east: the miss of each past dive's hindcast in its true current over its duration), pooled with
+    FLIGHT_STD counted as FLIGHT_PRIOR_WEIGHT dives."""
+    squares = sum(float(u @ u) / 2.0 for u in errors)
+    return math.sqrt((squares + FLIGHT_PRIOR_WEIGHT * FLIGHT_STD ** 2) / (len(errors) + FLIGHT_PRIOR_WEIGHT))
 
 
 # ------------------------------------------------------------------ the region (F4)

@@ -107,6 +107,36 @@ def test_the_95_percent_region_holds_95_percent():
 
 
 @pytest.mark.unit
+def test_the_flight_error_of_past_dives_gives_a_region_that_holds_the_next_dive():
+    """F3a + F4: velocity errors of 300 past dives drawn from N(0, (0.08 m/s)^2 I) pool to 0.08 m/s (the prior
+    FLIGHT_STD counted as 2 of them barely moves it), and the region of that spread over a 3 h dive holds
+    95 +- 1.5 % of the next dives' misses; with no dive measured the spread is FLIGHT_STD."""
+    rng = np.random.default_rng(5)
+    assert fc.flight_std([]) == pytest.approx(fc.FLIGHT_STD)
+    std = fc.flight_std(list(rng.normal(0.0, 0.08, (300, 2))))
+    assert abs(std / 0.08 - 1.0) < 0.06
+    outline, _ = fc.region(np.zeros((1, 2)), sigma=np.full(2, std * 10800.0))
+    share = np.mean([fc.inside(outline, u * 10800.0) for u in rng.normal(0.0, 0.08, (4000, 2))])
+    assert abs(share - 0.95) < 0.015 * 2.3
+
+
+@pytest.mark.unit
+def test_the_past_dives_are_those_whose_current_was_reported_by_the_start(log):
+    """F3a on the comet logs: from the 12:28 fix no dive lies before; from the 15:27 fix the 12:28-15:16 dive
+    (its current reported at 15:16:30, before the start); from the last fix both, the second in the current
+    reported at 18:18:30 (+0.170 E, -0.035 N m/s, the data's own figure)."""
+    def dives(at):
+        return [(b.t_last, e.t_first) for b, e in fc.past_dives(log, fc.start_of(log, fc.parse_time(at)))]
+    assert dives("2019-08-09T12:29:00Z") == []
+    t = fc.parse_time
+    assert dives("2019-08-09T15:27:12Z") == [pytest.approx((t("2019-08-09T12:28:58Z"), t("2019-08-09T15:16:30Z")),
+                                                           abs=1.0)]
+    last = fc.past_dives(log, fc.start_of(log, None))
+    assert len(last) == 2
+    np.testing.assert_allclose(fc.true_current(log, last[1][1]).flow["V"], [-0.035, 0.170, 0.0], atol=6e-4)
+
+
+@pytest.mark.unit
 def test_the_surfacing_timer_and_the_current_carry_over_from_the_logs():
     """A mission started surfaced_ago 900 s into its 3000 s timer surfaces at 2100 s; the dead reckoning starts
     with initial_current."""
@@ -128,7 +158,8 @@ def _forecast(tmp_path, *options):
 @pytest.mark.system
 def test_a_hindcast_of_the_spiral_dive_and_its_files(tmp_path):
     """F5 from the 15:27 fix, 3.2 h, in the true current: the forecast surfaces within 5 min of the real fix
-    (the timer counted from the climb of 15:11); summary.json, track.csv, forecast.geojson (RFC 7946: lon,
+    (the timer counted from the climb of 15:11); the flight's error of the dive before (F3a) makes a region
+    (stated: no members) that holds the real fix; summary.json, track.csv, forecast.geojson (RFC 7946: lon,
     lat; a closed ring counterclockwise) and forecast.png as documented; the mission's ignored behaviours
     listed."""
     flow = tmp_path / "true.yaml"
@@ -142,6 +173,15 @@ def test_a_hindcast_of_the_spiral_dive_and_its_files(tmp_path):
     assert abs(h["time_error_s"]) < 300.0
     assert h["log"]["time"] == pytest.approx(fc.parse_time("2019-08-09T18:18:30Z"), abs=1.0)
     assert summary["start"]["time"] == pytest.approx(fc.parse_time("2019-08-09T15:27:11Z"), abs=1.0)
+    flight = summary["flight_error"]                   # F3a: the 12:28-15:16 dive in its true current
+    (dive,) = flight["dives"]
+    assert dive["start"] == pytest.approx(fc.parse_time("2019-08-09T12:28:58Z"), abs=1.0)
+    assert dive["real_fix"] == pytest.approx(fc.parse_time("2019-08-09T15:16:30Z"), abs=1.0)
+    speed = dive["error_m"] / (dive["real_fix"] - dive["start"])
+    assert flight["std_ms"] == pytest.approx(fc.flight_std([np.array([speed, 0.0])]), rel=1e-9)
+    assert h["inside_region"] and h["error_m"] < summary["surfacings"][0]["radius_m"]
+    assert summary["surfacings"][0]["radius_m"] == pytest.approx(
+        math.sqrt(fc.P95) * flight["std_ms"] * (h["forecast"]["time"] - summary["start"]["time"]), rel=0.02)
     assert any("sensors_in is not simulated" in w for w in summary["mission"]["not_simulated"])
     assert "fin_deg" in summary["mission"]["simulated"]
     track = np.genfromtxt(out / "track.csv", delimiter=",", names=True)

@@ -3,8 +3,8 @@
 
 Every logged surfacing followed by another in the logs is a hindcast: the forecast from its last fix against
 the next one's first fix, with each current (``dac``, ``history``, ``true``: a uniform flow of the
-depth-averaged current the glider reported at the end), an ensemble with ``dac`` (is the real fix inside its
-95 % region, and how large is it), side by side with dead reckoning from the logged heading and speed
+depth-averaged current the glider reported at the end), an ensemble with ``dac`` and one with the true current
+(is the real fix inside its 95 % region, and how large is it), side by side with dead reckoning from the logged heading and speed
 (``m_heading``, ``m_speed``: where the logs hold them) with the start's and the true current. Then the
 speed: a 12-hour forecast with ``--speed-members`` members. Default: the comet spiral logs shipped in
 test/data/comet (two hindcasts, 2019-08-09) on a flat 37.4 m floor, as glidersim flew them; glidersim's own
@@ -22,19 +22,11 @@ from glider_sim.apps.forecast import Request, forecast
 from glider_sim.errors import ConfigError
 from glider_sim.output import write_json
 from glider_sim.share import share_dir
-from glider_sim.slocum import SurfaceLog, read_sensors, read_surfacings
+from glider_sim.slocum import read_sensors, read_surfacings
 
 COMET = share_dir() / "test" / "data" / "comet"
 # glidersim on the 15:27-18:18 dive (data/comet of its repository; the issue's and the data's figures), m
 GLIDERSIM = {"2019-08-09T15:27:11Z": {"dac": 351.0, "true": 635.0}}
-
-
-def true_current(log: SurfaceLog, end) -> fc.Current:
-    """A uniform flow of the depth-averaged current the glider reported at the end surfacing (F2 true)."""
-    k = np.flatnonzero(log.current_t >= end.t_first)[0]
-    n, e = log.current_ned[k]
-    return fc.Current({"type": "uniform", "V": [float(n), float(e), 0.0]}, np.zeros(2),
-                      f"the true current: the end surfacing's depth-averaged current ({n:+.3f} N, {e:+.3f} E m/s)")
 
 
 def dead_reckoning(paths, cache_dir, start: fc.Start, end, current: np.ndarray) -> float | None:
@@ -77,22 +69,25 @@ def main(args) -> int:
         hours = (end.t_first - start.time) / 3600.0 + 0.5
         row = {"start": fc.iso(start.time), "real_fix": fc.iso(end.t_first), "minutes": (end.t_first - start.time) / 60}
         for kind in ("dac", "history", "true"):
-            current = true_current(log, end) if kind == "true" else kind
+            current = fc.true_current(log, end) if kind == "true" else kind
             try:
                 summary = forecast(log, start, Request(mission, None, current, args.bathymetry, hours, 0, 0, 1))[0]
                 h = summary["hindcast"][0] if summary.get("hindcast") else None
                 row[kind] = None if h is None else {"error_m": h["error_m"], "time_error_s": h["time_error_s"]}
             except Exception as e:          # noqa: BLE001 -- a kind that cannot run here is a row that says why
                 row[kind] = {"error": str(e)}
-        summary = forecast(log, start, Request(mission, None, "dac", args.bathymetry, hours, args.members, 1,
-                                               args.workers))[0]
-        h = summary["hindcast"][0] if summary.get("hindcast") else None
-        row["ensemble_dac"] = None if h is None else {
-            "error_m": h["error_m"], "inside_region": h["inside_region"], "members": summary["members"],
-            "area_km2": summary["surfacings"][0]["region_area_km2"], "time_std_s": summary["surfacings"][0]["time_std_s"]}
+        for kind in ("dac", "true"):
+            current = fc.true_current(log, end) if kind == "true" else kind
+            summary = forecast(log, start, Request(mission, None, current, args.bathymetry, hours, args.members, 1,
+                                                   args.workers))[0]
+            h = summary["hindcast"][0] if summary.get("hindcast") else None
+            row[f"ensemble_{kind}"] = None if h is None else {
+                "error_m": h["error_m"], "inside_region": h["inside_region"], "members": summary["members"],
+                "area_km2": summary["surfacings"][0]["region_area_km2"], "radius_m": summary["surfacings"][0]["radius_m"],
+                "time_std_s": summary["surfacings"][0]["time_std_s"], "flight_error": summary["flight_error"]}
         row["dead_reckoning"] = {kind: dead_reckoning(paths, cache, start, end, v)
                                  for kind, v in (("start_current", start.current),
-                                                 ("true_current", np.array(true_current(log, end).flow["V"][:2])))}
+                                                 ("true_current", np.array(fc.true_current(log, end).flow["V"][:2])))}
         row["glidersim"] = GLIDERSIM.get(fc.iso(begin.t_last))
         rows.append(row)
     first = fc.start_of(log, log.surfacings[-2].t_last)
@@ -116,12 +111,14 @@ def table(rows: list[dict]) -> str:
         return f"{r['error_m']:.0f} m {r['time_error_s'] / 60:+.1f} min"
     lines = []
     for r in rows:
-        e, dr, gs = r["ensemble_dac"], r["dead_reckoning"], r["glidersim"]
+        dr, gs = r["dead_reckoning"], r["glidersim"]
         lines.append(f"{r['start']} -> {r['real_fix']} ({r['minutes']:.0f} min)")
         lines.append(f"  forecast: dac {cell(r['dac'])}, history {cell(r['history'])}, true {cell(r['true'])}")
-        if e:
-            lines.append(f"  ensemble (dac, {e['members']}): {e['error_m']:.0f} m, "
-                         f"{'inside' if e['inside_region'] else 'outside'} its 95 % region of {e['area_km2']:.2f} km2")
+        for kind in ("dac", "true"):
+            if e := r[f"ensemble_{kind}"]:
+                lines.append(f"  ensemble ({kind}, {e['members']}): {e['error_m']:.0f} m, "
+                             f"{'inside' if e['inside_region'] else 'outside'} its 95 % region of {e['area_km2']:.2f} km2 "
+                             f"(radius {e['radius_m']:.0f} m); flight's error {e['flight_error']['note']}")
         lines.append("  dead reckoning (logged heading, speed): " + ", ".join(
             f"{k.replace('_', ' ')} {'n/a (no m_heading)' if v is None else f'{v:.0f} m'}" for k, v in dr.items()))
         if gs:

@@ -5,7 +5,8 @@ where a deployed glider will surface (docs/forecast.md).
 The glider's own mission file flown from its last surface fix at or before ``--start`` by the simulation
 (its vehicle file, the water column of the logs' CTD, the sea floor of ``--bathymetry`` or of the logs'
 altimeter), in the current ``--current`` names; with ``--members`` an ensemble over the current's
-uncertainty and the vehicle's identified standard errors, run on the machine's cores. Writes summary.json,
+uncertainty, the flight's error measured on the dives before the start and the vehicle's identified standard
+errors, run on the machine's cores. Writes summary.json,
 track.csv, forecast.geojson and forecast.png into ``--out``.
 """
 from __future__ import annotations
@@ -42,14 +43,14 @@ MIN_PROFILE = 5.0        # m of CTD depth range before the start for a water col
 DEFAULT_VEHICLE = "slocum_g2_200m"
 
 
-def vehicle_of(name: str | None, log: SurfaceLog) -> Path:
+def vehicle_of(name: str | None, log: SurfaceLog, say=print) -> Path:
     """The vehicle file: ``--vehicle`` (a path or a shipped name), else the shipped identified file of the
     glider the logs name, else DEFAULT_VEHICLE; said in one line."""
     vehicles = share_dir() / "config" / "vehicles"
     if name is None:
         own = vehicles / f"{log.glider}_identified.yaml"
         path = own if log.glider and own.is_file() else vehicles / f"{DEFAULT_VEHICLE}.yaml"
-        print(f"vehicle: {path.name} (" + ("identified on this glider's logs)" if path == own else
+        say(f"vehicle: {path.name} (" + ("identified on this glider's logs)" if path == own else
               f"no identified file of glider {log.glider!r} shipped: --vehicle sets one)"))
         return path
     path = Path(name) if Path(name).suffix else vehicles / f"{name}.yaml"
@@ -59,14 +60,14 @@ def vehicle_of(name: str | None, log: SurfaceLog) -> Path:
     return path
 
 
-def water_of(log: SurfaceLog, start: fc.Start, g: float):
+def water_of(log: SurfaceLog, start: fc.Start, g: float, say=print):
     """The water column of the logs' CTD before the start (None, said, if it spans less than MIN_PROFILE m)."""
     ctd = log.ctd
     before = None if ctd is None else ctd.t <= start.time
     if ctd is None or before.sum() < 2 or np.ptp(ctd.pressure[before]) < MIN_PROFILE * 1e4:
-        print(f"water: the logs hold no CTD profile of {MIN_PROFILE:g} m before the start: the vehicle file's density")
+        say(f"water: the logs hold no CTD profile of {MIN_PROFILE:g} m before the start: the vehicle file's density")
         return None
-    print(f"water: the logs' CTD, {before.sum()} samples before the start to {ctd.pressure[before].max() / 1e4:.0f} dbar")
+    say(f"water: the logs' CTD, {before.sum()} samples before the start to {ctd.pressure[before].max() / 1e4:.0f} dbar")
     return ctd_water(ctd.pressure[before], ctd.density[before], ctd.temperature[before], g)
 
 
@@ -134,21 +135,26 @@ def waypoint_index(start: fc.Start, mission: dict) -> int:
 
 @dataclasses.dataclass(frozen=True)
 class Plan:
-    """What every member flies: the scenario (without its flow), the water, the current and the flight's
-    identified parameters (name -> (value, std))."""
+    """What every member flies: the scenario (without its flow), the water, the current, the flight's error
+    through the water (m/s per component, F3a) and its identified parameters (name -> (value, std))."""
     doc: dict
     water: object
     current: fc.Current
     identified: dict
+    flight_std: float = 0.0
+
+    def drift_std(self) -> np.ndarray:
+        """m/s per component (north, east): the spread of the current and of the flight through the water."""
+        return np.hypot(self.current.std, self.flight_std)
 
 
 def member_jobs(plan: Plan, members: int, seed: int) -> list[tuple]:
     """The runs: the forecast itself (the nominal current and vehicle), then ``members`` drawn from the
-    current's standard deviation (a constant offset over the forecast) and the identified parameters' (F3)."""
+    current's and the flight's spread (a constant offset over the forecast) and the identified parameters' (F3)."""
     rng = np.random.default_rng(seed)
     jobs = [(plan, np.zeros(2), {}, seed)]
     for k in range(members):
-        offset = rng.normal(0.0, 1.0, 2) * plan.current.std
+        offset = rng.normal(0.0, 1.0, 2) * plan.drift_std()
         values = {n: float(v + s * rng.normal()) for n, (v, s) in sorted(plan.identified.items())}
         jobs.append((plan, offset, values, seed + 1 + k))
     return jobs
@@ -185,7 +191,7 @@ def fly(job: tuple) -> dict:
             "aborted": controller.state == "ABORT", "contacts": len(result.contacts), "dt": dt}
 
 
-def summary_of(start: fc.Start, runs: list[dict], hindcast: list, current: fc.Current, notes: dict) -> dict:
+def summary_of(start: fc.Start, runs: list[dict], hindcast: list, plan: Plan, notes: dict) -> dict:
     """summary.json (docs/forecast.md): the start, each forecast surfacing with its time spread and region, the
     hindcast."""
     nominal, members = runs[0], [r for r in runs[1:] if "surfacings" in r]
@@ -193,7 +199,7 @@ def summary_of(start: fc.Start, runs: list[dict], hindcast: list, current: fc.Cu
     for k, (t, n, e) in enumerate(nominal["surfacings"]):
         points = np.array([m["surfacings"][k][1:] for m in members if len(m["surfacings"]) > k] or [[n, e]])
         times = np.array([m["surfacings"][k][0] for m in members if len(m["surfacings"]) > k] or [t])
-        sigma = None if len(points) > 2 else current.std * t       # stated: the current's spread over the time
+        sigma = None if len(points) > 2 else plan.drift_std() * t    # stated: the spread over the time
         outline, area = fc.region(np.vstack([points, [[n, e]]]) if len(points) > 2 else np.array([[n, e]]),
                                   sigma)
         lat, lon = fc.to_geodetic(start, np.array([n, e]))
@@ -214,7 +220,7 @@ def summary_of(start: fc.Start, runs: list[dict], hindcast: list, current: fc.Cu
                       "surfaced_ago_s": start.surfaced_ago, "timer_known": start.timer_known,
                       "current_ned": start.current.tolist()},
             "surfacings": surfacings, **({"hindcast": scored} if hindcast else {}),
-            "current": current.note, "members": len(members),
+            "current": plan.current.note, "members": len(members),
             "members_failed": [r["error"] for r in runs[1:] if "error" in r], **notes}
 
 
@@ -307,15 +313,15 @@ class Request:
     workers: int = 1
 
 
-def plan_of(req: Request, log: SurfaceLog, start: fc.Start) -> tuple[Plan, dict, dict]:
-    """The plan every member flies, notes for the summary, and the mission's keys."""
+def plan_of(req: Request, log: SurfaceLog, start: fc.Start, say=print) -> tuple[Plan, dict, dict]:
+    """The plan every member flies (without the flight's error), notes for the summary, and the mission's keys."""
     mission_file = fc.mission_path(req.mission)
     keys, warnings = mission_keys(read(mission_file), (start.latitude, start.longitude))
-    vehicle = vehicle_of(req.vehicle, log)
+    vehicle = vehicle_of(req.vehicle, log, say)
     bathymetry, floor = bathymetry_of(req.bathymetry, start)
     current = req.current if isinstance(req.current, fc.Current) else current_of(req.current, log, start, req.hours)
-    print(f"current: {current.note}")
-    print(f"sea floor: {floor}")
+    say(f"current: {current.note}")
+    say(f"sea floor: {floor}")
     mission = {"file": str(mission_file.resolve()), "surfaced_ago": start.surfaced_ago,
                "initial_current": start.current.tolist(), "initial_waypoint": waypoint_index(start, keys)}
     doc = {"description": f"forecast from {fc.iso(start.time)}", "vehicle": str(vehicle.resolve()),
@@ -327,14 +333,48 @@ def plan_of(req: Request, log: SurfaceLog, start: fc.Start) -> tuple[Plan, dict,
     if bathymetry is not None:
         doc["bathymetry"] = bathymetry
     scn = check_scenario(parse_scenario({**doc, "flow": {"type": "uniform", "V": [0.0, 0.0, 0.0]}}))
-    water = water_of(log, start, scn.params.vehicle.g)
+    water = water_of(log, start, scn.params.vehicle.g, say)
     notes = {"vehicle": vehicle.name, "sea_floor": floor,
              "water": "the logs' CTD before the start" if water is not None else "the vehicle file's density",
              "mission": {"file": str(mission_file), "simulated": sorted(keys), "not_simulated": list(warnings)}}
     return Plan(doc, water, current, identified(vehicle.read_text()) if req.members else {}), notes, keys
 
 
-def forecast(log: SurfaceLog, start: fc.Start, req: Request) -> tuple[dict, dict, list, dict]:
+def past_dive_jobs(req: Request, log: SurfaceLog, start: fc.Start) -> list[tuple]:
+    """The runs of the flight's error (F3a): each past dive (``forecast.past_dives``) forecast from its start,
+    in its true current, as (its start, its end surfacing, the job)."""
+    out = []
+    for begin, end in fc.past_dives(log, start):
+        s0 = fc.start_of(log, begin.t_last)
+        hours = (end.t_first - s0.time) / 3600.0 + 0.5
+        plan = plan_of(dataclasses.replace(req, current=fc.true_current(log, end), hours=hours), log, s0,
+                       say=lambda _: None)[0]
+        out.append((s0, end, (plan, np.zeros(2), {}, req.seed)))
+    return out
+
+
+def flight_error(past: list[tuple], runs: list[dict]) -> tuple[float, dict]:
+    """The flight's error through the water (F3a) of the past dives' runs: their misses over their durations
+    pooled by ``forecast.flight_std``; m/s per component and the summary's ``flight_error``."""
+    errors, rows = [], []
+    for (s0, end, _), r in zip(past, runs):
+        row = {"start": s0.time, "real_fix": end.t_first}
+        if "error" in r or not r["surfacings"]:
+            row["not_used"] = r.get("error", "the forecast did not surface")
+        else:
+            t, n, e = r["surfacings"][0]
+            miss = np.array([n, e]) - fc.to_local(s0, end.lat_first, end.lon_first)
+            errors.append(miss / (end.t_first - s0.time))
+            row.update(error_m=float(np.hypot(*miss)), time_error_s=float(s0.time + t - end.t_first))
+        rows.append(row)
+    std = fc.flight_std(errors)
+    note = (f"+- {std:.3f} m/s per component: {len(errors)} dive(s) before the start hindcast in their true current"
+            + "".join(f" ({r['error_m']:.0f} m in {(r['real_fix'] - r['start']) / 60:.0f} min)" for r in rows if "error_m" in r)
+            + f", and {fc.FLIGHT_STD:g} m/s as {fc.FLIGHT_PRIOR_WEIGHT:g}")
+    return std, {"std_ms": std, "note": note, "dives": rows}
+
+
+def forecast(log: SurfaceLog, start: fc.Start, req: Request, say=print) -> tuple[dict, dict, list, dict]:
     """The forecast from ``start``: summary.json's document, the forecast's own run, the logged surfacings
     after the start within the forecast (the hindcast's), and the mission's keys."""
     if not 0.1 <= req.hours <= 240.0:
@@ -344,16 +384,21 @@ def forecast(log: SurfaceLog, start: fc.Start, req: Request) -> tuple[dict, dict
     if req.workers < 1:
         raise ConfigError("--workers", "must be at least 1", req.workers)
     wall = time.perf_counter()
-    plan, notes, keys = plan_of(req, log, start)
-    jobs = member_jobs(plan, req.members, req.seed)
-    with open_executor("process", min(req.workers, len(jobs))) as run:
-        runs = run(fly, jobs)
-    if "error" in runs[0]:
-        raise ConfigError("forecast", runs[0]["error"])
+    plan, notes, keys = plan_of(req, log, start, say)
+    past = past_dive_jobs(req, log, start)
+    with open_executor("process", min(req.workers, max(req.members, len(past)) + 1)) as run:
+        # the forecast's own run (no offset) beside the past dives', then the members in the flight's error too
+        first, *past_runs = run(fly, member_jobs(plan, 0, req.seed) + [job for *_, job in past])
+        if "error" in first:
+            raise ConfigError("forecast", first["error"])
+        std, notes["flight_error"] = flight_error(past, past_runs)
+        say(f"flight's error: {notes['flight_error']['note']}")
+        plan = dataclasses.replace(plan, flight_std=std)
+        runs = [first] + run(fly, member_jobs(plan, req.members, req.seed)[1:])
     real = [s for s in fc.later_surfacings(log, start) if s.t_first <= start.time + req.hours * 3600.0]
     hindcast = [{"index": k, "log": {"time": s.t_first, "latitude": s.lat_first, "longitude": s.lon_first}}
                 for k, s in enumerate(real)]
-    summary = summary_of(start, runs, hindcast, plan.current, {**notes, "wall_s": time.perf_counter() - wall})
+    summary = summary_of(start, runs, hindcast, plan, {**notes, "wall_s": time.perf_counter() - wall})
     return summary, runs[0], real, keys
 
 
