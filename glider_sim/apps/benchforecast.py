@@ -3,12 +3,12 @@
 
 Every logged surfacing followed by another in the logs is a hindcast: the forecast from its last fix against
 the next one's first fix, with each current (``dac``, ``history``, ``true``: a uniform flow of the
-depth-averaged current the glider reported at the end), an ensemble with ``dac`` and one with the true current
-(is the real fix inside its 95 % region, and how large is it), side by side with dead reckoning from the logged heading and speed
-(``m_heading``, ``m_speed``: where the logs hold them) with the start's and the true current. Then the
-speed: a 12-hour forecast with ``--speed-members`` members. Default: the comet spiral logs shipped in
-test/data/comet (two hindcasts, 2019-08-09) on a flat 37.4 m floor, as glidersim flew them; glidersim's own
-figures on that case are quoted beside (they are not run here: it is not a dependency).
+depth-averaged current the glider reported at the end), an ensemble with ``dac`` and one with the true
+current (is the real fix inside its 95 % region, and how large is it), side by side with dead reckoning from
+the logged heading and speed (``m_heading``, ``m_speed``: where the logs hold them) with the start's and the
+true current. Then the speed: a 12-hour forecast with ``--speed-members`` members. Default: the comet spiral
+logs shipped in test/data/comet (two hindcasts, 2019-08-09) on a flat 37.4 m floor, as glidersim flew them;
+glidersim's own figures on that case are quoted beside (they are not run here: it is not a dependency).
 """
 from __future__ import annotations
 

@@ -5,9 +5,9 @@ where a deployed glider will surface (docs/forecast.md).
 The glider's own mission file flown from its last surface fix at or before ``--start`` by the simulation
 (its vehicle file, the water column of the logs' CTD, the sea floor of ``--bathymetry`` or of the logs'
 altimeter), in the current ``--current`` names; with ``--members`` an ensemble over the current's
-uncertainty, the flight's error measured on the dives before the start and the vehicle's identified standard
-errors, run on the machine's cores. Writes summary.json,
-track.csv, forecast.geojson and forecast.png into ``--out``.
+uncertainty, the flight's error measured on the dives before the start and the vehicle's identified
+standard errors, run on the machine's cores. Writes summary.json, track.csv, forecast.geojson and
+forecast.png into ``--out``.
 """
 from __future__ import annotations
 
@@ -51,7 +51,7 @@ def vehicle_of(name: str | None, log: SurfaceLog, say=print) -> Path:
         own = vehicles / f"{log.glider}_identified.yaml"
         path = own if log.glider and own.is_file() else vehicles / f"{DEFAULT_VEHICLE}.yaml"
         say(f"vehicle: {path.name} (" + ("identified on this glider's logs)" if path == own else
-              f"no identified file of glider {log.glider!r} shipped: --vehicle sets one)"))
+            f"no identified file of glider {log.glider!r} shipped: --vehicle sets one)"))
         return path
     path = Path(name) if Path(name).suffix else vehicles / f"{name}.yaml"
     if not path.is_file():
@@ -358,7 +358,7 @@ def flight_error(past: list[tuple], runs: list[dict]) -> tuple[float, dict]:
     pooled by ``forecast.flight_std``; m/s per component and the summary's ``flight_error``."""
     errors, rows = [], []
     for (s0, end, _), r in zip(past, runs):
-        row = {"start": s0.time, "real_fix": end.t_first}
+        row = {"start": s0.time, "real_fix": end.t_first, "timer_known": s0.timer_known}
         if "error" in r or not r["surfacings"]:
             row["not_used"] = r.get("error", "the forecast did not surface")
         else:
