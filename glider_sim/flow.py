@@ -80,13 +80,14 @@ class UniformFlow(Flow):
 
     def __init__(self, V, name: str = "flow"):
         self.V = _velocity(f"{name}.V", V)
+        self._affine = (self.V, np.zeros(3), np.zeros((3, 3)))      # steady: the same at every time
 
     def sample(self, X, t) -> FlowSample:
         n = len(X)
         return FlowSample(_filled(n, self.V), np.zeros((n, 3)), np.zeros((n, 3, 3)))
 
     def affine(self, t: float):
-        return self.V, np.zeros(3), np.zeros((3, 3))
+        return self._affine
 
 
 class TidalFlow(Flow):
@@ -134,13 +135,14 @@ class LinearFlow(Flow):
         self.G = as_matrix3(f"{name}.G", G)
         check_range(f"{name}.G", self.G, -MAX_GRADIENT, MAX_GRADIENT, "1/s")
         self._GT = self.G.T.copy()
+        self._affine = (self.V0, np.zeros(3), self.G)               # steady: the same at every time
 
     def sample(self, X, t) -> FlowSample:
         n = len(X)
         return FlowSample(X @ self._GT + self.V0, np.zeros((n, 3)), _filled(n, self.G))
 
     def affine(self, t: float):
-        return self.V0, np.zeros(3), self.G
+        return self._affine
 
 
 class StagnationFlow(Flow):
@@ -235,10 +237,13 @@ class SumFlow(Flow):
                           sum(s.G for s in samples))
 
     def affine(self, t: float):
-        parts = [f.affine(t) for f in self.flows]
-        if any(p is None for p in parts):
-            return None
-        return tuple(sum(p[i] for p in parts) for i in range(3))
+        total = None
+        for f in self.flows:
+            part = f.affine(t)
+            if part is None:
+                return None
+            total = part if total is None else (total[0] + part[0], total[1] + part[1], total[2] + part[2])
+        return total
 
 
 def _velocity(name: str, value: Any) -> np.ndarray:

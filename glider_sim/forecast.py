@@ -23,7 +23,7 @@ from .slocum import SurfaceLog, Surfacing
 
 # tidal constituents, s, in the order of their usual strength (the history's fit takes them in this order)
 TIDES = {"M2": 12.4206012 * 3600.0, "S2": 12.0 * 3600.0, "K1": 23.9344696 * 3600.0, "O1": 25.8193417 * 3600.0}
-DAC_STD = 0.05           # m/s per component: how far the next hours' mean current is from the last one (F2)
+DAC_STD = 0.15           # m/s per component: how far the next hours' mean current is from the last one (F2)
 PRIOR_WEIGHT = 2.0       # ... counted as this many observed changes beside those the logs hold
 DIVE_LAG = 1800.0        # s: two depth-averaged currents this far apart are from different dives
 HISTORY_MIN = 3          # depth-averaged currents, at least, for the history's fit
