@@ -64,7 +64,7 @@ class Flow:
 
     def affine(self, t: float):
         """``(V0, dV0dt, G)`` when the flow is ``V = V0(t) + G X`` everywhere at time t (the plant then
-        integrates a step in one compiled call), else None."""
+        integrates a step in one compiled call), else None. The arrays may be the flow's own: read them only."""
         return None
 
 

@@ -30,6 +30,7 @@ HISTORY_MIN = 3          # depth-averaged currents, at least, for the history's 
 FLIGHT_STD = 0.03        # m/s per component: the flight's error through the water, assumed (F3a) ...
 FLIGHT_PRIOR_WEIGHT = 2.0   # ... counted as this many dives beside those measured before the start
 PAST_DIVES = 3           # the dives before the start hindcast for the flight's error, at most (the latest)
+PAST_DIVE_HOURS = 24.0   # h: a longer "dive" between two surfacings is a gap in the logs, not hindcast
 WATER_DEPTH_WINDOW = 3600.0   # s before the start whose altimeter water depths give the sea floor
 P95 = float(chi2.ppf(0.95, 2))   # the 95 % ellipse of a 2-D normal: d^2 <= P95 (Mahalanobis)
 ELLIPSE_POINTS = 36      # vertices of a region's outline
@@ -183,9 +184,11 @@ def true_current(log: SurfaceLog, end: Surfacing) -> Current:
 
 def past_dives(log: SurfaceLog, start: Start) -> list[tuple[Surfacing, Surfacing]]:
     """The dives before the start whose end surfacing reported its depth-averaged current by the start (the
-    latest PAST_DIVES): each from its start surfacing (begin) to the next one (end)."""
+    latest PAST_DIVES, none longer than PAST_DIVE_HOURS): each from its start surfacing (begin) to the next
+    one (end)."""
     pairs = [(begin, end) for begin, end in zip(log.surfacings, log.surfacings[1:])
-             if (k := reported_at(log, end)) is not None and log.current_t[k] <= start.time]
+             if (k := reported_at(log, end)) is not None and log.current_t[k] <= start.time
+             and end.t_first - begin.t_last <= PAST_DIVE_HOURS * 3600.0]
     return pairs[-PAST_DIVES:]
 
 

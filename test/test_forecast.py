@@ -110,7 +110,8 @@ def test_the_95_percent_region_holds_95_percent():
 def test_the_flight_error_of_past_dives_gives_a_region_that_holds_the_next_dive():
     """F3a + F4: velocity errors of 300 past dives drawn from N(0, (0.08 m/s)^2 I) pool to 0.08 m/s (the prior
     FLIGHT_STD counted as 2 of them barely moves it), and the region of that spread over a 3 h dive holds
-    95 +- 1.5 % of the next dives' misses; with no dive measured the spread is FLIGHT_STD."""
+    95 % of the next dives' misses (within 2.3 sigma of 4000 draws and the estimate's own 6 %); with no dive
+    measured the spread is FLIGHT_STD."""
     rng = np.random.default_rng(5)
     assert fc.flight_std([]) == pytest.approx(fc.FLIGHT_STD)
     std = fc.flight_std(list(rng.normal(0.0, 0.08, (300, 2))))
@@ -118,6 +119,22 @@ def test_the_flight_error_of_past_dives_gives_a_region_that_holds_the_next_dive(
     outline, _ = fc.region(np.zeros((1, 2)), sigma=np.full(2, std * 10800.0))
     share = np.mean([fc.inside(outline, u * 10800.0) for u in rng.normal(0.0, 0.08, (4000, 2))])
     assert abs(share - 0.95) < 0.015 * 2.3
+
+
+@pytest.mark.unit
+def test_the_members_drift_by_the_current_and_the_flight_spread_together():
+    """F3: 2000 members' constant offsets have the spread sqrt(sigma^2 + sigma_f^2) per component (current
+    0.03 N / 0.12 E, flight 0.05 m/s), the forecast's own run none; without the flight's error, the
+    current's alone."""
+    from glider_sim.apps.forecast import Plan, member_jobs
+    current = fc.Current({"type": "uniform", "V": [0.0, 0.0, 0.0]}, np.array([0.03, 0.12]), "test")
+    plan = Plan({}, None, current, {}, flight_std=0.05)
+    jobs = member_jobs(plan, 2000, 7)
+    assert not np.any(jobs[0][1])
+    offsets = np.array([j[1] for j in jobs[1:]])
+    np.testing.assert_allclose(offsets.std(axis=0), np.hypot([0.03, 0.12], 0.05), rtol=0.05)
+    alone = np.array([j[1] for j in member_jobs(Plan({}, None, current, {}), 2000, 7)[1:]])
+    np.testing.assert_allclose(alone.std(axis=0), [0.03, 0.12], rtol=0.05)
 
 
 @pytest.mark.unit
@@ -177,6 +194,8 @@ def test_a_hindcast_of_the_spiral_dive_and_its_files(tmp_path):
     (dive,) = flight["dives"]
     assert dive["start"] == pytest.approx(fc.parse_time("2019-08-09T12:28:58Z"), abs=1.0)
     assert dive["real_fix"] == pytest.approx(fc.parse_time("2019-08-09T15:16:30Z"), abs=1.0)
+    assert dive["surfaced"] and 1200.0 < dive["error_m"] < 1800.0          # measured: 1490 m (timer unknown)
+    assert 300.0 < dive["time_error_s"] < 900.0 and not dive["timer_known"]
     speed = dive["error_m"] / (dive["real_fix"] - dive["start"])
     assert flight["std_ms"] == pytest.approx(fc.flight_std([np.array([speed, 0.0])]), rel=1e-9)
     assert h["inside_region"] and h["error_m"] < summary["surfacings"][0]["radius_m"]

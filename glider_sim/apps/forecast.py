@@ -342,30 +342,41 @@ def plan_of(req: Request, log: SurfaceLog, start: fc.Start, say=print) -> tuple[
 
 def past_dive_jobs(req: Request, log: SurfaceLog, start: fc.Start) -> list[tuple]:
     """The runs of the flight's error (F3a): each past dive (``forecast.past_dives``) forecast from its start,
-    in its true current, as (its start, its end surfacing, the job)."""
+    in its true current, as (its start, its end surfacing, the job; None, and why, if it cannot be flown)."""
     out = []
     for begin, end in fc.past_dives(log, start):
         s0 = fc.start_of(log, begin.t_last)
-        hours = (end.t_first - s0.time) / 3600.0 + 0.5
-        plan = plan_of(dataclasses.replace(req, current=fc.true_current(log, end), hours=hours), log, s0,
-                       say=lambda _: None)[0]
-        out.append((s0, end, (plan, np.zeros(2), {}, req.seed)))
+        past = dataclasses.replace(req, current=fc.true_current(log, end), members=0,
+                                   hours=(end.t_first - s0.time) / 3600.0 + 0.5)
+        try:
+            plan = plan_of(past, log, s0, say=lambda _: None)[0]
+        except ConfigError as e:
+            out.append((s0, end, None, str(e)))
+            continue
+        out.append((s0, end, (plan, np.zeros(2), {}, req.seed), None))
     return out
 
 
 def flight_error(past: list[tuple], runs: list[dict]) -> tuple[float, dict]:
-    """The flight's error through the water (F3a) of the past dives' runs: their misses over their durations
-    pooled by ``forecast.flight_std``; m/s per component and the summary's ``flight_error``."""
+    """The flight's error through the water (F3a) of the past dives' runs: their misses (the first surfacing,
+    or where the run was at the real fix's time if it did not surface) over their durations, pooled by
+    ``forecast.flight_std``; m/s per component and the summary's ``flight_error``."""
     errors, rows = [], []
-    for (s0, end, _), r in zip(past, runs):
+    for (s0, end, _, _), r in zip(past, runs):
+        duration = end.t_first - s0.time
         row = {"start": s0.time, "real_fix": end.t_first, "timer_known": s0.timer_known}
-        if "error" in r or not r["surfacings"]:
-            row["not_used"] = r.get("error", "the forecast did not surface")
+        if "error" in r:
+            row["not_used"] = r["error"]
         else:
-            t, n, e = r["surfacings"][0]
+            if r["surfacings"]:
+                t, n, e = r["surfacings"][0]
+            else:                   # not surfaced within the dive and 30 min: where it was at the real fix's time
+                track = np.array(r["track"])
+                t, n, e = track[min(int(np.searchsorted(track[:, 0], duration)), len(track) - 1), :3]
             miss = np.array([n, e]) - fc.to_local(s0, end.lat_first, end.lon_first)
-            errors.append(miss / (end.t_first - s0.time))
-            row.update(error_m=float(np.hypot(*miss)), time_error_s=float(s0.time + t - end.t_first))
+            errors.append(miss / duration)
+            row.update(error_m=float(np.hypot(*miss)), surfaced=bool(r["surfacings"]),
+                       time_error_s=float(t - duration) if r["surfacings"] else None)
         rows.append(row)
     std = fc.flight_std(errors)
     note = (f"+- {std:.3f} m/s per component: {len(errors)} dive(s) before the start hindcast in their true current"
@@ -375,8 +386,9 @@ def flight_error(past: list[tuple], runs: list[dict]) -> tuple[float, dict]:
 
 
 def forecast(log: SurfaceLog, start: fc.Start, req: Request, say=print) -> tuple[dict, dict, list, dict]:
-    """The forecast from ``start``: summary.json's document, the forecast's own run, the logged surfacings
-    after the start within the forecast (the hindcast's), and the mission's keys."""
+    """The forecast from ``start``: first the past dives' runs (the flight's error, F3a), then the forecast's
+    own run and its members; summary.json's document, the forecast's own run, the logged surfacings after the
+    start within the forecast (the hindcast's), and the mission's keys. ``say`` takes each choice in words."""
     if not 0.1 <= req.hours <= 240.0:
         raise ConfigError("--hours", "must be in [0.1, 240]", req.hours)
     if not 0 <= req.members <= 1000:
@@ -386,15 +398,15 @@ def forecast(log: SurfaceLog, start: fc.Start, req: Request, say=print) -> tuple
     wall = time.perf_counter()
     plan, notes, keys = plan_of(req, log, start, say)
     past = past_dive_jobs(req, log, start)
-    with open_executor("process", min(req.workers, max(req.members, len(past)) + 1)) as run:
-        # the forecast's own run (no offset) beside the past dives', then the members in the flight's error too
-        first, *past_runs = run(fly, member_jobs(plan, 0, req.seed) + [job for *_, job in past])
-        if "error" in first:
-            raise ConfigError("forecast", first["error"])
-        std, notes["flight_error"] = flight_error(past, past_runs)
+    with open_executor("process", min(req.workers, max(req.members + 1, len(past)))) as run:
+        flown = iter(run(fly, [job for _, _, job, _ in past if job is not None]))
+        std, notes["flight_error"] = flight_error(past, [next(flown) if job is not None else {"error": why}
+                                                         for _, _, job, why in past])
         say(f"flight's error: {notes['flight_error']['note']}")
         plan = dataclasses.replace(plan, flight_std=std)
-        runs = [first] + run(fly, member_jobs(plan, req.members, req.seed)[1:])
+        runs = run(fly, member_jobs(plan, req.members, req.seed))
+    if "error" in runs[0]:
+        raise ConfigError("forecast", runs[0]["error"])
     real = [s for s in fc.later_surfacings(log, start) if s.t_first <= start.time + req.hours * 3600.0]
     hindcast = [{"index": k, "log": {"time": s.t_first, "latitude": s.lat_first, "longitude": s.lon_first}}
                 for k, s in enumerate(real)]
