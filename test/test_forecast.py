@@ -140,7 +140,8 @@ def test_the_members_drift_by_the_current_and_the_flight_spread_together():
 @pytest.mark.unit
 def test_the_past_dives_are_those_whose_current_was_reported_by_the_start(log):
     """F3a on the comet logs: from the 12:28 fix no dive lies before; from the 15:27 fix the 12:28-15:16 dive
-    (its current reported at 15:16:30, before the start); from the last fix both, the second in the current
+    (its current reported at 15:16:30, before the start), but not from a start in that surfacing before its
+    current is reported (nothing after the start is used); from the last fix both, the second in the current
     reported at 18:18:30 (+0.170 E, -0.035 N m/s, the data's own figure)."""
     def dives(at):
         return [(b.t_last, e.t_first) for b, e in fc.past_dives(log, fc.start_of(log, fc.parse_time(at)))]
@@ -148,6 +149,11 @@ def test_the_past_dives_are_those_whose_current_was_reported_by_the_start(log):
     t = fc.parse_time
     assert dives("2019-08-09T15:27:12Z") == [pytest.approx((t("2019-08-09T12:28:58Z"), t("2019-08-09T15:16:30Z")),
                                                            abs=1.0)]
+    # with only its later report (15:25:58), the dive is not known from a start at 15:20, inside that surfacing
+    late = np.abs(log.current_t - t("2019-08-09T15:16:30Z")) > 1.0
+    later = dataclasses.replace(log, current_t=log.current_t[late], current_ned=log.current_ned[late])
+    assert fc.past_dives(later, fc.start_of(later, t("2019-08-09T15:20:00Z"))) == []
+    assert len(fc.past_dives(later, fc.start_of(later, t("2019-08-09T15:27:12Z")))) == 1
     last = fc.past_dives(log, fc.start_of(log, None))
     assert len(last) == 2
     np.testing.assert_allclose(fc.true_current(log, last[1][1]).flow["V"], [-0.035, 0.170, 0.0], atol=6e-4)
