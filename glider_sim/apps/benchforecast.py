@@ -68,9 +68,8 @@ def main(args) -> int:
         start = fc.start_of(log, begin.t_last)
         hours = (end.t_first - start.time) / 3600.0 + 0.5
         row = {"start": fc.iso(start.time), "real_fix": fc.iso(end.t_first), "minutes": (end.t_first - start.time) / 60}
-        true = fc.true_current(log, end)
-        for kind in ("dac", "history", "true"):
-            current = true if kind == "true" else kind
+        currents = {"dac": "dac", "history": "history", "true": fc.true_current(log, end)}
+        for kind, current in currents.items():
             try:
                 summary = forecast(log, start, Request(mission, None, current, args.bathymetry, hours, 0, 0, 1))[0]
                 h = summary["hindcast"][0] if summary.get("hindcast") else None
@@ -78,8 +77,7 @@ def main(args) -> int:
             except Exception as e:          # noqa: BLE001 -- a kind that cannot run here is a row that says why
                 row[kind] = {"error": str(e)}
         for kind in ("dac", "true"):
-            current = true if kind == "true" else kind
-            summary = forecast(log, start, Request(mission, None, current, args.bathymetry, hours, args.members, 1,
+            summary = forecast(log, start, Request(mission, None, currents[kind], args.bathymetry, hours, args.members, 1,
                                                    args.workers))[0]
             h = summary["hindcast"][0] if summary.get("hindcast") else None
             row[f"ensemble_{kind}"] = None if h is None else {
@@ -88,7 +86,7 @@ def main(args) -> int:
                 "time_std_s": summary["surfacings"][0]["time_std_s"], "flight_error": summary["flight_error"]}
         row["dead_reckoning"] = {kind: dead_reckoning(paths, cache, start, end, v)
                                  for kind, v in (("start_current", start.current),
-                                                 ("true_current", np.array(true.flow["V"][:2])))}
+                                                 ("true_current", np.array(currents["true"].flow["V"][:2])))}
         row["glidersim"] = GLIDERSIM.get(fc.iso(begin.t_last))
         rows.append(row)
     first = fc.start_of(log, log.surfacings[-2].t_last)

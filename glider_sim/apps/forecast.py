@@ -353,7 +353,7 @@ def past_dive_jobs(req: Request, log: SurfaceLog, start: fc.Start) -> list[tuple
         except ConfigError as e:
             out.append((s0, end, None, str(e)))
             continue
-        out.append((s0, end, (plan, np.zeros(2), {}, req.seed), None))
+        out.append((s0, end, member_jobs(plan, 0, req.seed)[0], None))
     return out
 
 
